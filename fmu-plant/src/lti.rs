@@ -169,6 +169,10 @@ impl DiscreteStateSpace {
         self.d
     }
 
+    pub fn output_row(&self) -> &[f64] {
+        &self.c
+    }
+
     /// Advances `x` by one step under the held input `u`, in place.
     #[inline]
     pub fn advance(&self, x: &mut [f64], u: f64) {

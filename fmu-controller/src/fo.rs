@@ -1,0 +1,539 @@
+//! The fractional operator `s^r` for real `r`, discretized for a sample step `h`.
+//!
+//! `s^r = s^floor(r) * s^frac(r)`: the integer part is exact (integrators for r < 0, so
+//! the integral action is real and the steady-state error zero) or a derivative filtered
+//! at the band's top edge (r > 0); the fractional part `0 <= f < 1` is approximated by
+//! Oustaloup's recursive filter (default) or by Grünwald-Letnikov with a short memory.
+//!
+//! The order may change at run time (the paper's order scheduling). What the operator
+//! remembers across a change:
+//! - Oustaloup: the discretization is rebuilt for the new order and the state vector is
+//!   kept as it is (the filter's poles and zeros move, its states stay), so the output
+//!   jumps at the change like the controller's gains do; an integrator that exists in both
+//!   the old and the new realization keeps its value, one that is added starts at zero.
+//! - Grünwald-Letnikov: the input history is kept and only the weights change.
+
+use fmu_plant::lti::{DiscreteStateSpace, Section, StateSpace};
+use nalgebra::Complex;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// How `s^f` (0 < f < 1) is approximated.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "kebab-case")]
+pub enum Approximation {
+    /// Oustaloup's filter of `2N+1` zero-pole pairs over `[w_low, w_high]` rad/s.
+    /// `w_high = None` takes `2/h`, the highest a sampled filter can follow: its poles
+    /// stay below the Nyquist frequency `pi/h`.
+    Oustaloup { n: usize, w_low: f64, w_high: Option<f64> },
+    /// Grünwald-Letnikov over the last `memory` seconds (the short-memory principle).
+    GrunwaldLetnikov { memory: f64 },
+}
+
+impl Default for Approximation {
+    fn default() -> Self {
+        Approximation::Oustaloup { n: 5, w_low: 1e-3, w_high: None }
+    }
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum FoError {
+    #[error("the sample step must be finite and > 0, got {0}")]
+    BadStep(f64),
+    #[error("the order must be finite and within [-3, 3], got {0}")]
+    BadOrder(f64),
+    #[error("invalid approximation: {0}")]
+    BadApproximation(String),
+}
+
+impl Approximation {
+    pub fn validate(&self, h: f64) -> Result<(), FoError> {
+        match *self {
+            Approximation::Oustaloup { n, w_low, w_high } => {
+                let wh = w_high.unwrap_or(2.0 / h);
+                if n == 0 || n > 20 {
+                    return Err(FoError::BadApproximation(format!("Oustaloup N must be in 1..=20, got {n}")));
+                }
+                if !(w_low > 0.0 && w_low.is_finite() && wh.is_finite() && wh > w_low * 10.0) {
+                    return Err(FoError::BadApproximation(format!(
+                        "Oustaloup band needs 0 < w_low and w_high >= 10 w_low, got [{w_low}, {wh}]"
+                    )));
+                }
+                Ok(())
+            }
+            Approximation::GrunwaldLetnikov { memory } => {
+                if !(memory.is_finite() && memory >= h) {
+                    return Err(FoError::BadApproximation(format!(
+                        "Grünwald-Letnikov memory must be >= the step {h}, got {memory}"
+                    )));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Oustaloup's recursive approximation of `s^r`, `|r| < 1`, with FOMCON's formulas.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Oustaloup {
+    pub gain: f64,
+    pub zeros: Vec<f64>,
+    pub poles: Vec<f64>,
+}
+
+impl Oustaloup {
+    pub fn new(r: f64, n: usize, w_low: f64, w_high: f64) -> Self {
+        let ratio = w_high / w_low;
+        let m = (2 * n + 1) as f64;
+        let at = |e: f64| w_low * ratio.powf(e / m);
+        let ks = -(n as i64)..=(n as i64);
+        let zeros = ks.clone().map(|k| at(k as f64 + n as f64 + (1.0 - r) / 2.0)).collect();
+        let poles = ks.map(|k| at(k as f64 + n as f64 + (1.0 + r) / 2.0)).collect();
+        Oustaloup { gain: w_high.powf(r), zeros, poles }
+    }
+
+    pub fn sections(&self) -> Vec<Section> {
+        self.zeros.iter().zip(&self.poles).map(|(&z, &p)| Section::zero_pole(z, p)).collect()
+    }
+
+    pub fn frequency_response(&self, w: f64) -> Complex<f64> {
+        let s = Complex::new(0.0, w);
+        self.zeros.iter().zip(&self.poles).map(|(z, p)| (s + z) / (s + p)).product::<Complex<f64>>() * self.gain
+    }
+}
+
+/// The continuous realization of `s^r` under an Oustaloup approximation.
+pub fn oustaloup_realization(r: f64, n: usize, w_low: f64, w_high: f64) -> StateSpace {
+    let whole = r.floor();
+    let frac = r - whole;
+    let mut sections = Vec::new();
+    let mut gain = 1.0;
+    if frac > 0.0 {
+        let o = Oustaloup::new(frac, n, w_low, w_high);
+        gain = o.gain;
+        sections.extend(o.sections());
+    }
+    for _ in 0..(whole.abs() as usize) {
+        sections.push(if whole < 0.0 { Section::integrator() } else { Section::filtered_derivative(w_high) });
+    }
+    StateSpace::cascade(&sections, gain)
+}
+
+/// `s^r` for one sample step, ready to be stepped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FractionalOperator {
+    order: f64,
+    h: f64,
+    approximation: Approximation,
+    kind: Kind,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Kind {
+    Oustaloup {
+        discrete: DiscreteStateSpace,
+        x: Vec<f64>,
+    },
+    GrunwaldLetnikov {
+        /// Weights of the fractional part (or of the whole order for r >= 0).
+        weights: Vec<f64>,
+        scale: f64,
+        /// Input samples, newest first, at most `weights.len()`.
+        history: VecDeque<f64>,
+        /// Exact integrators after the GL part for r < 0 (one or more).
+        integrators: Vec<f64>,
+    },
+}
+
+impl FractionalOperator {
+    pub fn new(order: f64, approximation: Approximation, h: f64) -> Result<Self, FoError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(FoError::BadStep(h));
+        }
+        approximation.validate(h)?;
+        check_order(order)?;
+        let kind = build(order, &approximation, h, None);
+        Ok(FractionalOperator { order, h, approximation, kind })
+    }
+
+    pub fn order(&self) -> f64 {
+        self.order
+    }
+
+    /// Changes the order, keeping the operator's memory as the module documents.
+    pub fn set_order(&mut self, order: f64) -> Result<(), FoError> {
+        check_order(order)?;
+        if order != self.order {
+            let old = std::mem::replace(&mut self.kind, Kind::Oustaloup { discrete: StateSpace::cascade(&[], 1.0).zoh(self.h), x: vec![] });
+            self.kind = build(order, &self.approximation, self.h, Some((self.order, old)));
+            self.order = order;
+        }
+        Ok(())
+    }
+
+    /// The output at the current sample for the input `v` (the state is not changed).
+    #[inline]
+    pub fn output(&self, v: f64) -> f64 {
+        match &self.kind {
+            Kind::Oustaloup { discrete, x } => discrete.output(x, v),
+            Kind::GrunwaldLetnikov { weights, scale, history, integrators } => {
+                if let Some(last) = integrators.last() {
+                    *last
+                } else {
+                    scale * gl_sum(weights, v, history)
+                }
+            }
+        }
+    }
+
+    /// Advances the state over one sample with the input `v` held.
+    #[inline]
+    pub fn advance(&mut self, v: f64) {
+        let h = self.h;
+        match &mut self.kind {
+            Kind::Oustaloup { discrete, x } => discrete.advance(x, v),
+            Kind::GrunwaldLetnikov { weights, scale, history, integrators } => {
+                if !integrators.is_empty() {
+                    // Exact ZOH of a chain of integrators under the held GL output g.
+                    let g = *scale * gl_sum(weights, v, history);
+                    let mut input = g;
+                    let mut coef = h;
+                    let old = integrators.clone();
+                    for i in 0..integrators.len() {
+                        // x_i(t+h) = sum_{j<=i} x_j h^(i-j)/(i-j)! + g h^(i+1)/(i+1)!
+                        let mut acc = 0.0;
+                        let mut c = 1.0;
+                        for j in (0..=i).rev() {
+                            acc += old[j] * c;
+                            c *= h / (i - j + 1) as f64;
+                        }
+                        integrators[i] = acc + input * coef;
+                        coef *= h / (i + 2) as f64;
+                        input = g;
+                    }
+                }
+                if weights.len() > 1 {
+                    if history.len() + 1 >= weights.len() {
+                        history.pop_back();
+                    }
+                    history.push_front(v);
+                }
+            }
+        }
+    }
+
+    /// `output` then `advance`: one sample of the operator.
+    #[inline]
+    pub fn step(&mut self, v: f64) -> f64 {
+        let y = self.output(v);
+        self.advance(v);
+        y
+    }
+
+    /// Moves the output by `delta` through the last integrator, the only state whose change
+    /// needs no other to follow. False (nothing changed) when the order has no integrator.
+    pub fn shift_output(&mut self, delta: f64) -> bool {
+        if self.order.floor() >= 0.0 {
+            return false;
+        }
+        match &mut self.kind {
+            Kind::Oustaloup { discrete, x } => {
+                let c = discrete.output_row().last().copied().unwrap_or(0.0);
+                if c == 0.0 {
+                    return false;
+                }
+                if let Some(last) = x.last_mut() {
+                    *last += delta / c;
+                }
+            }
+            Kind::GrunwaldLetnikov { integrators, .. } => {
+                if let Some(last) = integrators.last_mut() {
+                    *last += delta;
+                }
+            }
+        }
+        true
+    }
+
+    /// Back to rest: zero state, empty history.
+    pub fn reset(&mut self) {
+        match &mut self.kind {
+            Kind::Oustaloup { x, .. } => x.iter_mut().for_each(|v| *v = 0.0),
+            Kind::GrunwaldLetnikov { history, integrators, .. } => {
+                history.clear();
+                integrators.iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
+    }
+
+    /// The whole memory, flattened (for FMU state save/restore).
+    pub fn memory(&self) -> Vec<f64> {
+        match &self.kind {
+            Kind::Oustaloup { x, .. } => x.clone(),
+            Kind::GrunwaldLetnikov { history, integrators, .. } => {
+                let mut m = integrators.clone();
+                m.extend(history.iter());
+                m
+            }
+        }
+    }
+
+    /// Restores what `memory` returned for the same order and approximation.
+    pub fn set_memory(&mut self, m: &[f64]) -> Result<(), FoError> {
+        match &mut self.kind {
+            Kind::Oustaloup { x, .. } => {
+                if m.len() != x.len() {
+                    return Err(FoError::BadApproximation("state size mismatch".into()));
+                }
+                x.copy_from_slice(m);
+            }
+            Kind::GrunwaldLetnikov { history, integrators, weights, .. } => {
+                let k = integrators.len();
+                if m.len() < k || m.len() - k > weights.len().saturating_sub(1) {
+                    return Err(FoError::BadApproximation("state size mismatch".into()));
+                }
+                integrators.copy_from_slice(&m[..k]);
+                *history = m[k..].iter().copied().collect();
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_order(order: f64) -> Result<(), FoError> {
+    if order.is_finite() && (-3.0..=3.0).contains(&order) {
+        Ok(())
+    } else {
+        Err(FoError::BadOrder(order))
+    }
+}
+
+fn gl_sum(weights: &[f64], v: f64, history: &VecDeque<f64>) -> f64 {
+    weights[0] * v + weights[1..].iter().zip(history).map(|(w, x)| w * x).sum::<f64>()
+}
+
+/// Grünwald-Letnikov binomial weights `w_j = (-1)^j C(r, j)`, j = 0..count.
+pub fn gl_weights(r: f64, count: usize) -> Vec<f64> {
+    let mut w = Vec::with_capacity(count);
+    let mut c = 1.0;
+    for j in 0..count {
+        if j > 0 {
+            c *= 1.0 - (r + 1.0) / j as f64;
+        }
+        w.push(c);
+    }
+    w
+}
+
+fn build(order: f64, approximation: &Approximation, h: f64, previous: Option<(f64, Kind)>) -> Kind {
+    match *approximation {
+        Approximation::Oustaloup { n, w_low, w_high } => {
+            let wh = w_high.unwrap_or(2.0 / h);
+            let discrete = oustaloup_realization(order, n, w_low, wh).zoh(h);
+            let mut x = vec![0.0; discrete.order()];
+            if let Some((old_order, Kind::Oustaloup { x: old_x, .. })) = previous {
+                carry_oustaloup_state(old_order, &old_x, order, &mut x, n);
+            }
+            Kind::Oustaloup { discrete, x }
+        }
+        Approximation::GrunwaldLetnikov { memory } => {
+            let count = (memory / h).round() as usize + 1;
+            let (r, k) = if order < 0.0 {
+                let whole = order.floor();
+                (order - whole, whole.abs() as usize)
+            } else {
+                (order, 0)
+            };
+            let weights = if r == 0.0 { vec![1.0] } else { gl_weights(r, count) };
+            let mut history = VecDeque::new();
+            let mut integrators = vec![0.0; k];
+            if let Some((_, Kind::GrunwaldLetnikov { history: old_h, integrators: old_i, .. })) = previous {
+                history = old_h;
+                history.truncate(weights.len().saturating_sub(1));
+                for (new, old) in integrators.iter_mut().zip(old_i) {
+                    *new = old;
+                }
+            }
+            Kind::GrunwaldLetnikov { weights, scale: h.powf(-r), history, integrators }
+        }
+    }
+}
+
+/// Maps the old state onto the new realization: the Oustaloup sections (first 2N+1 states
+/// when the fractional part is non-zero) and the integer sections after them.
+fn carry_oustaloup_state(old_order: f64, old: &[f64], order: f64, new: &mut [f64], n: usize) {
+    let parts = |r: f64, len: usize| {
+        let frac_len = if r - r.floor() > 0.0 { 2 * n + 1 } else { 0 };
+        (frac_len, len - frac_len)
+    };
+    let (of, oi) = parts(old_order, old.len());
+    let (nf, ni) = parts(order, new.len());
+    if of == nf {
+        new[..nf].copy_from_slice(&old[..of]);
+    }
+    if old_order.floor().signum() == order.floor().signum() {
+        for i in 0..oi.min(ni) {
+            new[nf + i] = old[of + i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn db(z: Complex<f64>) -> f64 {
+        20.0 * z.norm().log10()
+    }
+
+    #[test]
+    fn oustaloup_bode_inside_the_band() {
+        let (wb, wh) = (1e-3, 1e2);
+        for r in [-0.9, -0.5, -0.2, 0.1, 0.3, 0.5, 0.7, 0.95] {
+            let o = Oustaloup::new(r, 5, wb, wh);
+            for i in 0..=100 {
+                let w = (1e-1f64).ln() + ((1.0f64).ln() - (1e-1f64).ln()) * i as f64 / 100.0;
+                let w = w.exp();
+                let got = o.frequency_response(w);
+                let mag_err = (db(got) - 20.0 * r * w.log10()).abs();
+                let phase_err = (got.arg() - r * PI / 2.0).abs().to_degrees();
+                assert!(mag_err < 0.1, "r={r} w={w}: {mag_err} dB");
+                assert!(phase_err < 1.0, "r={r} w={w}: {phase_err} deg");
+            }
+        }
+    }
+
+    #[test]
+    fn realization_matches_oustaloup_and_integer_parts() {
+        let (wb, wh) = (1e-3, 1e2);
+        for r in [-1.6, -1.0, -0.4, 0.0, 0.6, 1.0, 1.3] {
+            let ss = oustaloup_realization(r, 5, wb, wh);
+            let frac = r - r.floor();
+            let o = Oustaloup::new(frac, 5, wb, wh);
+            let w: f64 = 0.37;
+            let s = Complex::new(0.0, w);
+            let mut expected = if frac > 0.0 { o.frequency_response(w) } else { Complex::new(1.0, 0.0) };
+            for _ in 0..(r.floor().abs() as usize) {
+                expected *= if r < 0.0 { 1.0 / s } else { s * wh / (s + wh) };
+            }
+            let n = ss.order();
+            let m = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                (if i == j { s } else { Complex::new(0.0, 0.0) }) - Complex::new(ss.a[(i, j)], 0.0)
+            });
+            let b = nalgebra::DVector::from_iterator(n, ss.b.iter().map(|&v| Complex::new(v, 0.0)));
+            let got = if n == 0 {
+                Complex::new(ss.d, 0.0)
+            } else {
+                let x = m.lu().solve(&b).unwrap();
+                ss.c.iter().zip(x.iter()).map(|(c, xi)| xi * *c).sum::<Complex<f64>>() + ss.d
+            };
+            assert!((got - expected).norm() < 1e-9 * expected.norm(), "r={r}");
+        }
+    }
+
+    /// Unit step response of 1/(s^0.5 + 1): 1 - e^t erfc(sqrt t).
+    const MITTAG_LEFFLER: [(f64, f64); 4] = [
+        (0.5, 0.476843416269753),
+        (1.0, 0.572416423844193),
+        (2.0, 0.663795997553659),
+        (5.0, 0.767673705623535),
+    ];
+
+    fn loop_step(approx: Approximation, h: f64) -> Vec<(f64, f64)> {
+        // y = s^-0.5 (1 - y): unity feedback around s^-0.5, which has no feedthrough.
+        let mut op = FractionalOperator::new(-0.5, approx, h).unwrap();
+        assert_eq!(op.output(123.0), op.output(0.0), "s^-0.5 must not feed through");
+        let mut out = Vec::new();
+        let steps = (5.0 / h).round() as usize;
+        for k in 0..=steps {
+            let t = k as f64 * h;
+            let y = op.output(0.0);
+            if MITTAG_LEFFLER.iter().any(|(tt, _)| (tt - t).abs() < h / 2.0) {
+                out.push((t, y));
+            }
+            op.advance(1.0 - y);
+        }
+        out
+    }
+
+    #[test]
+    fn step_of_half_order_loop_oustaloup() {
+        for (t, y) in loop_step(Approximation::default(), 0.01) {
+            let exact = MITTAG_LEFFLER.iter().find(|(tt, _)| (tt - t).abs() < 1e-9).unwrap().1;
+            assert!((y - exact).abs() < 1e-2, "t={t}: {y} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn step_of_half_order_loop_grunwald_letnikov() {
+        for (t, y) in loop_step(Approximation::GrunwaldLetnikov { memory: 10.0 }, 0.01) {
+            let exact = MITTAG_LEFFLER.iter().find(|(tt, _)| (tt - t).abs() < 1e-9).unwrap().1;
+            assert!((y - exact).abs() < 1e-2, "t={t}: {y} vs {exact}");
+        }
+    }
+
+    /// D^0.5 of the ramp t, sampled every h and held, at t = 1: `(left, right)`, the
+    /// output with the held input of the last interval (1 - h) and with the new sample 1.
+    fn half_derivative_of_ramp(approx: Approximation, h: f64) -> (f64, f64) {
+        let mut op = FractionalOperator::new(0.5, approx, h).unwrap();
+        let steps = (1.0 / h).round() as usize;
+        for k in 0..steps {
+            op.advance(k as f64 * h);
+        }
+        (op.output(1.0 - h), op.output(1.0))
+    }
+
+    #[test]
+    fn half_derivative_of_t_at_one() {
+        let exact = 2.0 / PI.sqrt();
+        let close = |v: f64| (v / exact - 1.0).abs() < 0.01;
+        // The biproper Oustaloup filter sees a staircase: at each jump its output moves by
+        // D (v_k - v_{k-1}) = sqrt(2/h) h, so the sample itself converges like sqrt(h).
+        let (_, right) = half_derivative_of_ramp(Approximation::default(), 1e-4);
+        assert!(close(right), "Oustaloup h=1e-4: {right}");
+        // At the controller's step the mean of the two limits (the staircase's centre) is
+        // within 1%; the limits alone are not (about -6% and +7% at h = 0.01).
+        let (left, right) = half_derivative_of_ramp(Approximation::default(), 0.01);
+        assert!(close(0.5 * (left + right)), "Oustaloup h=0.01: {left} {right}");
+        let (_, gl) = half_derivative_of_ramp(Approximation::GrunwaldLetnikov { memory: 2.0 }, 0.001);
+        assert!(close(gl), "GL {gl}");
+    }
+
+    #[test]
+    fn integer_orders_are_exact() {
+        // s^-1 of a unit step sampled: output h*k; s^-2: (h k)^2 / 2.
+        for approx in [Approximation::default(), Approximation::GrunwaldLetnikov { memory: 1.0 }] {
+            let h = 0.1;
+            let mut i1 = FractionalOperator::new(-1.0, approx, h).unwrap();
+            let mut i2 = FractionalOperator::new(-2.0, approx, h).unwrap();
+            for k in 0..50 {
+                let t = k as f64 * h;
+                assert!((i1.step(1.0) - t).abs() < 1e-10, "{approx:?}");
+                assert!((i2.step(1.0) - t * t / 2.0).abs() < 1e-10, "{approx:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn order_change_keeps_integrator_memory() {
+        let h = 0.05;
+        let mut op = FractionalOperator::new(-1.0, Approximation::default(), h).unwrap();
+        for _ in 0..20 {
+            op.advance(1.0);
+        }
+        let before = op.output(0.0);
+        op.set_order(-0.8).unwrap();
+        op.set_order(-1.0).unwrap();
+        // The fractional filter's states were zero and are dropped; the integral stays.
+        assert!((op.output(0.0) - before).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_arguments() {
+        assert!(FractionalOperator::new(0.5, Approximation::default(), 0.0).is_err());
+        assert!(FractionalOperator::new(f64::NAN, Approximation::default(), 0.1).is_err());
+        let bad = Approximation::Oustaloup { n: 5, w_low: 1.0, w_high: Some(2.0) };
+        assert!(FractionalOperator::new(0.5, bad, 0.1).is_err());
+    }
+}

@@ -1,0 +1,207 @@
+//! The parallel FOPID of eq. 7, `C(s) = Kp + Ki s^-lambda + Kd s^mu`, sampled at `h`.
+//! The PID is the same code with lambda = mu = 1.
+
+use crate::fo::{Approximation, FoError, FractionalOperator};
+use serde::{Deserialize, Serialize};
+
+/// Gains and orders of eq. 7.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FopidParams {
+    #[serde(rename = "Kp")]
+    pub kp: f64,
+    #[serde(rename = "Ki")]
+    pub ki: f64,
+    #[serde(rename = "Kd")]
+    pub kd: f64,
+    pub lambda: f64,
+    pub mu: f64,
+}
+
+impl FopidParams {
+    pub fn pid(kp: f64, ki: f64, kd: f64) -> Self {
+        FopidParams { kp, ki, kd, lambda: 1.0, mu: 1.0 }
+    }
+
+    pub fn to_vec(self) -> Vec<f64> {
+        vec![self.kp, self.ki, self.kd, self.lambda, self.mu]
+    }
+
+    /// From `[Kp, Ki, Kd]` (a PID) or `[Kp, Ki, Kd, lambda, mu]`.
+    pub fn from_slice(v: &[f64]) -> Self {
+        match v.len() {
+            3 => Self::pid(v[0], v[1], v[2]),
+            5 => FopidParams { kp: v[0], ki: v[1], kd: v[2], lambda: v[3], mu: v[4] },
+            n => panic!("FOPID parameters take 3 or 5 values, got {n}"),
+        }
+    }
+}
+
+/// Output limits; while the output is held at a limit, the integral stops integrating an
+/// error that would drive it further out (conditional integration anti-windup).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    pub min: f64,
+    pub max: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fopid {
+    params: FopidParams,
+    integral: FractionalOperator,
+    derivative: FractionalOperator,
+    limits: Option<Limits>,
+}
+
+impl Fopid {
+    pub fn new(params: FopidParams, approximation: Approximation, h: f64) -> Result<Self, FoError> {
+        check_params(&params)?;
+        Ok(Fopid {
+            params,
+            integral: FractionalOperator::new(-params.lambda, approximation, h)?,
+            derivative: FractionalOperator::new(params.mu, approximation, h)?,
+            limits: None,
+        })
+    }
+
+    pub fn with_limits(mut self, limits: Option<Limits>) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    pub fn params(&self) -> FopidParams {
+        self.params
+    }
+
+    /// New gains and orders; the operators keep their memory (see `fo`).
+    pub fn set_params(&mut self, params: FopidParams) -> Result<(), FoError> {
+        check_params(&params)?;
+        self.integral.set_order(-params.lambda)?;
+        self.derivative.set_order(params.mu)?;
+        self.params = params;
+        Ok(())
+    }
+
+    /// The control signal for the error `e` at the current sample, before limits.
+    #[inline]
+    pub fn unlimited_output(&self, e: f64) -> f64 {
+        let p = &self.params;
+        p.kp * e + p.ki * self.integral.output(e) + p.kd * self.derivative.output(e)
+    }
+
+    #[inline]
+    pub fn output(&self, e: f64) -> f64 {
+        let u = self.unlimited_output(e);
+        match self.limits {
+            Some(l) => u.clamp(l.min, l.max),
+            None => u,
+        }
+    }
+
+    /// Advances the operators over one sample with `e` held.
+    #[inline]
+    pub fn advance(&mut self, e: f64) {
+        let integrate = match self.limits {
+            None => true,
+            Some(l) => {
+                let u = self.unlimited_output(e);
+                let push = self.params.ki * e;
+                !((u > l.max && push > 0.0) || (u < l.min && push < 0.0))
+            }
+        };
+        if integrate {
+            self.integral.advance(e);
+        }
+        self.derivative.advance(e);
+    }
+
+    /// `output` then `advance`.
+    #[inline]
+    pub fn step(&mut self, e: f64) -> f64 {
+        let u = self.output(e);
+        self.advance(e);
+        u
+    }
+
+    pub fn reset(&mut self) {
+        self.integral.reset();
+        self.derivative.reset();
+    }
+
+    /// Shifts the integral so that `unlimited_output(e)` equals `target` (bumpless change).
+    /// Returns false when Ki or the integral's output gain is zero and nothing can move.
+    pub fn match_output(&mut self, e: f64, target: f64) -> bool {
+        let ki = self.params.ki;
+        if ki == 0.0 {
+            return false;
+        }
+        let missing = (target - self.unlimited_output(e)) / ki;
+        self.integral.shift_output(missing)
+    }
+
+    pub fn memory(&self) -> (Vec<f64>, Vec<f64>) {
+        (self.integral.memory(), self.derivative.memory())
+    }
+
+    pub fn set_memory(&mut self, integral: &[f64], derivative: &[f64]) -> Result<(), FoError> {
+        self.integral.set_memory(integral)?;
+        self.derivative.set_memory(derivative)
+    }
+}
+
+fn check_params(p: &FopidParams) -> Result<(), FoError> {
+    for (name, v) in [("Kp", p.kp), ("Ki", p.ki), ("Kd", p.kd)] {
+        if !v.is_finite() {
+            return Err(FoError::BadApproximation(format!("{name} must be finite, got {v}")));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pid_is_the_textbook_sampled_pid() {
+        // lambda = mu = 1: u = Kp e + Ki h sum_{j<k} e_j + Kd * filtered derivative.
+        let h = 0.01;
+        let mut c = Fopid::new(FopidParams::pid(2.0, 3.0, 0.0), Approximation::default(), h).unwrap();
+        let mut sum = 0.0;
+        for k in 0..100 {
+            let e = (k as f64 * 0.1).sin();
+            let u = c.step(e);
+            assert!((u - (2.0 * e + 3.0 * sum)).abs() < 1e-12);
+            sum += h * e;
+        }
+    }
+
+    #[test]
+    fn limits_and_anti_windup() {
+        let h = 0.1;
+        let limits = Some(Limits { min: -1.0, max: 1.0 });
+        let mut c = Fopid::new(FopidParams::pid(0.5, 1.0, 0.0), Approximation::default(), h)
+            .unwrap()
+            .with_limits(limits);
+        for _ in 0..100 {
+            assert!(c.step(1.0) <= 1.0);
+        }
+        // The integral stopped near the limit instead of winding up to 10.
+        assert!(c.unlimited_output(0.0) < 1.2, "{}", c.unlimited_output(0.0));
+        // Reversing the error leaves saturation at once.
+        assert!(c.step(-1.0) < 1.0);
+    }
+
+    #[test]
+    fn bumpless_match() {
+        let h = 0.05;
+        let mut c = Fopid::new(FopidParams { kp: 1.0, ki: 0.5, kd: 0.2, lambda: 0.9, mu: 0.6 }, Approximation::default(), h).unwrap();
+        for _ in 0..40 {
+            c.step(0.3);
+        }
+        let before = c.output(0.3);
+        c.set_params(FopidParams { kp: 3.0, ki: 1.5, kd: 0.1, lambda: 1.1, mu: 0.4 }).unwrap();
+        assert!((c.output(0.3) - before).abs() > 1e-3);
+        assert!(c.match_output(0.3, before));
+        assert!((c.output(0.3) - before).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,244 @@
+//! The tuning objective of eq. 8 on a sampled closed loop, and the GA tuning of PID and
+//! FOPID controllers on it.
+//!
+//! The loop, sample k at `t_k = k h`: `e_k = r - y(t_k)`, `u_k = C(e)_k` (the controller's
+//! output with direct feedthrough), then the plant advances exactly over `[t_k, t_k + h]`
+//! under the held `u_k`. This is what a master does with the two FMUs, so a controller
+//! gives in the FMUs the J it was tuned for.
+//!
+//! `J = sum_k h (w1 t_k |e_k| + w2 u_k^2)` over `k < T/h`: left rectangles, exact for the
+//! piecewise-constant u.
+
+use crate::fo::Approximation;
+use crate::fopid::{Fopid, FopidParams};
+use crate::ga::{self, GaSettings};
+use fmu_plant::optim::{Bounds, NelderMead};
+use fmu_plant::{Process, ProcessSimulator, SoptdModel};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CostSettings {
+    /// The controller's sample step, the same as the FMU's communication step.
+    pub h: f64,
+    /// Horizon `T = horizon_factor * (L + tau1 + tau2)` of the plant's SOPTD model, at
+    /// least `min_horizon`, rounded up to whole steps.
+    pub horizon_factor: f64,
+    pub min_horizon: f64,
+    pub w1: f64,
+    pub w2: f64,
+    pub approximation: Approximation,
+}
+
+impl Default for CostSettings {
+    fn default() -> Self {
+        CostSettings {
+            h: 0.02,
+            horizon_factor: 10.0,
+            min_horizon: 10.0,
+            w1: 1.0,
+            w2: 1.0,
+            approximation: Approximation::default(),
+        }
+    }
+}
+
+impl CostSettings {
+    pub fn horizon(&self, model: &SoptdModel) -> f64 {
+        let t = (self.horizon_factor * model.residence_time()).max(self.min_horizon);
+        (t / self.h).ceil() * self.h
+    }
+
+    pub fn steps(&self, horizon: f64) -> usize {
+        (horizon / self.h).round() as usize
+    }
+}
+
+/// Eq. 8 and its parts for one closed-loop run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cost {
+    #[serde(rename = "J")]
+    pub j: f64,
+    pub itae: f64,
+    pub isco: f64,
+    /// `isco - T / K^2`: the control effort beyond the steady state's.
+    pub isco_transient: f64,
+}
+
+/// One sample of the loop.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    pub t: f64,
+    pub r: f64,
+    pub y: f64,
+    pub u: f64,
+    pub e: f64,
+}
+
+/// A loop diverged: its error left [-1e3, 1e3].
+const DIVERGED: f64 = 1e3;
+
+/// Runs the unit-step loop and returns eq. 8; `record` sees every sample.
+pub fn closed_loop(
+    process: &Process,
+    params: &FopidParams,
+    settings: &CostSettings,
+    horizon: f64,
+    mut record: Option<&mut dyn FnMut(Sample)>,
+) -> Cost {
+    let h = settings.h;
+    let infinite = Cost { j: f64::INFINITY, itae: f64::INFINITY, isco: f64::INFINITY, isco_transient: f64::INFINITY };
+    let Ok(mut controller) = Fopid::new(*params, settings.approximation, h) else {
+        return infinite;
+    };
+    let mut plant = ProcessSimulator::new(process);
+    let (mut itae, mut isco) = (0.0, 0.0);
+    let steps = settings.steps(horizon);
+    for k in 0..steps {
+        let t = k as f64 * h;
+        let y = plant.output();
+        let e = 1.0 - y;
+        if !(e.abs() < DIVERGED) {
+            return infinite;
+        }
+        let u = controller.step(e);
+        itae += h * t * e.abs();
+        isco += h * u * u;
+        if let Some(rec) = record.as_mut() {
+            rec(Sample { t, r: 1.0, y, u, e });
+        }
+        plant.advance(t, u, h);
+    }
+    let k = process.dc_gain();
+    Cost {
+        j: settings.w1 * itae + settings.w2 * isco,
+        itae,
+        isco,
+        isco_transient: isco - steps as f64 * h / (k * k),
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuningSettings {
+    pub cost: CostSettings,
+    /// Bounds of [Kp, Ki, Kd] for both controllers.
+    pub gain_bounds: (f64, f64),
+    /// Bounds of lambda and mu.
+    pub order_bounds: (f64, f64),
+    pub ga: GaSettings,
+    /// Nelder-Mead from the GA's best; off for a paper-only run.
+    pub polish: bool,
+    pub polish_evaluations: usize,
+}
+
+impl Default for TuningSettings {
+    fn default() -> Self {
+        TuningSettings {
+            cost: CostSettings::default(),
+            gain_bounds: (0.0, 20.0),
+            order_bounds: (0.0, 2.0),
+            ga: GaSettings::default(),
+            polish: true,
+            polish_evaluations: 3000,
+        }
+    }
+}
+
+impl TuningSettings {
+    pub fn bounds(&self, fractional: bool) -> Bounds {
+        let (g0, g1) = self.gain_bounds;
+        let (o0, o1) = self.order_bounds;
+        let mut lower = vec![g0; 3];
+        let mut upper = vec![g1; 3];
+        if fractional {
+            lower.extend([o0, o0]);
+            upper.extend([o1, o1]);
+        }
+        Bounds::new(lower, upper)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TunedController {
+    #[serde(flatten)]
+    pub params: FopidParams,
+    #[serde(flatten)]
+    pub cost: Cost,
+    /// Eq. 8 of the same controller on the full higher-order process.
+    #[serde(rename = "J_full", skip_serializing_if = "Option::is_none", default)]
+    pub j_full: Option<f64>,
+    pub evaluations: usize,
+}
+
+/// Tunes one controller on `model`: the GA, then (if enabled) Nelder-Mead.
+pub fn tune(model: &SoptdModel, fractional: bool, seeds: &[Vec<f64>], settings: &TuningSettings, seed: u64) -> TunedController {
+    let process = fmu_plant::Plant::Soptd(*model).process();
+    let horizon = settings.cost.horizon(model);
+    let mut f = |x: &[f64]| closed_loop(&process, &FopidParams::from_slice(x), &settings.cost, horizon, None).j;
+    let bounds = settings.bounds(fractional);
+    let ga = ga::minimize(&mut f, &bounds, seeds, &settings.ga, seed);
+    let (mut best, mut evaluations) = (ga.best, ga.evaluations);
+    if settings.polish {
+        let nm = NelderMead { max_evaluations: settings.polish_evaluations, tolerance: 1e-10, initial_step: 0.02 };
+        let m = nm.minimize(&mut f, &best, &bounds);
+        evaluations += m.evaluations;
+        if m.value < ga.value {
+            best = m.x;
+        }
+    }
+    let params = FopidParams::from_slice(&best);
+    TunedController {
+        params,
+        cost: closed_loop(&process, &params, &settings.cost, horizon, None),
+        j_full: None,
+        evaluations,
+    }
+}
+
+/// PID first, then the FOPID seeded with the PID optimum (lambda = mu = 1), so the FOPID's
+/// J is never above the PID's.
+pub fn tune_both(model: &SoptdModel, settings: &TuningSettings, seed: u64) -> (TunedController, TunedController) {
+    let pid = tune(model, false, &[], settings, seed);
+    let p = pid.params;
+    let start = vec![p.kp, p.ki, p.kd, 1.0, 1.0];
+    let fopid = tune(model, true, &[start], settings, seed.wrapping_add(1));
+    (pid, fopid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> SoptdModel {
+        SoptdModel { k: 1.0, l: 0.5, tau1: 1.2, tau2: 0.3 }
+    }
+
+    #[test]
+    fn cost_parts_add_up_and_steady_state_is_reached() {
+        let s = CostSettings::default();
+        let p = fmu_plant::Plant::Soptd(model()).process();
+        let mut last = None;
+        let mut rec = |x: Sample| last = Some(x);
+        let c = closed_loop(&p, &FopidParams::pid(1.0, 0.5, 0.2), &s, s.horizon(&model()), Some(&mut rec));
+        assert!((c.j - (c.itae + c.isco)).abs() < 1e-12);
+        let last = last.unwrap();
+        assert!(last.e.abs() < 1e-3, "{last:?}");
+        assert!((last.u - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn unstable_loop_costs_infinity() {
+        let s = CostSettings::default();
+        let p = fmu_plant::Plant::Soptd(model()).process();
+        let c = closed_loop(&p, &FopidParams::pid(20.0, 20.0, 0.0), &s, s.horizon(&model()), None);
+        assert!(c.j.is_infinite());
+    }
+
+    #[test]
+    fn fopid_never_worse_than_pid_and_deterministic() {
+        let settings = TuningSettings { ga: GaSettings { generations: 10, ..Default::default() }, polish_evaluations: 200, ..Default::default() };
+        let (pid, fopid) = tune_both(&model(), &settings, 3);
+        assert!(fopid.cost.j <= pid.cost.j);
+        let again = tune_both(&model(), &settings, 3);
+        assert_eq!((pid, fopid), again);
+    }
+}
