@@ -32,7 +32,7 @@ pub struct CostSettings {
 impl Default for CostSettings {
     fn default() -> Self {
         CostSettings {
-            h: 0.02,
+            h: 0.05,
             horizon_factor: 10.0,
             min_horizon: 10.0,
             w1: 1.0,
@@ -62,6 +62,11 @@ pub struct Cost {
     pub isco: f64,
     /// `isco - T / K^2`: the control effort beyond the steady state's.
     pub isco_transient: f64,
+    /// The loop diverged (|e| > 1e3) before the horizon: J is then the penalty
+    /// `1e12 (2 - t_div / T)`, finite and larger the earlier the divergence, so a GA whose
+    /// whole population is unstable still has a direction to move in.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub diverged: bool,
 }
 
 /// One sample of the loop.
@@ -76,6 +81,7 @@ pub struct Sample {
 
 /// A loop diverged: its error left [-1e3, 1e3].
 const DIVERGED: f64 = 1e3;
+const DIVERGED_COST: f64 = 1e12;
 
 /// Runs the unit-step loop and returns eq. 8; `record` sees every sample.
 pub fn closed_loop(
@@ -86,19 +92,25 @@ pub fn closed_loop(
     mut record: Option<&mut dyn FnMut(Sample)>,
 ) -> Cost {
     let h = settings.h;
-    let infinite = Cost { j: f64::INFINITY, itae: f64::INFINITY, isco: f64::INFINITY, isco_transient: f64::INFINITY };
+    let steps = settings.steps(horizon);
+    let diverged = |k: usize, itae: f64, isco: f64| Cost {
+        j: DIVERGED_COST * (2.0 - k as f64 / steps as f64),
+        itae,
+        isco,
+        isco_transient: f64::NAN,
+        diverged: true,
+    };
     let Ok(mut controller) = Fopid::new(*params, settings.approximation, h) else {
-        return infinite;
+        return diverged(0, 0.0, 0.0);
     };
     let mut plant = ProcessSimulator::new(process);
     let (mut itae, mut isco) = (0.0, 0.0);
-    let steps = settings.steps(horizon);
     for k in 0..steps {
         let t = k as f64 * h;
         let y = plant.output();
         let e = 1.0 - y;
         if !(e.abs() < DIVERGED) {
-            return infinite;
+            return diverged(k, itae, isco);
         }
         let u = controller.step(e);
         itae += h * t * e.abs();
@@ -114,6 +126,7 @@ pub fn closed_loop(
         itae,
         isco,
         isco_transient: isco - steps as f64 * h / (k * k),
+        diverged: false,
     }
 }
 
@@ -169,13 +182,36 @@ pub struct TunedController {
     pub evaluations: usize,
 }
 
+/// Skogestad's SIMC PID for a SOPTD model (tau_c = L, at least a tenth of tau1), in the
+/// parallel form of eq. 7, and two detuned copies: stable starts for the GA, whose random
+/// individuals are mostly unstable on plants with a long delay.
+pub fn simc_seeds(model: &SoptdModel, fractional: bool) -> Vec<Vec<f64>> {
+    let tau_c = model.l.max(0.1 * model.tau1);
+    let kc = model.tau1 / (model.k * (tau_c + model.l));
+    let ti = model.tau1.min(4.0 * (tau_c + model.l));
+    let td = model.tau2;
+    [1.0, 0.5, 0.25]
+        .iter()
+        .map(|f| {
+            let c = kc * f;
+            let mut v = vec![c * (1.0 + td / ti), c / ti, c * td];
+            if fractional {
+                v.extend([1.0, 1.0]);
+            }
+            v
+        })
+        .collect()
+}
+
 /// Tunes one controller on `model`: the GA, then (if enabled) Nelder-Mead.
 pub fn tune(model: &SoptdModel, fractional: bool, seeds: &[Vec<f64>], settings: &TuningSettings, seed: u64) -> TunedController {
     let process = fmu_plant::Plant::Soptd(*model).process();
     let horizon = settings.cost.horizon(model);
     let mut f = |x: &[f64]| closed_loop(&process, &FopidParams::from_slice(x), &settings.cost, horizon, None).j;
     let bounds = settings.bounds(fractional);
-    let ga = ga::minimize(&mut f, &bounds, seeds, &settings.ga, seed);
+    let mut starts = seeds.to_vec();
+    starts.extend(simc_seeds(model, fractional));
+    let ga = ga::minimize(&mut f, &bounds, &starts, &settings.ga, seed);
     let (mut best, mut evaluations) = (ga.best, ga.evaluations);
     if settings.polish {
         let nm = NelderMead { max_evaluations: settings.polish_evaluations, tolerance: 1e-10, initial_step: 0.02 };
@@ -230,7 +266,7 @@ mod tests {
         let s = CostSettings::default();
         let p = fmu_plant::Plant::Soptd(model()).process();
         let c = closed_loop(&p, &FopidParams::pid(20.0, 20.0, 0.0), &s, s.horizon(&model()), None);
-        assert!(c.j.is_infinite());
+        assert!(c.diverged && c.j >= DIVERGED_COST);
     }
 
     #[test]

@@ -1,1 +1,266 @@
-fn main() {}
+//! `fopid`: the offline pipeline of Das et al. (2011) and the tools around the FMUs.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use fmu_controller::fopid::FopidParams;
+use fmu_controller::tuning::{closed_loop, TuningSettings};
+use fmu_plant::{Plant, ReductionOptions};
+use fopid_tools::pipeline::{self, RbfFile, ReducedPlant, TunedFile};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "fopid", version, about = "Gain and order scheduling of optimal FOPID controllers with an RBF network (Das et al., 2011)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Reduce the 38 test-bench plants to SOPTD models by the Nyquist fit of eq. 1.
+    Reduce(ReduceArgs),
+    /// Tune a PID and a FOPID on each reduced plant by the GA on eq. 8.
+    Tune(TuneArgs),
+    /// Train the PID and FOPID RBF networks on the tuned set.
+    Train(TrainArgs),
+    /// Write SVG figures like the paper's Figs. 3-10 and full-vs-reduced step responses.
+    Figures(FiguresArgs),
+    /// Evaluate one controller on one plant: J on the reduced model and on the full process.
+    Evaluate(EvaluateArgs),
+}
+
+#[derive(Args)]
+struct ReduceArgs {
+    /// Where to write the reduced models.
+    #[arg(long, default_value = "data/reduced.json")]
+    out: PathBuf,
+    /// Pin K to the process's DC gain instead of fitting it.
+    #[arg(long)]
+    pin_gain: bool,
+    /// Seed of the global search.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct TuneArgs {
+    /// The reduced plants to tune (ignored with --plant).
+    #[arg(long, default_value = "data/reduced.json")]
+    reduced: PathBuf,
+    /// Where to write the tuned set (ignored with --plant).
+    #[arg(long, default_value = "data/tuned.json")]
+    out: PathBuf,
+    /// Tune one plant, any parameter in range, reduced on the fly: FAMILY:PARAMETER, e.g. P2:0.35.
+    #[arg(long)]
+    plant: Option<String>,
+    /// Seed of the GA.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Controller sample step h (s), the FMU's communication step.
+    #[arg(long)]
+    step: Option<f64>,
+    /// GA generations (upper bound; the stall rule may stop earlier).
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Skip the Nelder-Mead polish after the GA (a paper-only run).
+    #[arg(long)]
+    no_polish: bool,
+    /// Print JSON (with --plant).
+    #[arg(long)]
+    json: bool,
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct TrainArgs {
+    #[arg(long, default_value = "data/tuned.json")]
+    tuned: PathBuf,
+    #[arg(long, default_value = "data/rbf.json")]
+    out: PathBuf,
+}
+
+#[derive(Args)]
+struct FiguresArgs {
+    #[arg(long, default_value = "data/reduced.json")]
+    reduced: PathBuf,
+    #[arg(long, default_value = "data/tuned.json")]
+    tuned: PathBuf,
+    #[arg(long, default_value = "data/rbf.json")]
+    rbf: PathBuf,
+    /// Directory for the SVG files.
+    #[arg(long, default_value = "figures")]
+    out: PathBuf,
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct EvaluateArgs {
+    /// FAMILY:PARAMETER, e.g. P2:0.35 (reduced on the fly).
+    #[arg(long)]
+    plant: String,
+    /// rbf-fopid, rbf-pid, or explicit parameters Kp,Ki,Kd[,lambda,mu].
+    #[arg(long, default_value = "rbf-fopid")]
+    controller: String,
+    #[arg(long, default_value = "data/rbf.json")]
+    rbf: PathBuf,
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Reduce(a) => reduce(a),
+        Command::Tune(a) => tune(a),
+        Command::Train(a) => train(a),
+        Command::Figures(a) => figures(a),
+        Command::Evaluate(a) => evaluate(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn reduce(a: ReduceArgs) -> Result<()> {
+    let options = ReductionOptions { pin_gain: a.pin_gain, seed: a.seed, ..Default::default() };
+    let reduced = pipeline::reduce_all(&Plant::paper_bench(), &options, a.quiet);
+    pipeline::write_json(&a.out, &reduced)?;
+    if !a.quiet {
+        eprintln!("wrote {} reduced models to {}", reduced.len(), a.out.display());
+    }
+    Ok(())
+}
+
+fn tuning_settings(a: &TuneArgs) -> Result<TuningSettings> {
+    let mut s = TuningSettings::default();
+    if let Some(h) = a.step {
+        if !(h.is_finite() && h > 0.0) {
+            bail!("--step must be a positive number of seconds, got {h}");
+        }
+        s.cost.h = h;
+    }
+    if let Some(g) = a.generations {
+        s.ga.generations = g;
+    }
+    s.polish = !a.no_polish;
+    Ok(s)
+}
+
+fn tune(a: TuneArgs) -> Result<()> {
+    let settings = tuning_settings(&a)?;
+    if let Some(text) = &a.plant {
+        let plant = Plant::parse(text)?;
+        let reduced = pipeline::reduce_one(&plant, &ReductionOptions { seed: a.seed, ..Default::default() });
+        let tuned = pipeline::tune_one(&reduced, Some(&plant), &settings, a.seed);
+        if a.json {
+            println!("{}", serde_json::to_string_pretty(&tuned)?);
+        } else {
+            let m = tuned.model;
+            println!("{plant}: SOPTD K={:.6} L={:.6} tau1={:.6} tau2={:.6}, horizon {} s, h {} s", m.k, m.l, m.tau1, m.tau2, tuned.horizon, settings.cost.h);
+            for (name, c) in [("PID", tuned.pid), ("FOPID", tuned.fopid)] {
+                let p = c.params;
+                println!(
+                    "{name:>5}: Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}  J={:.6} J_full={:.6} ITAE={:.6} ISCO={:.6} ISCO-T/K^2={:.6}",
+                    p.kp, p.ki, p.kd, p.lambda, p.mu, c.cost.j, c.j_full.unwrap_or(f64::NAN), c.cost.itae, c.cost.isco, c.cost.isco_transient
+                );
+            }
+        }
+        return Ok(());
+    }
+    let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
+    let tuned = pipeline::tune_all(&reduced, &settings, a.seed, a.quiet)?;
+    pipeline::write_json(&a.out, &tuned)?;
+    if !a.quiet {
+        eprintln!("wrote {} tuned plants to {}", tuned.plants.len(), a.out.display());
+    }
+    Ok(())
+}
+
+fn train(a: TrainArgs) -> Result<()> {
+    let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
+    let rbf = pipeline::train(&tuned)?;
+    pipeline::write_json(&a.out, &rbf)?;
+    eprintln!("wrote the PID and FOPID networks ({} centres) to {}", rbf.pid.centers.len(), a.out.display());
+    Ok(())
+}
+
+fn figures(a: FiguresArgs) -> Result<()> {
+    let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
+    let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
+    let rbf: RbfFile = pipeline::read_json(&a.rbf)?;
+    let written = fopid_tools::figures::write_all(&reduced, &tuned, &rbf, &a.out, a.quiet)?;
+    for f in written {
+        println!("{}", f.display());
+    }
+    Ok(())
+}
+
+fn parse_controller(text: &str, rbf: &dyn Fn() -> Result<RbfFile>, model: &fmu_plant::SoptdModel) -> Result<(String, FopidParams)> {
+    match text {
+        "rbf-fopid" => Ok(("rbf-fopid".into(), rbf()?.fopid_params(model))),
+        "rbf-pid" => Ok(("rbf-pid".into(), rbf()?.pid_params(model))),
+        other => {
+            let v: Vec<f64> = other
+                .split(',')
+                .map(|s| s.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .with_context(|| format!("--controller '{other}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]"))?;
+            if v.len() != 3 && v.len() != 5 {
+                bail!("--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}", v.len());
+            }
+            Ok(("explicit".into(), FopidParams::from_slice(&v)))
+        }
+    }
+}
+
+fn evaluate(a: EvaluateArgs) -> Result<()> {
+    let plant = Plant::parse(&a.plant)?;
+    let reduced = pipeline::reduce_one(&plant, &ReductionOptions::default());
+    let load = || pipeline::read_json::<RbfFile>(&a.rbf);
+    let (kind, params) = parse_controller(&a.controller, &load, &reduced.model)?;
+    let cost_settings = match load() {
+        Ok(r) => r.cost,
+        Err(_) => TuningSettings::default().cost,
+    };
+    let horizon = cost_settings.horizon(&reduced.model);
+    let soptd = Plant::Soptd(reduced.model).process();
+    let on_model = closed_loop(&soptd, &params, &cost_settings, horizon, None);
+    let on_full = closed_loop(&plant.process(), &params, &cost_settings, horizon, None);
+    let report = serde_json::json!({
+        "plant": plant.to_string(),
+        "family": plant.family().number(),
+        "parameter": plant.parameter(),
+        "soptd": reduced.model,
+        "j_nyquist": reduced.j_nyquist,
+        "controller": kind,
+        "params": params,
+        "h": cost_settings.h,
+        "horizon": horizon,
+        "J": on_model.j,
+        "itae": on_model.itae,
+        "isco": on_model.isco,
+        "isco_transient": on_model.isco_transient,
+        "J_full": on_full.j,
+        "itae_full": on_full.itae,
+        "isco_full": on_full.isco,
+    });
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        let p = params;
+        println!("{plant} ({kind}): Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}", p.kp, p.ki, p.kd, p.lambda, p.mu);
+        println!("  on the reduced SOPTD: J={:.6} ITAE={:.6} ISCO={:.6}", on_model.j, on_model.itae, on_model.isco);
+        println!("  on the full process:  J={:.6} ITAE={:.6} ISCO={:.6}", on_full.j, on_full.itae, on_full.isco);
+    }
+    Ok(())
+}

@@ -1,0 +1,99 @@
+//! The shipped pipeline data against the code that made it.
+
+use fmu_controller::tuning::closed_loop;
+use fmu_plant::{reduce, Plant, ReductionOptions};
+use fopid_tests::data;
+use fopid_tools::pipeline::{self, RbfFile, ReducedPlant, TunedFile};
+
+fn shipped() -> (Vec<ReducedPlant>, TunedFile, RbfFile) {
+    (
+        pipeline::read_json(&data("reduced.json")).unwrap(),
+        pipeline::read_json(&data("tuned.json")).unwrap(),
+        pipeline::read_json(&data("rbf.json")).unwrap(),
+    )
+}
+
+#[test]
+fn shipped_reduction_is_what_reduce_writes() {
+    let (reduced, _, _) = shipped();
+    let fresh = pipeline::reduce_all(&Plant::paper_bench(), &ReductionOptions::default(), true);
+    assert_eq!(
+        serde_json::to_string(&fresh).unwrap(),
+        serde_json::to_string(&reduced).unwrap(),
+        "data/reduced.json is stale: run `fopid reduce`"
+    );
+}
+
+#[test]
+fn each_reduction_is_the_best_fit_of_eq1() {
+    // A search ten times longer (10x samples and starts, other seeds) finds nothing
+    // better by more than 1e-6 relative, on a sample of plants from every family.
+    let (reduced, _, _) = shipped();
+    for r in reduced.iter().step_by(4) {
+        let plant = r.plant().unwrap();
+        let long = ReductionOptions { samples: 4000, starts: 80, seed: 99, ..Default::default() };
+        let best = reduce(&plant.process(), &long);
+        assert!(
+            best.j_nyquist >= r.j_nyquist * (1.0 - 1e-6),
+            "{plant}: shipped J = {}, a longer search found {}",
+            r.j_nyquist,
+            best.j_nyquist
+        );
+    }
+}
+
+#[test]
+fn fopid_never_worse_than_pid_on_all_38() {
+    let (_, tuned, _) = shipped();
+    assert_eq!(tuned.plants.len(), 38);
+    for p in &tuned.plants {
+        assert!(p.fopid.cost.j <= p.pid.cost.j, "{}:{} FOPID {} > PID {}", p.family, p.parameter, p.fopid.cost.j, p.pid.cost.j);
+    }
+}
+
+#[test]
+fn shipped_costs_are_reproduced_by_the_loop() {
+    let (_, tuned, _) = shipped();
+    for p in tuned.plants.iter().step_by(5) {
+        let process = Plant::Soptd(p.model).process();
+        for c in [p.pid, p.fopid] {
+            let again = closed_loop(&process, &c.params, &tuned.settings.cost, p.horizon, None);
+            assert_eq!(again.j, c.cost.j);
+        }
+    }
+}
+
+/// Relative error at most 1e-6; a target that is exactly zero (mu where the GA set Kd to 0)
+/// is measured against 1e-4 instead of itself.
+fn close(got: f64, want: f64) -> bool {
+    (got - want).abs() <= 1e-6 * want.abs().max(1e-4)
+}
+
+#[test]
+fn rbf_is_exact_at_the_training_points() {
+    let (_, tuned, rbf) = shipped();
+    assert_eq!(rbf, pipeline::train(&tuned).unwrap(), "data/rbf.json is stale: run `fopid train`");
+    for p in &tuned.plants {
+        let got = rbf.fopid_params(&p.model).to_vec();
+        let want = p.fopid.params.to_vec();
+        for (g, w) in got.iter().zip(&want) {
+            assert!(close(*g, *w), "{}:{} {got:?} vs {want:?}", p.family, p.parameter);
+        }
+        let got = rbf.pid_params(&p.model).to_vec();
+        let want = p.pid.params.to_vec();
+        for (g, w) in got.iter().zip(&want).take(3) {
+            assert!(close(*g, *w), "{}:{} {got:?} vs {want:?}", p.family, p.parameter);
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_bytes() {
+    let (reduced, tuned, _) = shipped();
+    let sample: Vec<ReducedPlant> = reduced.iter().copied().step_by(9).collect();
+    let mut settings = tuned.settings.clone();
+    settings.ga.generations = 15;
+    let a = pipeline::tune_all(&sample, &settings, 5, true).unwrap();
+    let b = pipeline::tune_all(&sample, &settings, 5, true).unwrap();
+    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+}

@@ -1,0 +1,189 @@
+//! The offline pipeline of the paper: reduce the 38 test-bench plants (eq. 1), tune a PID
+//! and a FOPID on each reduced model (eq. 8), train the two RBF networks (eqs. 9-10).
+//! The results are the JSON files in `data/` that every later command reads.
+
+use anyhow::{bail, Context, Result};
+use fmu_controller::fopid::FopidParams;
+use fmu_controller::rbf::{RbfNetwork, DEFAULT_SPACING};
+use fmu_controller::tuning::{self, closed_loop, CostSettings, TunedController, TuningSettings};
+use fmu_plant::{reduce, Family, Plant, ReductionOptions, SoptdModel};
+use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One reduced plant, as in `data/reduced.json`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReducedPlant {
+    pub family: u8,
+    pub parameter: f64,
+    #[serde(flatten)]
+    pub model: SoptdModel,
+    pub j_nyquist: f64,
+    pub step_error: f64,
+}
+
+impl ReducedPlant {
+    pub fn plant(&self) -> Result<Plant> {
+        Ok(Plant::test_bench(Family::from_number(self.family as i64)?, self.parameter)?)
+    }
+}
+
+/// One tuned plant, an entry of `data/tuned.json`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TunedPlant {
+    pub family: u8,
+    pub parameter: f64,
+    #[serde(flatten)]
+    pub model: SoptdModel,
+    /// The horizon T of eq. 8 for this plant.
+    pub horizon: f64,
+    pub pid: TunedController,
+    pub fopid: TunedController,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TunedFile {
+    pub settings: TuningSettings,
+    pub seed: u64,
+    pub plants: Vec<TunedPlant>,
+}
+
+/// The two networks and the sample step they were tuned for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RbfFile {
+    pub cost: CostSettings,
+    pub pid: RbfNetwork,
+    pub fopid: RbfNetwork,
+}
+
+pub fn read_json<T: for<'a> Deserialize<'a>>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read {} (run the pipeline step that writes it, or pass another path)", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a valid file of this kind", path.display()))
+}
+
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+    }
+    let mut text = serde_json::to_string_pretty(value)?;
+    text.push('\n');
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// A seed for one plant, independent of the order threads take the plants in.
+pub fn plant_seed(seed: u64, index: usize) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(index as u64 * 1_000_003)
+}
+
+pub fn reduce_one(plant: &Plant, options: &ReductionOptions) -> ReducedPlant {
+    let r = reduce(&plant.process(), options);
+    ReducedPlant {
+        family: plant.family().number(),
+        parameter: plant.parameter(),
+        model: r.model,
+        j_nyquist: r.j_nyquist,
+        step_error: r.step_error,
+    }
+}
+
+pub fn reduce_all(plants: &[Plant], options: &ReductionOptions, quiet: bool) -> Vec<ReducedPlant> {
+    let bar = progress(plants.len(), "reduce", quiet);
+    let out = plants
+        .par_iter()
+        .enumerate()
+        .progress_with(bar.clone())
+        .map(|(i, p)| reduce_one(p, &ReductionOptions { seed: plant_seed(options.seed, i), ..*options }))
+        .collect();
+    bar.finish_and_clear();
+    out
+}
+
+/// Tunes both controllers on one reduced plant and evaluates them on the full process.
+pub fn tune_one(reduced: &ReducedPlant, full: Option<&Plant>, settings: &TuningSettings, seed: u64) -> TunedPlant {
+    let (mut pid, mut fopid) = tuning::tune_both(&reduced.model, settings, seed);
+    let horizon = settings.cost.horizon(&reduced.model);
+    if let Some(plant) = full {
+        let process = plant.process();
+        pid.j_full = Some(closed_loop(&process, &pid.params, &settings.cost, horizon, None).j);
+        fopid.j_full = Some(closed_loop(&process, &fopid.params, &settings.cost, horizon, None).j);
+    }
+    TunedPlant {
+        family: reduced.family,
+        parameter: reduced.parameter,
+        model: reduced.model,
+        horizon,
+        pid,
+        fopid,
+    }
+}
+
+pub fn tune_all(reduced: &[ReducedPlant], settings: &TuningSettings, seed: u64, quiet: bool) -> Result<TunedFile> {
+    let plants: Vec<Plant> = reduced.iter().map(|r| r.plant()).collect::<Result<_>>()?;
+    let bar = progress(reduced.len(), "tune", quiet);
+    let tuned = reduced
+        .par_iter()
+        .zip(plants.par_iter())
+        .enumerate()
+        .progress_with(bar.clone())
+        .map(|(i, (r, p))| tune_one(r, Some(p), settings, plant_seed(seed, i)))
+        .collect();
+    bar.finish_and_clear();
+    Ok(TunedFile { settings: settings.clone(), seed, plants: tuned })
+}
+
+pub const PID_OUTPUTS: [&str; 3] = ["Kp", "Ki", "Kd"];
+pub const FOPID_OUTPUTS: [&str; 5] = ["Kp", "Ki", "Kd", "lambda", "mu"];
+
+pub fn train(tuned: &TunedFile) -> Result<RbfFile> {
+    if tuned.plants.is_empty() {
+        bail!("the tuned set is empty: run `fopid tune` first");
+    }
+    let inputs: Vec<[f64; 4]> = tuned.plants.iter().map(|p| soptd_input(&p.model)).collect();
+    let s = &tuned.settings;
+    let g = [s.gain_bounds.0, s.gain_bounds.1];
+    let o = [s.order_bounds.0, s.order_bounds.1];
+    let pid_targets: Vec<Vec<f64>> = tuned.plants.iter().map(|p| p.pid.params.to_vec()[..3].to_vec()).collect();
+    let fopid_targets: Vec<Vec<f64>> = tuned.plants.iter().map(|p| p.fopid.params.to_vec()).collect();
+    Ok(RbfFile {
+        cost: s.cost,
+        pid: RbfNetwork::train(&inputs, &pid_targets, &PID_OUTPUTS, &[g, g, g], DEFAULT_SPACING)?,
+        fopid: RbfNetwork::train(&inputs, &fopid_targets, &FOPID_OUTPUTS, &[g, g, g, o, o], DEFAULT_SPACING)?,
+    })
+}
+
+/// The network input `{K, L, tau1, tau2}`.
+pub fn soptd_input(m: &SoptdModel) -> [f64; 4] {
+    [m.k, m.l, m.tau1, m.tau2]
+}
+
+impl RbfFile {
+    pub fn pid_params(&self, m: &SoptdModel) -> FopidParams {
+        let mut out = [0.0; 3];
+        self.pid.evaluate(&soptd_input(m), &mut out);
+        FopidParams::from_slice(&out)
+    }
+
+    pub fn fopid_params(&self, m: &SoptdModel) -> FopidParams {
+        let mut out = [0.0; 5];
+        self.fopid.evaluate(&soptd_input(m), &mut out);
+        FopidParams::from_slice(&out)
+    }
+}
