@@ -31,7 +31,12 @@ fn each_reduction_is_the_best_fit_of_eq1() {
     let (reduced, _, _) = shipped();
     for r in reduced.iter().step_by(4) {
         let plant = r.plant().unwrap();
-        let long = ReductionOptions { samples: 4000, starts: 80, seed: 99, ..Default::default() };
+        let long = ReductionOptions {
+            samples: 4000,
+            starts: 80,
+            seed: 99,
+            ..Default::default()
+        };
         let best = reduce(&plant.process(), &long);
         assert!(
             best.j_nyquist >= r.j_nyquist * (1.0 - 1e-6),
@@ -47,7 +52,14 @@ fn fopid_never_worse_than_pid_on_all_38() {
     let (_, tuned, _) = shipped();
     assert_eq!(tuned.plants.len(), 38);
     for p in &tuned.plants {
-        assert!(p.fopid.cost.j <= p.pid.cost.j, "{}:{} FOPID {} > PID {}", p.family, p.parameter, p.fopid.cost.j, p.pid.cost.j);
+        assert!(
+            p.fopid.cost.j <= p.pid.cost.j,
+            "{}:{} FOPID {} > PID {}",
+            p.family,
+            p.parameter,
+            p.fopid.cost.j,
+            p.pid.cost.j
+        );
     }
 }
 
@@ -72,17 +84,31 @@ fn close(got: f64, want: f64) -> bool {
 #[test]
 fn rbf_is_exact_at_the_training_points() {
     let (_, tuned, rbf) = shipped();
-    assert_eq!(rbf, pipeline::train(&tuned).unwrap(), "data/rbf.json is stale: run `fopid train`");
+    assert_eq!(
+        rbf,
+        pipeline::train(&tuned).unwrap(),
+        "data/rbf.json is stale: run `fopid train`"
+    );
     for p in &tuned.plants {
         let got = rbf.fopid_params(&p.model).to_vec();
         let want = p.fopid.params.to_vec();
         for (g, w) in got.iter().zip(&want) {
-            assert!(close(*g, *w), "{}:{} {got:?} vs {want:?}", p.family, p.parameter);
+            assert!(
+                close(*g, *w),
+                "{}:{} {got:?} vs {want:?}",
+                p.family,
+                p.parameter
+            );
         }
         let got = rbf.pid_params(&p.model).to_vec();
         let want = p.pid.params.to_vec();
         for (g, w) in got.iter().zip(&want).take(3) {
-            assert!(close(*g, *w), "{}:{} {got:?} vs {want:?}", p.family, p.parameter);
+            assert!(
+                close(*g, *w),
+                "{}:{} {got:?} vs {want:?}",
+                p.family,
+                p.parameter
+            );
         }
     }
 }
@@ -95,5 +121,20 @@ fn same_seed_same_bytes() {
     settings.ga.generations = 15;
     let a = pipeline::tune_all(&sample, &settings, 5, true).unwrap();
     let b = pipeline::tune_all(&sample, &settings, 5, true).unwrap();
-    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
+}
+
+#[test]
+fn shipped_tuning_is_what_tune_writes() {
+    // The whole GA + polish on all 38 plants again (about 15 s on two cores in release).
+    let (reduced, tuned, _) = shipped();
+    let fresh = pipeline::tune_all(&reduced, &tuned.settings, tuned.seed, true).unwrap();
+    assert_eq!(
+        serde_json::to_string(&fresh).unwrap(),
+        serde_json::to_string(&tuned).unwrap(),
+        "data/tuned.json is stale: run `fopid tune`"
+    );
 }

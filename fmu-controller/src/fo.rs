@@ -25,14 +25,22 @@ pub enum Approximation {
     /// Oustaloup's filter of `2N+1` zero-pole pairs over `[w_low, w_high]` rad/s.
     /// `w_high = None` takes `2/h`, the highest a sampled filter can follow: its poles
     /// stay below the Nyquist frequency `pi/h`.
-    Oustaloup { n: usize, w_low: f64, w_high: Option<f64> },
+    Oustaloup {
+        n: usize,
+        w_low: f64,
+        w_high: Option<f64>,
+    },
     /// Grünwald-Letnikov over the last `memory` seconds (the short-memory principle).
     GrunwaldLetnikov { memory: f64 },
 }
 
 impl Default for Approximation {
     fn default() -> Self {
-        Approximation::Oustaloup { n: 5, w_low: 1e-3, w_high: None }
+        Approximation::Oustaloup {
+            n: 5,
+            w_low: 1e-3,
+            w_high: None,
+        }
     }
 }
 
@@ -52,7 +60,9 @@ impl Approximation {
             Approximation::Oustaloup { n, w_low, w_high } => {
                 let wh = w_high.unwrap_or(2.0 / h);
                 if n == 0 || n > 20 {
-                    return Err(FoError::BadApproximation(format!("Oustaloup N must be in 1..=20, got {n}")));
+                    return Err(FoError::BadApproximation(format!(
+                        "Oustaloup N must be in 1..=20, got {n}"
+                    )));
                 }
                 if !(w_low > 0.0 && w_low.is_finite() && wh.is_finite() && wh > w_low * 10.0) {
                     return Err(FoError::BadApproximation(format!(
@@ -87,18 +97,36 @@ impl Oustaloup {
         let m = (2 * n + 1) as f64;
         let at = |e: f64| w_low * ratio.powf(e / m);
         let ks = -(n as i64)..=(n as i64);
-        let zeros = ks.clone().map(|k| at(k as f64 + n as f64 + (1.0 - r) / 2.0)).collect();
-        let poles = ks.map(|k| at(k as f64 + n as f64 + (1.0 + r) / 2.0)).collect();
-        Oustaloup { gain: w_high.powf(r), zeros, poles }
+        let zeros = ks
+            .clone()
+            .map(|k| at(k as f64 + n as f64 + (1.0 - r) / 2.0))
+            .collect();
+        let poles = ks
+            .map(|k| at(k as f64 + n as f64 + (1.0 + r) / 2.0))
+            .collect();
+        Oustaloup {
+            gain: w_high.powf(r),
+            zeros,
+            poles,
+        }
     }
 
     pub fn sections(&self) -> Vec<Section> {
-        self.zeros.iter().zip(&self.poles).map(|(&z, &p)| Section::zero_pole(z, p)).collect()
+        self.zeros
+            .iter()
+            .zip(&self.poles)
+            .map(|(&z, &p)| Section::zero_pole(z, p))
+            .collect()
     }
 
     pub fn frequency_response(&self, w: f64) -> Complex<f64> {
         let s = Complex::new(0.0, w);
-        self.zeros.iter().zip(&self.poles).map(|(z, p)| (s + z) / (s + p)).product::<Complex<f64>>() * self.gain
+        self.zeros
+            .iter()
+            .zip(&self.poles)
+            .map(|(z, p)| (s + z) / (s + p))
+            .product::<Complex<f64>>()
+            * self.gain
     }
 }
 
@@ -114,7 +142,11 @@ pub fn oustaloup_realization(r: f64, n: usize, w_low: f64, w_high: f64) -> State
         sections.extend(o.sections());
     }
     for _ in 0..(whole.abs() as usize) {
-        sections.push(if whole < 0.0 { Section::integrator() } else { Section::filtered_derivative(w_high) });
+        sections.push(if whole < 0.0 {
+            Section::integrator()
+        } else {
+            Section::filtered_derivative(w_high)
+        });
     }
     StateSpace::cascade(&sections, gain)
 }
@@ -153,7 +185,12 @@ impl FractionalOperator {
         approximation.validate(h)?;
         check_order(order)?;
         let kind = build(order, &approximation, h, None);
-        Ok(FractionalOperator { order, h, approximation, kind })
+        Ok(FractionalOperator {
+            order,
+            h,
+            approximation,
+            kind,
+        })
     }
 
     pub fn order(&self) -> f64 {
@@ -164,7 +201,13 @@ impl FractionalOperator {
     pub fn set_order(&mut self, order: f64) -> Result<(), FoError> {
         check_order(order)?;
         if order != self.order {
-            let old = std::mem::replace(&mut self.kind, Kind::Oustaloup { discrete: StateSpace::cascade(&[], 1.0).zoh(self.h), x: vec![] });
+            let old = std::mem::replace(
+                &mut self.kind,
+                Kind::Oustaloup {
+                    discrete: StateSpace::cascade(&[], 1.0).zoh(self.h),
+                    x: vec![],
+                },
+            );
             self.kind = build(order, &self.approximation, self.h, Some((self.order, old)));
             self.order = order;
         }
@@ -176,7 +219,12 @@ impl FractionalOperator {
     pub fn output(&self, v: f64) -> f64 {
         match &self.kind {
             Kind::Oustaloup { discrete, x } => discrete.output(x, v),
-            Kind::GrunwaldLetnikov { weights, scale, history, integrators } => {
+            Kind::GrunwaldLetnikov {
+                weights,
+                scale,
+                history,
+                integrators,
+            } => {
                 if let Some(last) = integrators.last() {
                     *last
                 } else {
@@ -192,24 +240,25 @@ impl FractionalOperator {
         let h = self.h;
         match &mut self.kind {
             Kind::Oustaloup { discrete, x } => discrete.advance(x, v),
-            Kind::GrunwaldLetnikov { weights, scale, history, integrators } => {
+            Kind::GrunwaldLetnikov {
+                weights,
+                scale,
+                history,
+                integrators,
+            } => {
                 if !integrators.is_empty() {
                     // Exact ZOH of a chain of integrators under the held GL output g.
                     let g = *scale * gl_sum(weights, v, history);
-                    let mut input = g;
-                    let mut coef = h;
                     let old = integrators.clone();
-                    for i in 0..integrators.len() {
+                    for (i, xi) in integrators.iter_mut().enumerate() {
                         // x_i(t+h) = sum_{j<=i} x_j h^(i-j)/(i-j)! + g h^(i+1)/(i+1)!
                         let mut acc = 0.0;
                         let mut c = 1.0;
-                        for j in (0..=i).rev() {
-                            acc += old[j] * c;
-                            c *= h / (i - j + 1) as f64;
+                        for (m, xj) in old[..=i].iter().rev().enumerate() {
+                            acc += xj * c;
+                            c *= h / (m + 1) as f64;
                         }
-                        integrators[i] = acc + input * coef;
-                        coef *= h / (i + 2) as f64;
-                        input = g;
+                        *xi = acc + g * c;
                     }
                 }
                 if weights.len() > 1 {
@@ -259,7 +308,11 @@ impl FractionalOperator {
     pub fn reset(&mut self) {
         match &mut self.kind {
             Kind::Oustaloup { x, .. } => x.iter_mut().for_each(|v| *v = 0.0),
-            Kind::GrunwaldLetnikov { history, integrators, .. } => {
+            Kind::GrunwaldLetnikov {
+                history,
+                integrators,
+                ..
+            } => {
                 history.clear();
                 integrators.iter_mut().for_each(|v| *v = 0.0);
             }
@@ -270,7 +323,11 @@ impl FractionalOperator {
     pub fn memory(&self) -> Vec<f64> {
         match &self.kind {
             Kind::Oustaloup { x, .. } => x.clone(),
-            Kind::GrunwaldLetnikov { history, integrators, .. } => {
+            Kind::GrunwaldLetnikov {
+                history,
+                integrators,
+                ..
+            } => {
                 let mut m = integrators.clone();
                 m.extend(history.iter());
                 m
@@ -287,7 +344,12 @@ impl FractionalOperator {
                 }
                 x.copy_from_slice(m);
             }
-            Kind::GrunwaldLetnikov { history, integrators, weights, .. } => {
+            Kind::GrunwaldLetnikov {
+                history,
+                integrators,
+                weights,
+                ..
+            } => {
                 let k = integrators.len();
                 if m.len() < k || m.len() - k > weights.len().saturating_sub(1) {
                     return Err(FoError::BadApproximation("state size mismatch".into()));
@@ -309,7 +371,12 @@ fn check_order(order: f64) -> Result<(), FoError> {
 }
 
 fn gl_sum(weights: &[f64], v: f64, history: &VecDeque<f64>) -> f64 {
-    weights[0] * v + weights[1..].iter().zip(history).map(|(w, x)| w * x).sum::<f64>()
+    weights[0] * v
+        + weights[1..]
+            .iter()
+            .zip(history)
+            .map(|(w, x)| w * x)
+            .sum::<f64>()
 }
 
 /// Grünwald-Letnikov binomial weights `w_j = (-1)^j C(r, j)`, j = 0..count.
@@ -344,17 +411,34 @@ fn build(order: f64, approximation: &Approximation, h: f64, previous: Option<(f6
             } else {
                 (order, 0)
             };
-            let weights = if r == 0.0 { vec![1.0] } else { gl_weights(r, count) };
+            let weights = if r == 0.0 {
+                vec![1.0]
+            } else {
+                gl_weights(r, count)
+            };
             let mut history = VecDeque::new();
             let mut integrators = vec![0.0; k];
-            if let Some((_, Kind::GrunwaldLetnikov { history: old_h, integrators: old_i, .. })) = previous {
+            if let Some((
+                _,
+                Kind::GrunwaldLetnikov {
+                    history: old_h,
+                    integrators: old_i,
+                    ..
+                },
+            )) = previous
+            {
                 history = old_h;
                 history.truncate(weights.len().saturating_sub(1));
                 for (new, old) in integrators.iter_mut().zip(old_i) {
                     *new = old;
                 }
             }
-            Kind::GrunwaldLetnikov { weights, scale: h.powf(-r), history, integrators }
+            Kind::GrunwaldLetnikov {
+                weights,
+                scale: h.powf(-r),
+                history,
+                integrators,
+            }
         }
     }
 }
@@ -372,9 +456,8 @@ fn carry_oustaloup_state(old_order: f64, old: &[f64], order: f64, new: &mut [f64
         new[..nf].copy_from_slice(&old[..of]);
     }
     if old_order.floor().signum() == order.floor().signum() {
-        for i in 0..oi.min(ni) {
-            new[nf + i] = old[of + i];
-        }
+        let k = oi.min(ni);
+        new[nf..nf + k].copy_from_slice(&old[of..of + k]);
     }
 }
 
@@ -413,7 +496,11 @@ mod tests {
             let o = Oustaloup::new(frac, 5, wb, wh);
             let w: f64 = 0.37;
             let s = Complex::new(0.0, w);
-            let mut expected = if frac > 0.0 { o.frequency_response(w) } else { Complex::new(1.0, 0.0) };
+            let mut expected = if frac > 0.0 {
+                o.frequency_response(w)
+            } else {
+                Complex::new(1.0, 0.0)
+            };
             for _ in 0..(r.floor().abs() as usize) {
                 expected *= if r < 0.0 { 1.0 / s } else { s * wh / (s + wh) };
             }
@@ -426,7 +513,11 @@ mod tests {
                 Complex::new(ss.d, 0.0)
             } else {
                 let x = m.lu().solve(&b).unwrap();
-                ss.c.iter().zip(x.iter()).map(|(c, xi)| xi * *c).sum::<Complex<f64>>() + ss.d
+                ss.c.iter()
+                    .zip(x.iter())
+                    .map(|(c, xi)| xi * *c)
+                    .sum::<Complex<f64>>()
+                    + ss.d
             };
             assert!((got - expected).norm() < 1e-9 * expected.norm(), "r={r}");
         }
@@ -443,13 +534,20 @@ mod tests {
     fn loop_step(approx: Approximation, h: f64) -> Vec<(f64, f64)> {
         // y = s^-0.5 (1 - y): unity feedback around s^-0.5, which has no feedthrough.
         let mut op = FractionalOperator::new(-0.5, approx, h).unwrap();
-        assert_eq!(op.output(123.0), op.output(0.0), "s^-0.5 must not feed through");
+        assert_eq!(
+            op.output(123.0),
+            op.output(0.0),
+            "s^-0.5 must not feed through"
+        );
         let mut out = Vec::new();
         let steps = (5.0 / h).round() as usize;
         for k in 0..=steps {
             let t = k as f64 * h;
             let y = op.output(0.0);
-            if MITTAG_LEFFLER.iter().any(|(tt, _)| (tt - t).abs() < h / 2.0) {
+            if MITTAG_LEFFLER
+                .iter()
+                .any(|(tt, _)| (tt - t).abs() < h / 2.0)
+            {
                 out.push((t, y));
             }
             op.advance(1.0 - y);
@@ -460,7 +558,11 @@ mod tests {
     #[test]
     fn step_of_half_order_loop_oustaloup() {
         for (t, y) in loop_step(Approximation::default(), 0.01) {
-            let exact = MITTAG_LEFFLER.iter().find(|(tt, _)| (tt - t).abs() < 1e-9).unwrap().1;
+            let exact = MITTAG_LEFFLER
+                .iter()
+                .find(|(tt, _)| (tt - t).abs() < 1e-9)
+                .unwrap()
+                .1;
             assert!((y - exact).abs() < 1e-2, "t={t}: {y} vs {exact}");
         }
     }
@@ -468,7 +570,11 @@ mod tests {
     #[test]
     fn step_of_half_order_loop_grunwald_letnikov() {
         for (t, y) in loop_step(Approximation::GrunwaldLetnikov { memory: 10.0 }, 0.01) {
-            let exact = MITTAG_LEFFLER.iter().find(|(tt, _)| (tt - t).abs() < 1e-9).unwrap().1;
+            let exact = MITTAG_LEFFLER
+                .iter()
+                .find(|(tt, _)| (tt - t).abs() < 1e-9)
+                .unwrap()
+                .1;
             assert!((y - exact).abs() < 1e-2, "t={t}: {y} vs {exact}");
         }
     }
@@ -495,15 +601,22 @@ mod tests {
         // At the controller's step the mean of the two limits (the staircase's centre) is
         // within 1%; the limits alone are not (about -6% and +7% at h = 0.01).
         let (left, right) = half_derivative_of_ramp(Approximation::default(), 0.01);
-        assert!(close(0.5 * (left + right)), "Oustaloup h=0.01: {left} {right}");
-        let (_, gl) = half_derivative_of_ramp(Approximation::GrunwaldLetnikov { memory: 2.0 }, 0.001);
+        assert!(
+            close(0.5 * (left + right)),
+            "Oustaloup h=0.01: {left} {right}"
+        );
+        let (_, gl) =
+            half_derivative_of_ramp(Approximation::GrunwaldLetnikov { memory: 2.0 }, 0.001);
         assert!(close(gl), "GL {gl}");
     }
 
     #[test]
     fn integer_orders_are_exact() {
         // s^-1 of a unit step sampled: output h*k; s^-2: (h k)^2 / 2.
-        for approx in [Approximation::default(), Approximation::GrunwaldLetnikov { memory: 1.0 }] {
+        for approx in [
+            Approximation::default(),
+            Approximation::GrunwaldLetnikov { memory: 1.0 },
+        ] {
             let h = 0.1;
             let mut i1 = FractionalOperator::new(-1.0, approx, h).unwrap();
             let mut i2 = FractionalOperator::new(-2.0, approx, h).unwrap();
@@ -533,7 +646,11 @@ mod tests {
     fn rejects_bad_arguments() {
         assert!(FractionalOperator::new(0.5, Approximation::default(), 0.0).is_err());
         assert!(FractionalOperator::new(f64::NAN, Approximation::default(), 0.1).is_err());
-        let bad = Approximation::Oustaloup { n: 5, w_low: 1.0, w_high: Some(2.0) };
+        let bad = Approximation::Oustaloup {
+            n: 5,
+            w_low: 1.0,
+            w_high: Some(2.0),
+        };
         assert!(FractionalOperator::new(0.5, bad, 0.1).is_err());
     }
 }

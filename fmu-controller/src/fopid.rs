@@ -19,7 +19,13 @@ pub struct FopidParams {
 
 impl FopidParams {
     pub fn pid(kp: f64, ki: f64, kd: f64) -> Self {
-        FopidParams { kp, ki, kd, lambda: 1.0, mu: 1.0 }
+        FopidParams {
+            kp,
+            ki,
+            kd,
+            lambda: 1.0,
+            mu: 1.0,
+        }
     }
 
     pub fn to_vec(self) -> Vec<f64> {
@@ -30,7 +36,13 @@ impl FopidParams {
     pub fn from_slice(v: &[f64]) -> Self {
         match v.len() {
             3 => Self::pid(v[0], v[1], v[2]),
-            5 => FopidParams { kp: v[0], ki: v[1], kd: v[2], lambda: v[3], mu: v[4] },
+            5 => FopidParams {
+                kp: v[0],
+                ki: v[1],
+                kd: v[2],
+                lambda: v[3],
+                mu: v[4],
+            },
             n => panic!("FOPID parameters take 3 or 5 values, got {n}"),
         }
     }
@@ -151,7 +163,9 @@ impl Fopid {
 fn check_params(p: &FopidParams) -> Result<(), FoError> {
     for (name, v) in [("Kp", p.kp), ("Ki", p.ki), ("Kd", p.kd)] {
         if !v.is_finite() {
-            return Err(FoError::BadApproximation(format!("{name} must be finite, got {v}")));
+            return Err(FoError::BadApproximation(format!(
+                "{name} must be finite, got {v}"
+            )));
         }
     }
     Ok(())
@@ -165,7 +179,8 @@ mod tests {
     fn pid_is_the_textbook_sampled_pid() {
         // lambda = mu = 1: u = Kp e + Ki h sum_{j<k} e_j + Kd * filtered derivative.
         let h = 0.01;
-        let mut c = Fopid::new(FopidParams::pid(2.0, 3.0, 0.0), Approximation::default(), h).unwrap();
+        let mut c =
+            Fopid::new(FopidParams::pid(2.0, 3.0, 0.0), Approximation::default(), h).unwrap();
         let mut sum = 0.0;
         for k in 0..100 {
             let e = (k as f64 * 0.1).sin();
@@ -178,7 +193,10 @@ mod tests {
     #[test]
     fn limits_and_anti_windup() {
         let h = 0.1;
-        let limits = Some(Limits { min: -1.0, max: 1.0 });
+        let limits = Some(Limits {
+            min: -1.0,
+            max: 1.0,
+        });
         let mut c = Fopid::new(FopidParams::pid(0.5, 1.0, 0.0), Approximation::default(), h)
             .unwrap()
             .with_limits(limits);
@@ -194,12 +212,30 @@ mod tests {
     #[test]
     fn bumpless_match() {
         let h = 0.05;
-        let mut c = Fopid::new(FopidParams { kp: 1.0, ki: 0.5, kd: 0.2, lambda: 0.9, mu: 0.6 }, Approximation::default(), h).unwrap();
+        let mut c = Fopid::new(
+            FopidParams {
+                kp: 1.0,
+                ki: 0.5,
+                kd: 0.2,
+                lambda: 0.9,
+                mu: 0.6,
+            },
+            Approximation::default(),
+            h,
+        )
+        .unwrap();
         for _ in 0..40 {
             c.step(0.3);
         }
         let before = c.output(0.3);
-        c.set_params(FopidParams { kp: 3.0, ki: 1.5, kd: 0.1, lambda: 1.1, mu: 0.4 }).unwrap();
+        c.set_params(FopidParams {
+            kp: 3.0,
+            ki: 1.5,
+            kd: 0.1,
+            lambda: 1.1,
+            mu: 0.4,
+        })
+        .unwrap();
         assert!((c.output(0.3) - before).abs() > 1e-3);
         assert!(c.match_output(0.3, before));
         assert!((c.output(0.3) - before).abs() < 1e-9);

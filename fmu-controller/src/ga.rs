@@ -124,7 +124,12 @@ pub fn minimize(
         best = best.min(now);
     }
     let (x, value) = population.swap_remove(0);
-    GaResult { best: x, value, generations: generation, evaluations }
+    GaResult {
+        best: x,
+        value,
+        generations: generation,
+        evaluations,
+    }
 }
 
 fn tournament<'a>(population: &'a [(Vec<f64>, f64)], rng: &mut ChaCha8Rng) -> &'a [f64] {
@@ -152,7 +157,11 @@ mod tests {
     fn finds_a_shifted_sphere_and_is_deterministic() {
         let b = Bounds::new(vec![-5.0; 3], vec![5.0; 3]);
         let mut f = |x: &[f64]| x.iter().map(|v| (v - 1.5).powi(2)).sum::<f64>();
-        let s = GaSettings { generations: 200, stall_generations: 200, ..Default::default() };
+        let s = GaSettings {
+            generations: 200,
+            stall_generations: 200,
+            ..Default::default()
+        };
         let r1 = minimize(&mut f, &b, &[], &s, 7);
         let r2 = minimize(&mut f, &b, &[], &s, 7);
         assert_eq!(r1, r2);
@@ -163,7 +172,10 @@ mod tests {
     fn never_worse_than_a_seed() {
         let b = Bounds::new(vec![0.0; 2], vec![1.0; 2]);
         let mut f = |x: &[f64]| (x[0] - 0.123).abs() + (x[1] - 0.456).abs();
-        let s = GaSettings { generations: 3, ..Default::default() };
+        let s = GaSettings {
+            generations: 3,
+            ..Default::default()
+        };
         let r = minimize(&mut f, &b, &[vec![0.123, 0.456]], &s, 1);
         assert_eq!(r.value, 0.0);
     }

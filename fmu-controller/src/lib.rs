@@ -6,5 +6,5 @@
 pub mod fo;
 pub mod fopid;
 pub mod ga;
-pub mod tuning;
 pub mod rbf;
+pub mod tuning;

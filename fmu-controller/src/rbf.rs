@@ -14,6 +14,9 @@ use serde::{Deserialize, Serialize};
 
 pub const INPUTS: [&str; 4] = ["K", "L", "tau1", "tau2"];
 
+/// Networks up to this many centres evaluate without allocating.
+const MAX_CENTERS_ON_STACK: usize = 64;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InputNormalization {
     pub log: [bool; 4],
@@ -26,7 +29,11 @@ impl InputNormalization {
     pub fn apply(&self, x: &[f64; 4]) -> [f64; 4] {
         let mut z = [0.0; 4];
         for d in 0..4 {
-            let f = if self.log[d] { (x[d].max(0.0) + self.offset[d]).ln() } else { x[d] };
+            let f = if self.log[d] {
+                (x[d].max(0.0) + self.offset[d]).ln()
+            } else {
+                x[d]
+            };
             z[d] = (f - self.mean[d]) / self.scale[d];
         }
         z
@@ -43,7 +50,7 @@ pub struct RbfNetwork {
     pub centers: Vec<[f64; 4]>,
     /// Bias weight of each output.
     pub bias: Vec<f64>,
-    /// `weights[i][j]`: centre i to output j.
+    /// `weights[j][i]`: centre i to output j.
     pub weights: Vec<Vec<f64>>,
     /// Each output is clamped to `[min, max]`: the tuning bounds.
     pub output_bounds: Vec<[f64; 2]>,
@@ -73,7 +80,11 @@ impl RbfNetwork {
     ) -> Result<Self, RbfError> {
         let n = inputs.len();
         let m = output_names.len();
-        if n == 0 || targets.len() != n || targets.iter().any(|t| t.len() != m) || output_bounds.len() != m {
+        if n == 0
+            || targets.len() != n
+            || targets.iter().any(|t| t.len() != m)
+            || output_bounds.len() != m
+        {
             return Err(RbfError::BadTrainingSet);
         }
         if inputs.iter().flatten().any(|v| !v.is_finite()) {
@@ -86,7 +97,13 @@ impl RbfNetwork {
         for d in 0..4 {
             let f: Vec<f64> = inputs
                 .iter()
-                .map(|x| if log[d] { (x[d].max(0.0) + offset[d]).ln() } else { x[d] })
+                .map(|x| {
+                    if log[d] {
+                        (x[d].max(0.0) + offset[d]).ln()
+                    } else {
+                        x[d]
+                    }
+                })
                 .collect();
             let mu = f.iter().sum::<f64>() / n as f64;
             let var = f.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / n as f64;
@@ -94,7 +111,12 @@ impl RbfNetwork {
             let sd = var.sqrt();
             scale[d] = if sd > 1e-12 { sd / spacing } else { 1.0 };
         }
-        let normalization = InputNormalization { log, offset, mean, scale };
+        let normalization = InputNormalization {
+            log,
+            offset,
+            mean,
+            scale,
+        };
         let centers: Vec<[f64; 4]> = inputs.iter().map(|x| normalization.apply(x)).collect();
         let spread = 1.0;
         let phi = DMatrix::from_fn(n, n + 1, |r, c| {
@@ -106,14 +128,12 @@ impl RbfNetwork {
         });
         let svd = phi.svd(true, true);
         let mut bias = vec![0.0; m];
-        let mut weights = vec![vec![0.0; m]; n];
+        let mut weights = vec![vec![0.0; n]; m];
         for j in 0..m {
             let y = DVector::from_iterator(n, targets.iter().map(|t| t[j]));
             let w = svd.solve(&y, 0.0).expect("SVD was computed with U and V");
             bias[j] = w[0];
-            for i in 0..n {
-                weights[i][j] = w[i + 1];
-            }
+            weights[j].copy_from_slice(&w.as_slice()[1..]);
         }
         Ok(RbfNetwork {
             inputs: INPUTS.iter().map(|s| s.to_string()).collect(),
@@ -131,11 +151,29 @@ impl RbfNetwork {
     pub fn evaluate_unclamped(&self, x: &[f64; 4], out: &mut [f64]) {
         let z = self.normalization.apply(x);
         out.copy_from_slice(&self.bias);
-        for (c, w) in self.centers.iter().zip(&self.weights) {
-            let g = gaussian(&z, c, self.spread);
-            for (o, wi) in out.iter_mut().zip(w) {
-                *o += wi * g;
-            }
+        let scale = -0.5 / (self.spread * self.spread);
+        // Distances first, then the exponentials in one pass, then the weighted sums: three
+        // simple loops the compiler vectorizes, where one fused loop did not.
+        let mut g = [0.0; MAX_CENTERS_ON_STACK];
+        let mut heap = Vec::new();
+        let g: &mut [f64] = if self.centers.len() <= MAX_CENTERS_ON_STACK {
+            &mut g[..self.centers.len()]
+        } else {
+            heap.resize(self.centers.len(), 0.0);
+            &mut heap
+        };
+        for (gi, c) in g.iter_mut().zip(&self.centers) {
+            let d2 = (z[0] - c[0]).powi(2)
+                + (z[1] - c[1]).powi(2)
+                + (z[2] - c[2]).powi(2)
+                + (z[3] - c[3]).powi(2);
+            *gi = d2 * scale;
+        }
+        for gi in g.iter_mut() {
+            *gi = exp_nonpositive(*gi);
+        }
+        for (o, w) in out.iter_mut().zip(&self.weights) {
+            *o += w.iter().zip(g.iter()).map(|(a, b)| a * b).sum::<f64>();
         }
     }
 
@@ -148,9 +186,59 @@ impl RbfNetwork {
             out.copy_from_slice(&self.bias);
         }
         for (o, b) in out.iter_mut().zip(&self.output_bounds) {
-            *o = if o.is_finite() { o.clamp(b[0], b[1]) } else { b[0] };
+            *o = if o.is_finite() {
+                o.clamp(b[0], b[1])
+            } else {
+                b[0]
+            };
         }
     }
+}
+
+/// `e^x` for `x <= 0` (larger x are not needed), written so the compiler can vectorize a
+/// loop of them: Cody-Waite reduction `x = k ln2 + r`, `|r| <= ln2/2`, a degree-12 Taylor
+/// polynomial (truncation below 2e-16 relative), and `2^k` built from the exponent bits
+/// with the round-to-integer trick instead of an f64-to-integer conversion. Below -708
+/// the result is clamped at about 3e-308 instead of underflowing to 0.
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    const LN2_HI: f64 = 0.693_147_180_369_123_8;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
+    const SHIFTER: f64 = 6_755_399_441_055_744.0;
+    let x = x.clamp(-708.0, 0.0);
+    let t = x * std::f64::consts::LOG2_E + SHIFTER;
+    let k = t - SHIFTER;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    // Estrin's scheme: a shallow dependency tree instead of Horner's chain of twelve.
+    const C: [f64; 13] = [
+        1.0,
+        1.0,
+        0.5,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+    ];
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let q0 = (C[0] + C[1] * r) + (C[2] + C[3] * r) * r2;
+    let q1 = (C[4] + C[5] * r) + (C[6] + C[7] * r) * r2;
+    let q2 = (C[8] + C[9] * r) + (C[10] + C[11] * r) * r2;
+    let p = (q0 + q1 * r4) + (q2 + C[12] * r4) * r8;
+    let bits = t
+        .to_bits()
+        .wrapping_sub(SHIFTER.to_bits())
+        .wrapping_add(1023)
+        << 52;
+    p * f64::from_bits(bits)
 }
 
 #[inline]
@@ -171,21 +259,41 @@ mod tests {
                 [1.0 - 0.05 * a, 0.2 + 8.0 * a * a, 1.0 + 3.0 * a, 0.01 + a]
             })
             .collect();
-        let targets = inputs.iter().map(|x| vec![1.0 / (x[1] + x[2]), x[2].sqrt()]).collect();
+        let targets = inputs
+            .iter()
+            .map(|x| vec![1.0 / (x[1] + x[2]), x[2].sqrt()])
+            .collect();
         (inputs, targets)
     }
 
     #[test]
     fn interpolates_the_training_points() {
         let (x, y) = toy();
-        let net = RbfNetwork::train(&x, &y, &["a", "b"], &[[-1e9, 1e9]; 2], DEFAULT_SPACING).unwrap();
+        let net =
+            RbfNetwork::train(&x, &y, &["a", "b"], &[[-1e9, 1e9]; 2], DEFAULT_SPACING).unwrap();
         let mut out = [0.0; 2];
         for (xi, yi) in x.iter().zip(&y) {
             net.evaluate(xi, &mut out);
             for j in 0..2 {
-                assert!((out[j] - yi[j]).abs() <= 1e-6 * yi[j].abs(), "{out:?} vs {yi:?}");
+                assert!(
+                    (out[j] - yi[j]).abs() <= 1e-6 * yi[j].abs(),
+                    "{out:?} vs {yi:?}"
+                );
             }
         }
+    }
+
+    #[test]
+    fn fast_exp_matches_std() {
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            let x = -(i as f64) * 0.0035;
+            let rel = (exp_nonpositive(x) / x.exp() - 1.0).abs();
+            worst = worst.max(rel);
+        }
+        assert!(worst < 1e-14, "{worst}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert!(exp_nonpositive(-1e6) < 1e-300);
     }
 
     proptest! {

@@ -109,7 +109,7 @@ pub fn closed_loop(
         let t = k as f64 * h;
         let y = plant.output();
         let e = 1.0 - y;
-        if !(e.abs() < DIVERGED) {
+        if e.is_nan() || e.abs() >= DIVERGED {
             return diverged(k, itae, isco);
         }
         let u = controller.step(e);
@@ -204,17 +204,36 @@ pub fn simc_seeds(model: &SoptdModel, fractional: bool) -> Vec<Vec<f64>> {
 }
 
 /// Tunes one controller on `model`: the GA, then (if enabled) Nelder-Mead.
-pub fn tune(model: &SoptdModel, fractional: bool, seeds: &[Vec<f64>], settings: &TuningSettings, seed: u64) -> TunedController {
+pub fn tune(
+    model: &SoptdModel,
+    fractional: bool,
+    seeds: &[Vec<f64>],
+    settings: &TuningSettings,
+    seed: u64,
+) -> TunedController {
     let process = fmu_plant::Plant::Soptd(*model).process();
     let horizon = settings.cost.horizon(model);
-    let mut f = |x: &[f64]| closed_loop(&process, &FopidParams::from_slice(x), &settings.cost, horizon, None).j;
+    let mut f = |x: &[f64]| {
+        closed_loop(
+            &process,
+            &FopidParams::from_slice(x),
+            &settings.cost,
+            horizon,
+            None,
+        )
+        .j
+    };
     let bounds = settings.bounds(fractional);
     let mut starts = seeds.to_vec();
     starts.extend(simc_seeds(model, fractional));
     let ga = ga::minimize(&mut f, &bounds, &starts, &settings.ga, seed);
     let (mut best, mut evaluations) = (ga.best, ga.evaluations);
     if settings.polish {
-        let nm = NelderMead { max_evaluations: settings.polish_evaluations, tolerance: 1e-10, initial_step: 0.02 };
+        let nm = NelderMead {
+            max_evaluations: settings.polish_evaluations,
+            tolerance: 1e-10,
+            initial_step: 0.02,
+        };
         let m = nm.minimize(&mut f, &best, &bounds);
         evaluations += m.evaluations;
         if m.value < ga.value {
@@ -232,7 +251,11 @@ pub fn tune(model: &SoptdModel, fractional: bool, seeds: &[Vec<f64>], settings: 
 
 /// PID first, then the FOPID seeded with the PID optimum (lambda = mu = 1), so the FOPID's
 /// J is never above the PID's.
-pub fn tune_both(model: &SoptdModel, settings: &TuningSettings, seed: u64) -> (TunedController, TunedController) {
+pub fn tune_both(
+    model: &SoptdModel,
+    settings: &TuningSettings,
+    seed: u64,
+) -> (TunedController, TunedController) {
     let pid = tune(model, false, &[], settings, seed);
     let p = pid.params;
     let start = vec![p.kp, p.ki, p.kd, 1.0, 1.0];
@@ -245,7 +268,12 @@ mod tests {
     use super::*;
 
     fn model() -> SoptdModel {
-        SoptdModel { k: 1.0, l: 0.5, tau1: 1.2, tau2: 0.3 }
+        SoptdModel {
+            k: 1.0,
+            l: 0.5,
+            tau1: 1.2,
+            tau2: 0.3,
+        }
     }
 
     #[test]
@@ -254,7 +282,13 @@ mod tests {
         let p = fmu_plant::Plant::Soptd(model()).process();
         let mut last = None;
         let mut rec = |x: Sample| last = Some(x);
-        let c = closed_loop(&p, &FopidParams::pid(1.0, 0.5, 0.2), &s, s.horizon(&model()), Some(&mut rec));
+        let c = closed_loop(
+            &p,
+            &FopidParams::pid(1.0, 0.5, 0.2),
+            &s,
+            s.horizon(&model()),
+            Some(&mut rec),
+        );
         assert!((c.j - (c.itae + c.isco)).abs() < 1e-12);
         let last = last.unwrap();
         assert!(last.e.abs() < 1e-3, "{last:?}");
@@ -265,13 +299,26 @@ mod tests {
     fn unstable_loop_costs_infinity() {
         let s = CostSettings::default();
         let p = fmu_plant::Plant::Soptd(model()).process();
-        let c = closed_loop(&p, &FopidParams::pid(20.0, 20.0, 0.0), &s, s.horizon(&model()), None);
+        let c = closed_loop(
+            &p,
+            &FopidParams::pid(20.0, 20.0, 0.0),
+            &s,
+            s.horizon(&model()),
+            None,
+        );
         assert!(c.diverged && c.j >= DIVERGED_COST);
     }
 
     #[test]
     fn fopid_never_worse_than_pid_and_deterministic() {
-        let settings = TuningSettings { ga: GaSettings { generations: 10, ..Default::default() }, polish_evaluations: 200, ..Default::default() };
+        let settings = TuningSettings {
+            ga: GaSettings {
+                generations: 10,
+                ..Default::default()
+            },
+            polish_evaluations: 200,
+            ..Default::default()
+        };
         let (pid, fopid) = tune_both(&model(), &settings, 3);
         assert!(fopid.cost.j <= pid.cost.j);
         let again = tune_both(&model(), &settings, 3);

@@ -64,7 +64,12 @@ pub struct Minimum {
 impl NelderMead {
     /// Minimizes `f` from `start`, restarting the simplex at the best point until a
     /// restart gains nothing (a collapsed simplex is the usual failure of plain NM).
-    pub fn minimize(&self, f: &mut dyn FnMut(&[f64]) -> f64, start: &[f64], bounds: &Bounds) -> Minimum {
+    pub fn minimize(
+        &self,
+        f: &mut dyn FnMut(&[f64]) -> f64,
+        start: &[f64],
+        bounds: &Bounds,
+    ) -> Minimum {
         let mut best = self.run(f, start, bounds, self.initial_step);
         let mut step = self.initial_step;
         while best.evaluations < self.max_evaluations {
@@ -73,7 +78,10 @@ impl NelderMead {
             let used = best.evaluations + again.evaluations;
             let gained = best.value - again.value > self.tolerance * best.value.abs().max(1e-300);
             if again.value < best.value {
-                best = Minimum { evaluations: used, ..again };
+                best = Minimum {
+                    evaluations: used,
+                    ..again
+                };
             } else {
                 best.evaluations = used;
             }
@@ -84,7 +92,13 @@ impl NelderMead {
         best
     }
 
-    fn run(&self, f: &mut dyn FnMut(&[f64]) -> f64, start: &[f64], bounds: &Bounds, step: f64) -> Minimum {
+    fn run(
+        &self,
+        f: &mut dyn FnMut(&[f64]) -> f64,
+        start: &[f64],
+        bounds: &Bounds,
+        step: f64,
+    ) -> Minimum {
         let n = start.len();
         let mut evaluations = 0usize;
         let mut eval = |x: &mut Vec<f64>, evaluations: &mut usize| {
@@ -106,7 +120,11 @@ impl NelderMead {
             let mut x = x0.clone();
             let delta = step * width;
             // Step away from the nearer bound so the vertex is distinct after clamping.
-            x[i] += if x[i] + delta > bounds.upper[i] { -delta } else { delta };
+            x[i] += if x[i] + delta > bounds.upper[i] {
+                -delta
+            } else {
+                delta
+            };
             let v = eval(&mut x, &mut evaluations);
             simplex.push((x, v));
         }
@@ -117,9 +135,15 @@ impl NelderMead {
             if (hi - lo).abs() <= self.tolerance * lo.abs().max(1e-300) {
                 break;
             }
-            let centroid: Vec<f64> = (0..n).map(|j| simplex[..n].iter().map(|p| p.0[j]).sum::<f64>() / n as f64).collect();
+            let centroid: Vec<f64> = (0..n)
+                .map(|j| simplex[..n].iter().map(|p| p.0[j]).sum::<f64>() / n as f64)
+                .collect();
             let along = |t: f64| -> Vec<f64> {
-                centroid.iter().zip(&simplex[n].0).map(|(c, w)| c + t * (c - w)).collect()
+                centroid
+                    .iter()
+                    .zip(&simplex[n].0)
+                    .map(|(c, w)| c + t * (c - w))
+                    .collect()
             };
             let mut xr = along(1.0);
             let vr = eval(&mut xr, &mut evaluations);
@@ -138,7 +162,11 @@ impl NelderMead {
                 } else {
                     let best = simplex[0].0.clone();
                     for p in simplex.iter_mut().skip(1) {
-                        let mut x: Vec<f64> = p.0.iter().zip(&best).map(|(a, b)| b + 0.5 * (a - b)).collect();
+                        let mut x: Vec<f64> =
+                            p.0.iter()
+                                .zip(&best)
+                                .map(|(a, b)| b + 0.5 * (a - b))
+                                .collect();
                         let v = eval(&mut x, &mut evaluations);
                         *p = (x, v);
                     }
@@ -147,7 +175,11 @@ impl NelderMead {
         }
         simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
         let (x, value) = simplex.swap_remove(0);
-        Minimum { x, value, evaluations }
+        Minimum {
+            x,
+            value,
+            evaluations,
+        }
     }
 }
 
@@ -159,8 +191,15 @@ mod tests {
     fn finds_rosenbrock_minimum() {
         let b = Bounds::new(vec![-2.0, -2.0], vec![2.0, 2.0]);
         let mut f = |x: &[f64]| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
-        let m = NelderMead { max_evaluations: 20000, ..Default::default() }.minimize(&mut f, &[-1.2, 1.0], &b);
-        assert!((m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5, "{m:?}");
+        let m = NelderMead {
+            max_evaluations: 20000,
+            ..Default::default()
+        }
+        .minimize(&mut f, &[-1.2, 1.0], &b);
+        assert!(
+            (m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5,
+            "{m:?}"
+        );
     }
 
     #[test]

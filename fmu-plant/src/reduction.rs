@@ -23,7 +23,11 @@ impl Default for FrequencyGrid {
     /// 1e-2 to 1e2 rad/s: from well below the slowest corner of the bench (P3 with T = 10,
     /// 0.1 rad/s) to where every member's gain is below 1e-2.
     fn default() -> Self {
-        FrequencyGrid { w_min: 1e-2, w_max: 1e2, points: 300 }
+        FrequencyGrid {
+            w_min: 1e-2,
+            w_max: 1e2,
+            points: 300,
+        }
     }
 }
 
@@ -77,8 +81,14 @@ pub struct NyquistCost {
 impl NyquistCost {
     pub fn new(process: &Process, grid: &FrequencyGrid) -> Self {
         let frequencies = grid.frequencies();
-        let target = frequencies.iter().map(|&w| process.frequency_response(w)).collect();
-        NyquistCost { frequencies, target }
+        let target = frequencies
+            .iter()
+            .map(|&w| process.frequency_response(w))
+            .collect();
+        NyquistCost {
+            frequencies,
+            target,
+        }
     }
 
     pub fn eval(&self, m: &SoptdModel) -> f64 {
@@ -108,7 +118,12 @@ fn search_box(process: &Process) -> (Bounds, f64, f64) {
 
 fn decode(x: &[f64], pinned: Option<f64>) -> SoptdModel {
     let tau1 = x[1].exp();
-    SoptdModel { k: pinned.unwrap_or(x[0]), tau1, tau2: x[2] * tau1, l: x[3] }
+    SoptdModel {
+        k: pinned.unwrap_or(x[0]),
+        tau1,
+        tau2: x[2] * tau1,
+        l: x[3],
+    }
 }
 
 pub fn reduce(process: &Process, options: &ReductionOptions) -> Reduction {
@@ -136,7 +151,11 @@ pub fn reduce(process: &Process, options: &ReductionOptions) -> Reduction {
         local_bounds.lower[0] = k0;
         local_bounds.upper[0] = k0;
     }
-    let nm = NelderMead { max_evaluations: 6000, tolerance: 1e-13, initial_step: 0.05 };
+    let nm = NelderMead {
+        max_evaluations: 6000,
+        tolerance: 1e-13,
+        initial_step: 0.05,
+    };
     let best = samples
         .iter()
         .take(options.starts.max(1))
@@ -150,8 +169,16 @@ pub fn reduce(process: &Process, options: &ReductionOptions) -> Reduction {
     let full = step_response(process, h, horizon);
     let reduced_process = crate::process::Plant::Soptd(model).process();
     let reduced = step_response(&reduced_process, h, horizon);
-    let step_error = full.iter().zip(&reduced).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    Reduction { model, j_nyquist: best.value, step_error }
+    let step_error = full
+        .iter()
+        .zip(&reduced)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    Reduction {
+        model,
+        j_nyquist: best.value,
+        step_error,
+    }
 }
 
 #[cfg(test)]
@@ -161,17 +188,28 @@ mod tests {
 
     #[test]
     fn a_soptd_reduces_to_itself() {
-        let m = SoptdModel { k: 1.2, l: 0.6, tau1: 2.0, tau2: 0.4 };
+        let m = SoptdModel {
+            k: 1.2,
+            l: 0.6,
+            tau1: 2.0,
+            tau2: 0.4,
+        };
         let r = reduce(&Plant::Soptd(m).process(), &ReductionOptions::default());
         assert!(r.j_nyquist < 1e-6, "{r:?}");
-        assert!((r.model.k - 1.2).abs() < 1e-5 && (r.model.l - 0.6).abs() < 1e-4, "{r:?}");
+        assert!(
+            (r.model.k - 1.2).abs() < 1e-5 && (r.model.l - 0.6).abs() < 1e-4,
+            "{r:?}"
+        );
         assert!(r.step_error < 1e-4);
     }
 
     #[test]
     fn pinned_gain_is_the_dc_gain() {
         let p = Plant::parse("P4:1.1").unwrap().process();
-        let opts = ReductionOptions { pin_gain: true, ..Default::default() };
+        let opts = ReductionOptions {
+            pin_gain: true,
+            ..Default::default()
+        };
         assert_eq!(reduce(&p, &opts).model.k, 1.0);
     }
 

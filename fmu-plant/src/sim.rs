@@ -72,7 +72,13 @@ impl ProcessSimulator {
     /// strictly proper models; the D term uses the delayed input at t when present).
     pub fn output(&self) -> f64 {
         let d = self.continuous.d;
-        let c: f64 = self.continuous.c.iter().zip(&self.x).map(|(c, x)| c * x).sum();
+        let c: f64 = self
+            .continuous
+            .c
+            .iter()
+            .zip(&self.x)
+            .map(|(c, x)| c * x)
+            .sum();
         if d == 0.0 {
             c
         } else {
@@ -101,7 +107,11 @@ impl ProcessSimulator {
                 .map(|&(s, _)| s + self.delay)
                 .find(|&b| b > from + SNAP * h)
                 .unwrap_or(f64::INFINITY);
-            let to = if next_change >= end - SNAP * h { end } else { next_change };
+            let to = if next_change >= end - SNAP * h {
+                end
+            } else {
+                next_change
+            };
             let i = self.discrete(to - from);
             self.cache[i].1.advance(&mut self.x, value);
             from = to;
@@ -211,7 +221,11 @@ mod tests {
         let y = step_response(&p, h, 60.0);
         for (k, yk) in y.iter().enumerate() {
             let t = k as f64 * h;
-            assert!((yk - p1_step(20, t)).abs() < 1e-12, "t={t}: {yk} vs {}", p1_step(20, t));
+            assert!(
+                (yk - p1_step(20, t)).abs() < 1e-12,
+                "t={t}: {yk} vs {}",
+                p1_step(20, t)
+            );
         }
     }
 
@@ -227,7 +241,12 @@ mod tests {
 
     #[test]
     fn fractional_delay_is_exact_at_any_step() {
-        let m = SoptdModel { k: 1.3, l: 0.737, tau1: 2.0, tau2: 0.5 };
+        let m = SoptdModel {
+            k: 1.3,
+            l: 0.737,
+            tau1: 2.0,
+            tau2: 0.5,
+        };
         let p = Plant::soptd(m).unwrap().process();
         for h in [0.01, 0.1, 0.3, 1.0] {
             let y = step_response(&p, h, 10.0);
@@ -242,7 +261,12 @@ mod tests {
     fn variable_steps_and_pulses_with_delay() {
         // A pulse of width 0.35 through a delay of 0.8 with uneven steps, against the
         // superposition of two exact step responses.
-        let m = SoptdModel { k: 1.0, l: 0.8, tau1: 1.5, tau2: 0.2 };
+        let m = SoptdModel {
+            k: 1.0,
+            l: 0.8,
+            tau1: 1.5,
+            tau2: 0.2,
+        };
         let p = Plant::soptd(m).unwrap().process();
         let mut sim = ProcessSimulator::new(&p);
         let steps = [0.1, 0.25, 0.05, 0.3, 0.17, 0.4, 0.6, 1.0, 0.33];

@@ -1,4 +1,320 @@
-use crate::pipeline::{RbfFile, ReducedPlant, TunedFile};
-use anyhow::Result;
+//! SVG figures: the paper's Figs. 3-10 (GA-optimal controller parameters as dots against
+//! each family's parameter, the RBF network's curve through them over the continuous
+//! range) and the full-versus-reduced unit step responses.
+
+use crate::pipeline::{plant_seed, progress, reduce_one, RbfFile, ReducedPlant, TunedFile};
+use anyhow::{Context, Result};
+use fmu_plant::{step_response, Family, Plant, ReductionOptions};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-pub fn write_all(_r: &[ReducedPlant], _t: &TunedFile, _n: &RbfFile, _out: &Path, _q: bool) -> Result<Vec<PathBuf>> { Ok(vec![]) }
+
+/// Points of each RBF curve (P1: every integer n in range of the grid).
+const CURVE_POINTS: usize = 41;
+
+const BLUE_DOT: RGBColor = RGBColor(31, 119, 180);
+const RED_LINE: RGBColor = RGBColor(214, 39, 40);
+
+pub fn write_all(
+    reduced: &[ReducedPlant],
+    tuned: &TunedFile,
+    rbf: &RbfFile,
+    out: &Path,
+    quiet: bool,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut written = Vec::new();
+    let curves = rbf_curves(rbf, quiet)?;
+    for (family, curve) in Family::TEST_BENCH.iter().zip(&curves) {
+        for fractional in [true, false] {
+            let name = format!(
+                "{}-{}.svg",
+                if fractional { "fopid" } else { "pid" },
+                family.to_string().to_lowercase()
+            );
+            let path = out.join(name);
+            controller_figure(&path, *family, fractional, tuned, curve)?;
+            written.push(path);
+        }
+    }
+    let path = out.join("step-responses.svg");
+    step_figure(&path, reduced)?;
+    written.push(path);
+    Ok(written)
+}
+
+/// The RBF networks' outputs along each family's continuous parameter range.
+struct Curve {
+    parameter: Vec<f64>,
+    pid: Vec<[f64; 3]>,
+    fopid: Vec<[f64; 5]>,
+}
+
+fn curve_parameters(family: Family) -> Vec<f64> {
+    let grid = family.paper_grid();
+    let (lo, hi) = (grid[0], grid[grid.len() - 1]);
+    match family {
+        Family::P1 => (lo as usize..=hi as usize).map(|n| n as f64).collect(),
+        Family::P3 => (0..CURVE_POINTS)
+            .map(|i| (lo.ln() + (hi / lo).ln() * i as f64 / (CURVE_POINTS - 1) as f64).exp())
+            .collect(),
+        _ => (0..CURVE_POINTS)
+            .map(|i| lo + (hi - lo) * i as f64 / (CURVE_POINTS - 1) as f64)
+            .collect(),
+    }
+}
+
+fn rbf_curves(rbf: &RbfFile, quiet: bool) -> Result<Vec<Curve>> {
+    let jobs: Vec<(usize, Plant)> = Family::TEST_BENCH
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &f)| {
+            curve_parameters(f).into_iter().map(move |p| {
+                (
+                    i,
+                    Plant::TestBench {
+                        family: f,
+                        parameter: p,
+                    },
+                )
+            })
+        })
+        .collect();
+    let bar = progress(jobs.len(), "curves", quiet);
+    let models: Vec<(usize, f64, fmu_plant::SoptdModel)> = jobs
+        .par_iter()
+        .enumerate()
+        .map(|(k, (i, plant))| {
+            let r = reduce_one(
+                plant,
+                &ReductionOptions {
+                    seed: plant_seed(1, k),
+                    ..Default::default()
+                },
+            );
+            bar.inc(1);
+            (*i, plant.parameter(), r.model)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut curves: Vec<Curve> = (0..4)
+        .map(|_| Curve {
+            parameter: vec![],
+            pid: vec![],
+            fopid: vec![],
+        })
+        .collect();
+    for (i, p, m) in models {
+        let c = &mut curves[i];
+        c.parameter.push(p);
+        let pid = rbf.pid_params(&m);
+        let f = rbf.fopid_params(&m);
+        c.pid.push([pid.kp, pid.ki, pid.kd]);
+        c.fopid.push([f.kp, f.ki, f.kd, f.lambda, f.mu]);
+    }
+    Ok(curves)
+}
+
+fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("plotting failed: {e:?}")
+}
+
+fn controller_figure(
+    path: &Path,
+    family: Family,
+    fractional: bool,
+    tuned: &TunedFile,
+    curve: &Curve,
+) -> Result<()> {
+    let names: &[&str] = if fractional {
+        &["Kp", "Ki", "Kd", "lambda", "mu"]
+    } else {
+        &["Kp", "Ki", "Kd"]
+    };
+    let height = 260 * names.len() as u32;
+    let root = SVGBackend::new(path, (720, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let title = format!(
+        "Optimal {} parameters for process {family} against its parameter {}",
+        if fractional { "FOPID" } else { "PID" },
+        family.parameter_name()
+    );
+    let root = root.titled(&title, ("sans-serif", 20)).map_err(plot_err)?;
+    let panels = root.split_evenly((names.len(), 1));
+    let points: Vec<(f64, Vec<f64>)> = tuned
+        .plants
+        .iter()
+        .filter(|p| p.family == family.number())
+        .map(|p| {
+            (
+                p.parameter,
+                if fractional {
+                    p.fopid.params.to_vec()
+                } else {
+                    p.pid.params.to_vec()[..3].to_vec()
+                },
+            )
+        })
+        .collect();
+    for (j, (panel, name)) in panels.iter().zip(names).enumerate() {
+        let line: Vec<(f64, f64)> = curve
+            .parameter
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                (
+                    p,
+                    if fractional {
+                        curve.fopid[i][j]
+                    } else {
+                        curve.pid[i][j]
+                    },
+                )
+            })
+            .collect();
+        let dots: Vec<(f64, f64)> = points.iter().map(|(p, v)| (*p, v[j])).collect();
+        panel_plot(panel, family, name, &line, &dots)?;
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+fn panel_plot(
+    area: &DrawingArea<SVGBackend, Shift>,
+    family: Family,
+    name: &str,
+    line: &[(f64, f64)],
+    dots: &[(f64, f64)],
+) -> Result<()> {
+    let ys = line.iter().chain(dots).map(|p| p.1);
+    let (mut lo, mut hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+        (a.min(y), b.max(y))
+    });
+    let pad = ((hi - lo) * 0.1).max(1e-3);
+    lo -= pad;
+    hi += pad;
+    let xs = line.iter().chain(dots).map(|p| p.0);
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let xlabel = family.parameter_name();
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(xlabel)
+                .y_desc(name)
+                .draw()
+                .map_err(plot_err)?;
+            chart
+                .draw_series(LineSeries::new(
+                    line.iter().copied(),
+                    RED_LINE.stroke_width(2),
+                ))
+                .map_err(plot_err)?
+                .label("RBF network")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], RED_LINE.stroke_width(2))
+                });
+            chart
+                .draw_series(dots.iter().map(|&p| Circle::new(p, 4, BLUE_DOT.filled())))
+                .map_err(plot_err)?
+                .label("GA optimum")
+                .legend(|(x, y)| Circle::new((x + 10, y), 4, BLUE_DOT.filled()));
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(plot_err)?;
+        }};
+    }
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60);
+    if family == Family::P3 {
+        draw!(builder
+            .build_cartesian_2d((x0..x1).log_scale(), lo..hi)
+            .map_err(plot_err)?);
+    } else {
+        draw!(builder
+            .build_cartesian_2d(x0..x1, lo..hi)
+            .map_err(plot_err)?);
+    }
+    Ok(())
+}
+
+fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
+    let root = SVGBackend::new(path, (1000, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let root = root
+        .titled(
+            "Unit step responses: full process (solid) and reduced SOPTD (dashed)",
+            ("sans-serif", 20),
+        )
+        .map_err(plot_err)?;
+    for (area, family) in root.split_evenly((2, 2)).iter().zip(Family::TEST_BENCH) {
+        let members: Vec<&ReducedPlant> = reduced
+            .iter()
+            .filter(|r| r.family == family.number())
+            .collect();
+        let horizon = members
+            .iter()
+            .map(|r| 6.0 * r.model.residence_time())
+            .fold(0.0, f64::max);
+        let h = horizon / 400.0;
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{family}"), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(40)
+            .build_cartesian_2d(0.0..horizon, -0.3..1.2)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("y")
+            .draw()
+            .map_err(plot_err)?;
+        for (i, r) in members.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            let plant = r.plant()?;
+            let full = step_response(&plant.process(), h, horizon);
+            let soptd = step_response(&Plant::Soptd(r.model).process(), h, horizon);
+            let pts = |v: &[f64]| {
+                v.iter()
+                    .enumerate()
+                    .map(|(k, y)| (k as f64 * h, *y))
+                    .collect::<Vec<_>>()
+            };
+            chart
+                .draw_series(LineSeries::new(pts(&full), color.stroke_width(2)))
+                .map_err(plot_err)?
+                .label(format!("{} = {}", family.parameter_name(), r.parameter))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 15, y)], color.stroke_width(2))
+                });
+            chart
+                .draw_series(DashedLineSeries::new(
+                    pts(&soptd),
+                    4,
+                    3,
+                    color.stroke_width(1),
+                ))
+                .map_err(plot_err)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font(("sans-serif", 10))
+            .background_style(WHITE.mix(0.8))
+            .draw()
+            .map_err(plot_err)?;
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}

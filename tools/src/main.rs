@@ -10,7 +10,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "fopid", version, about = "Gain and order scheduling of optimal FOPID controllers with an RBF network (Das et al., 2011)")]
+#[command(
+    name = "fopid",
+    version,
+    about = "Gain and order scheduling of optimal FOPID controllers with an RBF network (Das et al., 2011)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -132,11 +136,19 @@ fn main() -> ExitCode {
 }
 
 fn reduce(a: ReduceArgs) -> Result<()> {
-    let options = ReductionOptions { pin_gain: a.pin_gain, seed: a.seed, ..Default::default() };
+    let options = ReductionOptions {
+        pin_gain: a.pin_gain,
+        seed: a.seed,
+        ..Default::default()
+    };
     let reduced = pipeline::reduce_all(&Plant::paper_bench(), &options, a.quiet);
     pipeline::write_json(&a.out, &reduced)?;
     if !a.quiet {
-        eprintln!("wrote {} reduced models to {}", reduced.len(), a.out.display());
+        eprintln!(
+            "wrote {} reduced models to {}",
+            reduced.len(),
+            a.out.display()
+        );
     }
     Ok(())
 }
@@ -160,13 +172,22 @@ fn tune(a: TuneArgs) -> Result<()> {
     let settings = tuning_settings(&a)?;
     if let Some(text) = &a.plant {
         let plant = Plant::parse(text)?;
-        let reduced = pipeline::reduce_one(&plant, &ReductionOptions { seed: a.seed, ..Default::default() });
+        let reduced = pipeline::reduce_one(
+            &plant,
+            &ReductionOptions {
+                seed: a.seed,
+                ..Default::default()
+            },
+        );
         let tuned = pipeline::tune_one(&reduced, Some(&plant), &settings, a.seed);
         if a.json {
             println!("{}", serde_json::to_string_pretty(&tuned)?);
         } else {
             let m = tuned.model;
-            println!("{plant}: SOPTD K={:.6} L={:.6} tau1={:.6} tau2={:.6}, horizon {} s, h {} s", m.k, m.l, m.tau1, m.tau2, tuned.horizon, settings.cost.h);
+            println!(
+                "{plant}: SOPTD K={:.6} L={:.6} tau1={:.6} tau2={:.6}, horizon {} s, h {} s",
+                m.k, m.l, m.tau1, m.tau2, tuned.horizon, settings.cost.h
+            );
             for (name, c) in [("PID", tuned.pid), ("FOPID", tuned.fopid)] {
                 let p = c.params;
                 println!(
@@ -181,7 +202,11 @@ fn tune(a: TuneArgs) -> Result<()> {
     let tuned = pipeline::tune_all(&reduced, &settings, a.seed, a.quiet)?;
     pipeline::write_json(&a.out, &tuned)?;
     if !a.quiet {
-        eprintln!("wrote {} tuned plants to {}", tuned.plants.len(), a.out.display());
+        eprintln!(
+            "wrote {} tuned plants to {}",
+            tuned.plants.len(),
+            a.out.display()
+        );
     }
     Ok(())
 }
@@ -190,7 +215,11 @@ fn train(a: TrainArgs) -> Result<()> {
     let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
     let rbf = pipeline::train(&tuned)?;
     pipeline::write_json(&a.out, &rbf)?;
-    eprintln!("wrote the PID and FOPID networks ({} centres) to {}", rbf.pid.centers.len(), a.out.display());
+    eprintln!(
+        "wrote the PID and FOPID networks ({} centres) to {}",
+        rbf.pid.centers.len(),
+        a.out.display()
+    );
     Ok(())
 }
 
@@ -205,7 +234,11 @@ fn figures(a: FiguresArgs) -> Result<()> {
     Ok(())
 }
 
-fn parse_controller(text: &str, rbf: &dyn Fn() -> Result<RbfFile>, model: &fmu_plant::SoptdModel) -> Result<(String, FopidParams)> {
+fn parse_controller(
+    text: &str,
+    rbf: &dyn Fn() -> Result<RbfFile>,
+    model: &fmu_plant::SoptdModel,
+) -> Result<(String, FopidParams)> {
     match text {
         "rbf-fopid" => Ok(("rbf-fopid".into(), rbf()?.fopid_params(model))),
         "rbf-pid" => Ok(("rbf-pid".into(), rbf()?.pid_params(model))),
@@ -216,7 +249,10 @@ fn parse_controller(text: &str, rbf: &dyn Fn() -> Result<RbfFile>, model: &fmu_p
                 .collect::<Result<_, _>>()
                 .with_context(|| format!("--controller '{other}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]"))?;
             if v.len() != 3 && v.len() != 5 {
-                bail!("--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}", v.len());
+                bail!(
+                    "--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}",
+                    v.len()
+                );
             }
             Ok(("explicit".into(), FopidParams::from_slice(&v)))
         }
@@ -258,9 +294,18 @@ fn evaluate(a: EvaluateArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let p = params;
-        println!("{plant} ({kind}): Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}", p.kp, p.ki, p.kd, p.lambda, p.mu);
-        println!("  on the reduced SOPTD: J={:.6} ITAE={:.6} ISCO={:.6}", on_model.j, on_model.itae, on_model.isco);
-        println!("  on the full process:  J={:.6} ITAE={:.6} ISCO={:.6}", on_full.j, on_full.itae, on_full.isco);
+        println!(
+            "{plant} ({kind}): Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}",
+            p.kp, p.ki, p.kd, p.lambda, p.mu
+        );
+        println!(
+            "  on the reduced SOPTD: J={:.6} ITAE={:.6} ISCO={:.6}",
+            on_model.j, on_model.itae, on_model.isco
+        );
+        println!(
+            "  on the full process:  J={:.6} ITAE={:.6} ISCO={:.6}",
+            on_full.j, on_full.itae, on_full.isco
+        );
     }
     Ok(())
 }

@@ -25,7 +25,10 @@ pub struct ReducedPlant {
 
 impl ReducedPlant {
     pub fn plant(&self) -> Result<Plant> {
-        Ok(Plant::test_bench(Family::from_number(self.family as i64)?, self.parameter)?)
+        Ok(Plant::test_bench(
+            Family::from_number(self.family as i64)?,
+            self.parameter,
+        )?)
     }
 }
 
@@ -58,15 +61,21 @@ pub struct RbfFile {
 }
 
 pub fn read_json<T: for<'a> Deserialize<'a>>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read {} (run the pipeline step that writes it, or pass another path)", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a valid file of this kind", path.display()))
+    let text = std::fs::read_to_string(path).with_context(|| {
+        format!(
+            "cannot read {} (run the pipeline step that writes it, or pass another path)",
+            path.display()
+        )
+    })?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a valid file of this kind", path.display()))
 }
 
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
         }
     }
     let mut text = serde_json::to_string_pretty(value)?;
@@ -80,9 +89,11 @@ pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {
     }
     let bar = ProgressBar::new(len as u64);
     bar.set_style(
-        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
-            .expect("static template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
     bar
@@ -90,7 +101,8 @@ pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {
 
 /// A seed for one plant, independent of the order threads take the plants in.
 pub fn plant_seed(seed: u64, index: usize) -> u64 {
-    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(index as u64 * 1_000_003)
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(index as u64 * 1_000_003)
 }
 
 pub fn reduce_one(plant: &Plant, options: &ReductionOptions) -> ReducedPlant {
@@ -110,14 +122,27 @@ pub fn reduce_all(plants: &[Plant], options: &ReductionOptions, quiet: bool) -> 
         .par_iter()
         .enumerate()
         .progress_with(bar.clone())
-        .map(|(i, p)| reduce_one(p, &ReductionOptions { seed: plant_seed(options.seed, i), ..*options }))
+        .map(|(i, p)| {
+            reduce_one(
+                p,
+                &ReductionOptions {
+                    seed: plant_seed(options.seed, i),
+                    ..*options
+                },
+            )
+        })
         .collect();
     bar.finish_and_clear();
     out
 }
 
 /// Tunes both controllers on one reduced plant and evaluates them on the full process.
-pub fn tune_one(reduced: &ReducedPlant, full: Option<&Plant>, settings: &TuningSettings, seed: u64) -> TunedPlant {
+pub fn tune_one(
+    reduced: &ReducedPlant,
+    full: Option<&Plant>,
+    settings: &TuningSettings,
+    seed: u64,
+) -> TunedPlant {
     let (mut pid, mut fopid) = tuning::tune_both(&reduced.model, settings, seed);
     let horizon = settings.cost.horizon(&reduced.model);
     if let Some(plant) = full {
@@ -135,7 +160,12 @@ pub fn tune_one(reduced: &ReducedPlant, full: Option<&Plant>, settings: &TuningS
     }
 }
 
-pub fn tune_all(reduced: &[ReducedPlant], settings: &TuningSettings, seed: u64, quiet: bool) -> Result<TunedFile> {
+pub fn tune_all(
+    reduced: &[ReducedPlant],
+    settings: &TuningSettings,
+    seed: u64,
+    quiet: bool,
+) -> Result<TunedFile> {
     let plants: Vec<Plant> = reduced.iter().map(|r| r.plant()).collect::<Result<_>>()?;
     let bar = progress(reduced.len(), "tune", quiet);
     let tuned = reduced
@@ -146,7 +176,11 @@ pub fn tune_all(reduced: &[ReducedPlant], settings: &TuningSettings, seed: u64, 
         .map(|(i, (r, p))| tune_one(r, Some(p), settings, plant_seed(seed, i)))
         .collect();
     bar.finish_and_clear();
-    Ok(TunedFile { settings: settings.clone(), seed, plants: tuned })
+    Ok(TunedFile {
+        settings: settings.clone(),
+        seed,
+        plants: tuned,
+    })
 }
 
 pub const PID_OUTPUTS: [&str; 3] = ["Kp", "Ki", "Kd"];
@@ -160,12 +194,32 @@ pub fn train(tuned: &TunedFile) -> Result<RbfFile> {
     let s = &tuned.settings;
     let g = [s.gain_bounds.0, s.gain_bounds.1];
     let o = [s.order_bounds.0, s.order_bounds.1];
-    let pid_targets: Vec<Vec<f64>> = tuned.plants.iter().map(|p| p.pid.params.to_vec()[..3].to_vec()).collect();
-    let fopid_targets: Vec<Vec<f64>> = tuned.plants.iter().map(|p| p.fopid.params.to_vec()).collect();
+    let pid_targets: Vec<Vec<f64>> = tuned
+        .plants
+        .iter()
+        .map(|p| p.pid.params.to_vec()[..3].to_vec())
+        .collect();
+    let fopid_targets: Vec<Vec<f64>> = tuned
+        .plants
+        .iter()
+        .map(|p| p.fopid.params.to_vec())
+        .collect();
     Ok(RbfFile {
         cost: s.cost,
-        pid: RbfNetwork::train(&inputs, &pid_targets, &PID_OUTPUTS, &[g, g, g], DEFAULT_SPACING)?,
-        fopid: RbfNetwork::train(&inputs, &fopid_targets, &FOPID_OUTPUTS, &[g, g, g, o, o], DEFAULT_SPACING)?,
+        pid: RbfNetwork::train(
+            &inputs,
+            &pid_targets,
+            &PID_OUTPUTS,
+            &[g, g, g],
+            DEFAULT_SPACING,
+        )?,
+        fopid: RbfNetwork::train(
+            &inputs,
+            &fopid_targets,
+            &FOPID_OUTPUTS,
+            &[g, g, g, o, o],
+            DEFAULT_SPACING,
+        )?,
     })
 }
 
