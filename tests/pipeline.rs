@@ -3,9 +3,9 @@
 use fmu_controller::tuning::closed_loop;
 use fmu_plant::{reduce, Plant, ReductionOptions};
 use fopid_tests::data;
-use fopid_tools::pipeline::{self, RbfFile, ReducedPlant, TunedFile};
+use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
 
-fn shipped() -> (Vec<ReducedPlant>, TunedFile, RbfFile) {
+fn shipped() -> (Vec<ReducedPlant>, TunedFile, RbfScheduler) {
     (
         pipeline::read_json(&data("reduced.json")).unwrap(),
         pipeline::read_json(&data("tuned.json")).unwrap(),
@@ -93,22 +93,12 @@ fn rbf_is_exact_at_the_training_points() {
         let got = rbf.fopid_params(&p.model).to_vec();
         let want = p.fopid.params.to_vec();
         for (g, w) in got.iter().zip(&want) {
-            assert!(
-                close(*g, *w),
-                "{}:{} {got:?} vs {want:?}",
-                p.family,
-                p.parameter
-            );
+            assert!(close(*g, *w), "{}:{} {got:?} vs {want:?}", p.family, p.parameter);
         }
         let got = rbf.pid_params(&p.model).to_vec();
         let want = p.pid.params.to_vec();
         for (g, w) in got.iter().zip(&want).take(3) {
-            assert!(
-                close(*g, *w),
-                "{}:{} {got:?} vs {want:?}",
-                p.family,
-                p.parameter
-            );
+            assert!(close(*g, *w), "{}:{} {got:?} vs {want:?}", p.family, p.parameter);
         }
     }
 }
@@ -121,10 +111,7 @@ fn same_seed_same_bytes() {
     settings.ga.generations = 15;
     let a = pipeline::tune_all(&sample, &settings, 5, true).unwrap();
     let b = pipeline::tune_all(&sample, &settings, 5, true).unwrap();
-    assert_eq!(
-        serde_json::to_string(&a).unwrap(),
-        serde_json::to_string(&b).unwrap()
-    );
+    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
 }
 
 #[test]

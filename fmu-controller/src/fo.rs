@@ -25,11 +25,7 @@ pub enum Approximation {
     /// Oustaloup's filter of `2N+1` zero-pole pairs over `[w_low, w_high]` rad/s.
     /// `w_high = None` takes `2/h`, the highest a sampled filter can follow: its poles
     /// stay below the Nyquist frequency `pi/h`.
-    Oustaloup {
-        n: usize,
-        w_low: f64,
-        w_high: Option<f64>,
-    },
+    Oustaloup { n: usize, w_low: f64, w_high: Option<f64> },
     /// Grünwald-Letnikov over the last `memory` seconds (the short-memory principle).
     GrunwaldLetnikov { memory: f64 },
 }
@@ -97,13 +93,8 @@ impl Oustaloup {
         let m = (2 * n + 1) as f64;
         let at = |e: f64| w_low * ratio.powf(e / m);
         let ks = -(n as i64)..=(n as i64);
-        let zeros = ks
-            .clone()
-            .map(|k| at(k as f64 + n as f64 + (1.0 - r) / 2.0))
-            .collect();
-        let poles = ks
-            .map(|k| at(k as f64 + n as f64 + (1.0 + r) / 2.0))
-            .collect();
+        let zeros = ks.clone().map(|k| at(k as f64 + n as f64 + (1.0 - r) / 2.0)).collect();
+        let poles = ks.map(|k| at(k as f64 + n as f64 + (1.0 + r) / 2.0)).collect();
         Oustaloup {
             gain: w_high.powf(r),
             zeros,
@@ -309,9 +300,7 @@ impl FractionalOperator {
         match &mut self.kind {
             Kind::Oustaloup { x, .. } => x.iter_mut().for_each(|v| *v = 0.0),
             Kind::GrunwaldLetnikov {
-                history,
-                integrators,
-                ..
+                history, integrators, ..
             } => {
                 history.clear();
                 integrators.iter_mut().for_each(|v| *v = 0.0);
@@ -324,9 +313,7 @@ impl FractionalOperator {
         match &self.kind {
             Kind::Oustaloup { x, .. } => x.clone(),
             Kind::GrunwaldLetnikov {
-                history,
-                integrators,
-                ..
+                history, integrators, ..
             } => {
                 let mut m = integrators.clone();
                 m.extend(history.iter());
@@ -371,12 +358,7 @@ fn check_order(order: f64) -> Result<(), FoError> {
 }
 
 fn gl_sum(weights: &[f64], v: f64, history: &VecDeque<f64>) -> f64 {
-    weights[0] * v
-        + weights[1..]
-            .iter()
-            .zip(history)
-            .map(|(w, x)| w * x)
-            .sum::<f64>()
+    weights[0] * v + weights[1..].iter().zip(history).map(|(w, x)| w * x).sum::<f64>()
 }
 
 /// Grünwald-Letnikov binomial weights `w_j = (-1)^j C(r, j)`, j = 0..count.
@@ -411,11 +393,7 @@ fn build(order: f64, approximation: &Approximation, h: f64, previous: Option<(f6
             } else {
                 (order, 0)
             };
-            let weights = if r == 0.0 {
-                vec![1.0]
-            } else {
-                gl_weights(r, count)
-            };
+            let weights = if r == 0.0 { vec![1.0] } else { gl_weights(r, count) };
             let mut history = VecDeque::new();
             let mut integrators = vec![0.0; k];
             if let Some((
@@ -513,11 +491,7 @@ mod tests {
                 Complex::new(ss.d, 0.0)
             } else {
                 let x = m.lu().solve(&b).unwrap();
-                ss.c.iter()
-                    .zip(x.iter())
-                    .map(|(c, xi)| xi * *c)
-                    .sum::<Complex<f64>>()
-                    + ss.d
+                ss.c.iter().zip(x.iter()).map(|(c, xi)| xi * *c).sum::<Complex<f64>>() + ss.d
             };
             assert!((got - expected).norm() < 1e-9 * expected.norm(), "r={r}");
         }
@@ -534,20 +508,13 @@ mod tests {
     fn loop_step(approx: Approximation, h: f64) -> Vec<(f64, f64)> {
         // y = s^-0.5 (1 - y): unity feedback around s^-0.5, which has no feedthrough.
         let mut op = FractionalOperator::new(-0.5, approx, h).unwrap();
-        assert_eq!(
-            op.output(123.0),
-            op.output(0.0),
-            "s^-0.5 must not feed through"
-        );
+        assert_eq!(op.output(123.0), op.output(0.0), "s^-0.5 must not feed through");
         let mut out = Vec::new();
         let steps = (5.0 / h).round() as usize;
         for k in 0..=steps {
             let t = k as f64 * h;
             let y = op.output(0.0);
-            if MITTAG_LEFFLER
-                .iter()
-                .any(|(tt, _)| (tt - t).abs() < h / 2.0)
-            {
+            if MITTAG_LEFFLER.iter().any(|(tt, _)| (tt - t).abs() < h / 2.0) {
                 out.push((t, y));
             }
             op.advance(1.0 - y);
@@ -558,11 +525,7 @@ mod tests {
     #[test]
     fn step_of_half_order_loop_oustaloup() {
         for (t, y) in loop_step(Approximation::default(), 0.01) {
-            let exact = MITTAG_LEFFLER
-                .iter()
-                .find(|(tt, _)| (tt - t).abs() < 1e-9)
-                .unwrap()
-                .1;
+            let exact = MITTAG_LEFFLER.iter().find(|(tt, _)| (tt - t).abs() < 1e-9).unwrap().1;
             assert!((y - exact).abs() < 1e-2, "t={t}: {y} vs {exact}");
         }
     }
@@ -570,11 +533,7 @@ mod tests {
     #[test]
     fn step_of_half_order_loop_grunwald_letnikov() {
         for (t, y) in loop_step(Approximation::GrunwaldLetnikov { memory: 10.0 }, 0.01) {
-            let exact = MITTAG_LEFFLER
-                .iter()
-                .find(|(tt, _)| (tt - t).abs() < 1e-9)
-                .unwrap()
-                .1;
+            let exact = MITTAG_LEFFLER.iter().find(|(tt, _)| (tt - t).abs() < 1e-9).unwrap().1;
             assert!((y - exact).abs() < 1e-2, "t={t}: {y} vs {exact}");
         }
     }
@@ -601,12 +560,8 @@ mod tests {
         // At the controller's step the mean of the two limits (the staircase's centre) is
         // within 1%; the limits alone are not (about -6% and +7% at h = 0.01).
         let (left, right) = half_derivative_of_ramp(Approximation::default(), 0.01);
-        assert!(
-            close(0.5 * (left + right)),
-            "Oustaloup h=0.01: {left} {right}"
-        );
-        let (_, gl) =
-            half_derivative_of_ramp(Approximation::GrunwaldLetnikov { memory: 2.0 }, 0.001);
+        assert!(close(0.5 * (left + right)), "Oustaloup h=0.01: {left} {right}");
+        let (_, gl) = half_derivative_of_ramp(Approximation::GrunwaldLetnikov { memory: 2.0 }, 0.001);
         assert!(close(gl), "GL {gl}");
     }
 

@@ -163,9 +163,7 @@ impl Fopid {
 fn check_params(p: &FopidParams) -> Result<(), FoError> {
     for (name, v) in [("Kp", p.kp), ("Ki", p.ki), ("Kd", p.kd)] {
         if !v.is_finite() {
-            return Err(FoError::BadApproximation(format!(
-                "{name} must be finite, got {v}"
-            )));
+            return Err(FoError::BadApproximation(format!("{name} must be finite, got {v}")));
         }
     }
     Ok(())
@@ -179,8 +177,7 @@ mod tests {
     fn pid_is_the_textbook_sampled_pid() {
         // lambda = mu = 1: u = Kp e + Ki h sum_{j<k} e_j + Kd * filtered derivative.
         let h = 0.01;
-        let mut c =
-            Fopid::new(FopidParams::pid(2.0, 3.0, 0.0), Approximation::default(), h).unwrap();
+        let mut c = Fopid::new(FopidParams::pid(2.0, 3.0, 0.0), Approximation::default(), h).unwrap();
         let mut sum = 0.0;
         for k in 0..100 {
             let e = (k as f64 * 0.1).sin();
@@ -193,10 +190,7 @@ mod tests {
     #[test]
     fn limits_and_anti_windup() {
         let h = 0.1;
-        let limits = Some(Limits {
-            min: -1.0,
-            max: 1.0,
-        });
+        let limits = Some(Limits { min: -1.0, max: 1.0 });
         let mut c = Fopid::new(FopidParams::pid(0.5, 1.0, 0.0), Approximation::default(), h)
             .unwrap()
             .with_limits(limits);

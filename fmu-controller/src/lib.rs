@@ -3,8 +3,10 @@
 //! Plain safe Rust, no FFI.
 #![forbid(unsafe_code)]
 
+pub mod fmu;
 pub mod fo;
 pub mod fopid;
 pub mod ga;
 pub mod rbf;
+pub mod schedule;
 pub mod tuning;

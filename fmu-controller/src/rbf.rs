@@ -80,11 +80,7 @@ impl RbfNetwork {
     ) -> Result<Self, RbfError> {
         let n = inputs.len();
         let m = output_names.len();
-        if n == 0
-            || targets.len() != n
-            || targets.iter().any(|t| t.len() != m)
-            || output_bounds.len() != m
-        {
+        if n == 0 || targets.len() != n || targets.iter().any(|t| t.len() != m) || output_bounds.len() != m {
             return Err(RbfError::BadTrainingSet);
         }
         if inputs.iter().flatten().any(|v| !v.is_finite()) {
@@ -97,13 +93,7 @@ impl RbfNetwork {
         for d in 0..4 {
             let f: Vec<f64> = inputs
                 .iter()
-                .map(|x| {
-                    if log[d] {
-                        (x[d].max(0.0) + offset[d]).ln()
-                    } else {
-                        x[d]
-                    }
-                })
+                .map(|x| if log[d] { (x[d].max(0.0) + offset[d]).ln() } else { x[d] })
                 .collect();
             let mu = f.iter().sum::<f64>() / n as f64;
             let var = f.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / n as f64;
@@ -163,10 +153,7 @@ impl RbfNetwork {
             &mut heap
         };
         for (gi, c) in g.iter_mut().zip(&self.centers) {
-            let d2 = (z[0] - c[0]).powi(2)
-                + (z[1] - c[1]).powi(2)
-                + (z[2] - c[2]).powi(2)
-                + (z[3] - c[3]).powi(2);
+            let d2 = (z[0] - c[0]).powi(2) + (z[1] - c[1]).powi(2) + (z[2] - c[2]).powi(2) + (z[3] - c[3]).powi(2);
             *gi = d2 * scale;
         }
         for gi in g.iter_mut() {
@@ -186,11 +173,7 @@ impl RbfNetwork {
             out.copy_from_slice(&self.bias);
         }
         for (o, b) in out.iter_mut().zip(&self.output_bounds) {
-            *o = if o.is_finite() {
-                o.clamp(b[0], b[1])
-            } else {
-                b[0]
-            };
+            *o = if o.is_finite() { o.clamp(b[0], b[1]) } else { b[0] };
         }
     }
 }
@@ -233,11 +216,7 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     let q1 = (C[4] + C[5] * r) + (C[6] + C[7] * r) * r2;
     let q2 = (C[8] + C[9] * r) + (C[10] + C[11] * r) * r2;
     let p = (q0 + q1 * r4) + (q2 + C[12] * r4) * r8;
-    let bits = t
-        .to_bits()
-        .wrapping_sub(SHIFTER.to_bits())
-        .wrapping_add(1023)
-        << 52;
+    let bits = t.to_bits().wrapping_sub(SHIFTER.to_bits()).wrapping_add(1023) << 52;
     p * f64::from_bits(bits)
 }
 
@@ -259,26 +238,19 @@ mod tests {
                 [1.0 - 0.05 * a, 0.2 + 8.0 * a * a, 1.0 + 3.0 * a, 0.01 + a]
             })
             .collect();
-        let targets = inputs
-            .iter()
-            .map(|x| vec![1.0 / (x[1] + x[2]), x[2].sqrt()])
-            .collect();
+        let targets = inputs.iter().map(|x| vec![1.0 / (x[1] + x[2]), x[2].sqrt()]).collect();
         (inputs, targets)
     }
 
     #[test]
     fn interpolates_the_training_points() {
         let (x, y) = toy();
-        let net =
-            RbfNetwork::train(&x, &y, &["a", "b"], &[[-1e9, 1e9]; 2], DEFAULT_SPACING).unwrap();
+        let net = RbfNetwork::train(&x, &y, &["a", "b"], &[[-1e9, 1e9]; 2], DEFAULT_SPACING).unwrap();
         let mut out = [0.0; 2];
         for (xi, yi) in x.iter().zip(&y) {
             net.evaluate(xi, &mut out);
             for j in 0..2 {
-                assert!(
-                    (out[j] - yi[j]).abs() <= 1e-6 * yi[j].abs(),
-                    "{out:?} vs {yi:?}"
-                );
+                assert!((out[j] - yi[j]).abs() <= 1e-6 * yi[j].abs(), "{out:?} vs {yi:?}");
             }
         }
     }

@@ -213,16 +213,7 @@ pub fn tune(
 ) -> TunedController {
     let process = fmu_plant::Plant::Soptd(*model).process();
     let horizon = settings.cost.horizon(model);
-    let mut f = |x: &[f64]| {
-        closed_loop(
-            &process,
-            &FopidParams::from_slice(x),
-            &settings.cost,
-            horizon,
-            None,
-        )
-        .j
-    };
+    let mut f = |x: &[f64]| closed_loop(&process, &FopidParams::from_slice(x), &settings.cost, horizon, None).j;
     let bounds = settings.bounds(fractional);
     let mut starts = seeds.to_vec();
     starts.extend(simc_seeds(model, fractional));
@@ -251,11 +242,7 @@ pub fn tune(
 
 /// PID first, then the FOPID seeded with the PID optimum (lambda = mu = 1), so the FOPID's
 /// J is never above the PID's.
-pub fn tune_both(
-    model: &SoptdModel,
-    settings: &TuningSettings,
-    seed: u64,
-) -> (TunedController, TunedController) {
+pub fn tune_both(model: &SoptdModel, settings: &TuningSettings, seed: u64) -> (TunedController, TunedController) {
     let pid = tune(model, false, &[], settings, seed);
     let p = pid.params;
     let start = vec![p.kp, p.ki, p.kd, 1.0, 1.0];
@@ -299,13 +286,7 @@ mod tests {
     fn unstable_loop_costs_infinity() {
         let s = CostSettings::default();
         let p = fmu_plant::Plant::Soptd(model()).process();
-        let c = closed_loop(
-            &p,
-            &FopidParams::pid(20.0, 20.0, 0.0),
-            &s,
-            s.horizon(&model()),
-            None,
-        );
+        let c = closed_loop(&p, &FopidParams::pid(20.0, 20.0, 0.0), &s, s.horizon(&model()), None);
         assert!(c.diverged && c.j >= DIVERGED_COST);
     }
 

@@ -214,26 +214,16 @@ mod tests {
         let ss = StateSpace::cascade(&sections, 1.7);
         for w in [0.01, 0.3, 1.0, 5.0, 40.0] {
             let s = Complex::new(0.0, w);
-            let expected: Complex<f64> = sections
-                .iter()
-                .map(|x| x.response(s))
-                .product::<Complex<f64>>()
-                * 1.7;
+            let expected: Complex<f64> = sections.iter().map(|x| x.response(s)).product::<Complex<f64>>() * 1.7;
             // C (sI - A)^-1 B + D
             let n = ss.order();
             let m = DMatrix::from_fn(n, n, |i, j| {
                 let diag = if i == j { s } else { Complex::new(0.0, 0.0) };
                 diag - Complex::new(ss.a[(i, j)], 0.0)
             });
-            let bvec =
-                nalgebra::DVector::from_iterator(n, ss.b.iter().map(|&v| Complex::new(v, 0.0)));
+            let bvec = nalgebra::DVector::from_iterator(n, ss.b.iter().map(|&v| Complex::new(v, 0.0)));
             let x = m.lu().solve(&bvec).unwrap();
-            let got: Complex<f64> =
-                ss.c.iter()
-                    .zip(x.iter())
-                    .map(|(c, xi)| xi * *c)
-                    .sum::<Complex<f64>>()
-                    + ss.d;
+            let got: Complex<f64> = ss.c.iter().zip(x.iter()).map(|(c, xi)| xi * *c).sum::<Complex<f64>>() + ss.d;
             assert!(
                 (got - expected).norm() < 1e-10 * expected.norm().max(1.0),
                 "w={w}: {got} vs {expected}"

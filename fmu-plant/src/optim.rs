@@ -64,12 +64,7 @@ pub struct Minimum {
 impl NelderMead {
     /// Minimizes `f` from `start`, restarting the simplex at the best point until a
     /// restart gains nothing (a collapsed simplex is the usual failure of plain NM).
-    pub fn minimize(
-        &self,
-        f: &mut dyn FnMut(&[f64]) -> f64,
-        start: &[f64],
-        bounds: &Bounds,
-    ) -> Minimum {
+    pub fn minimize(&self, f: &mut dyn FnMut(&[f64]) -> f64, start: &[f64], bounds: &Bounds) -> Minimum {
         let mut best = self.run(f, start, bounds, self.initial_step);
         let mut step = self.initial_step;
         while best.evaluations < self.max_evaluations {
@@ -92,13 +87,7 @@ impl NelderMead {
         best
     }
 
-    fn run(
-        &self,
-        f: &mut dyn FnMut(&[f64]) -> f64,
-        start: &[f64],
-        bounds: &Bounds,
-        step: f64,
-    ) -> Minimum {
+    fn run(&self, f: &mut dyn FnMut(&[f64]) -> f64, start: &[f64], bounds: &Bounds, step: f64) -> Minimum {
         let n = start.len();
         let mut evaluations = 0usize;
         let mut eval = |x: &mut Vec<f64>, evaluations: &mut usize| {
@@ -120,11 +109,7 @@ impl NelderMead {
             let mut x = x0.clone();
             let delta = step * width;
             // Step away from the nearer bound so the vertex is distinct after clamping.
-            x[i] += if x[i] + delta > bounds.upper[i] {
-                -delta
-            } else {
-                delta
-            };
+            x[i] += if x[i] + delta > bounds.upper[i] { -delta } else { delta };
             let v = eval(&mut x, &mut evaluations);
             simplex.push((x, v));
         }
@@ -162,11 +147,7 @@ impl NelderMead {
                 } else {
                     let best = simplex[0].0.clone();
                     for p in simplex.iter_mut().skip(1) {
-                        let mut x: Vec<f64> =
-                            p.0.iter()
-                                .zip(&best)
-                                .map(|(a, b)| b + 0.5 * (a - b))
-                                .collect();
+                        let mut x: Vec<f64> = p.0.iter().zip(&best).map(|(a, b)| b + 0.5 * (a - b)).collect();
                         let v = eval(&mut x, &mut evaluations);
                         *p = (x, v);
                     }
@@ -175,11 +156,7 @@ impl NelderMead {
         }
         simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
         let (x, value) = simplex.swap_remove(0);
-        Minimum {
-            x,
-            value,
-            evaluations,
-        }
+        Minimum { x, value, evaluations }
     }
 }
 
@@ -196,10 +173,7 @@ mod tests {
             ..Default::default()
         }
         .minimize(&mut f, &[-1.2, 1.0], &b);
-        assert!(
-            (m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5,
-            "{m:?}"
-        );
+        assert!((m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5, "{m:?}");
     }
 
     #[test]

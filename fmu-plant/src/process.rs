@@ -115,9 +115,7 @@ pub struct SoptdModel {
 
 impl SoptdModel {
     pub fn validate(&self) -> Result<(), PlantError> {
-        let finite = [self.k, self.l, self.tau1, self.tau2]
-            .iter()
-            .all(|v| v.is_finite());
+        let finite = [self.k, self.l, self.tau1, self.tau2].iter().all(|v| v.is_finite());
         if !finite {
             return Err(PlantError::InvalidSoptd("parameters must be finite".into()));
         }
@@ -160,9 +158,7 @@ pub enum Plant {
 impl Plant {
     pub fn test_bench(family: Family, parameter: f64) -> Result<Self, PlantError> {
         if family == Family::Soptd {
-            return Err(PlantError::UnknownFamily(
-                "SOPTD needs its four parameters".into(),
-            ));
+            return Err(PlantError::UnknownFamily("SOPTD needs its four parameters".into()));
         }
         let (min, max) = family.parameter_range();
         if !(parameter >= min && parameter <= max) {
@@ -187,9 +183,7 @@ impl Plant {
 
     /// Parses `P2:0.35` (family letters are case-insensitive).
     pub fn parse(text: &str) -> Result<Self, PlantError> {
-        let (fam, par) = text
-            .split_once(':')
-            .ok_or_else(|| PlantError::Syntax(text.into()))?;
+        let (fam, par) = text.split_once(':').ok_or_else(|| PlantError::Syntax(text.into()))?;
         let family = match fam.trim().to_ascii_uppercase().as_str() {
             "P1" | "1" => Family::P1,
             "P2" | "2" => Family::P2,
@@ -197,10 +191,7 @@ impl Plant {
             "P4" | "4" => Family::P4,
             other => return Err(PlantError::UnknownFamily(other.into())),
         };
-        let parameter: f64 = par
-            .trim()
-            .parse()
-            .map_err(|_| PlantError::Syntax(text.into()))?;
+        let parameter: f64 = par.trim().parse().map_err(|_| PlantError::Syntax(text.into()))?;
         Plant::test_bench(family, parameter)
     }
 
@@ -233,10 +224,7 @@ impl Plant {
 
     pub fn process(&self) -> Process {
         match *self {
-            Plant::TestBench {
-                family,
-                parameter: p,
-            } => {
+            Plant::TestBench { family, parameter: p } => {
                 let (zero, time_constants) = match family {
                     Family::P1 => (0.0, vec![1.0; p as usize]),
                     Family::P2 => (0.0, vec![1.0, p, p * p, p * p * p]),
@@ -265,11 +253,7 @@ impl fmt::Display for Plant {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Plant::TestBench { family, parameter } => write!(f, "{family}:{parameter}"),
-            Plant::Soptd(m) => write!(
-                f,
-                "SOPTD(K={}, L={}, tau1={}, tau2={})",
-                m.k, m.l, m.tau1, m.tau2
-            ),
+            Plant::Soptd(m) => write!(f, "SOPTD(K={}, L={}, tau1={}, tau2={})", m.k, m.l, m.tau1, m.tau2),
         }
     }
 }
@@ -325,18 +309,9 @@ mod tests {
                 parameter: 0.35
             }
         );
-        assert!(matches!(
-            Plant::parse("P5:1"),
-            Err(PlantError::UnknownFamily(_))
-        ));
-        assert!(matches!(
-            Plant::parse("P2:3"),
-            Err(PlantError::OutOfRange { .. })
-        ));
-        assert!(matches!(
-            Plant::parse("P1:3.5"),
-            Err(PlantError::NotInteger(_))
-        ));
+        assert!(matches!(Plant::parse("P5:1"), Err(PlantError::UnknownFamily(_))));
+        assert!(matches!(Plant::parse("P2:3"), Err(PlantError::OutOfRange { .. })));
+        assert!(matches!(Plant::parse("P1:3.5"), Err(PlantError::NotInteger(_))));
         assert!(matches!(Plant::parse("P2"), Err(PlantError::Syntax(_))));
     }
 

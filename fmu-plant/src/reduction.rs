@@ -81,14 +81,8 @@ pub struct NyquistCost {
 impl NyquistCost {
     pub fn new(process: &Process, grid: &FrequencyGrid) -> Self {
         let frequencies = grid.frequencies();
-        let target = frequencies
-            .iter()
-            .map(|&w| process.frequency_response(w))
-            .collect();
-        NyquistCost {
-            frequencies,
-            target,
-        }
+        let target = frequencies.iter().map(|&w| process.frequency_response(w)).collect();
+        NyquistCost { frequencies, target }
     }
 
     pub fn eval(&self, m: &SoptdModel) -> f64 {

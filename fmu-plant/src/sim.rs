@@ -72,13 +72,7 @@ impl ProcessSimulator {
     /// strictly proper models; the D term uses the delayed input at t when present).
     pub fn output(&self) -> f64 {
         let d = self.continuous.d;
-        let c: f64 = self
-            .continuous
-            .c
-            .iter()
-            .zip(&self.x)
-            .map(|(c, x)| c * x)
-            .sum();
+        let c: f64 = self.continuous.c.iter().zip(&self.x).map(|(c, x)| c * x).sum();
         if d == 0.0 {
             c
         } else {
@@ -221,11 +215,7 @@ mod tests {
         let y = step_response(&p, h, 60.0);
         for (k, yk) in y.iter().enumerate() {
             let t = k as f64 * h;
-            assert!(
-                (yk - p1_step(20, t)).abs() < 1e-12,
-                "t={t}: {yk} vs {}",
-                p1_step(20, t)
-            );
+            assert!((yk - p1_step(20, t)).abs() < 1e-12, "t={t}: {yk} vs {}", p1_step(20, t));
         }
     }
 

@@ -4,10 +4,10 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fmu_controller::fo::Approximation;
 use fmu_controller::fopid::{Fopid, FopidParams};
 use fmu_plant::{Plant, ProcessSimulator, SoptdModel};
-use fopid_tools::pipeline::{self, RbfFile};
+use fopid_tools::pipeline::{self, RbfScheduler};
 use std::path::Path;
 
-fn rbf() -> RbfFile {
+fn rbf() -> RbfScheduler {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/rbf.json");
     pipeline::read_json(&path).expect("shipped data/rbf.json")
 }

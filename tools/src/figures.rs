@@ -2,7 +2,7 @@
 //! each family's parameter, the RBF network's curve through them over the continuous
 //! range) and the full-versus-reduced unit step responses.
 
-use crate::pipeline::{plant_seed, progress, reduce_one, RbfFile, ReducedPlant, TunedFile};
+use crate::pipeline::{plant_seed, progress, reduce_one, RbfScheduler, ReducedPlant, TunedFile};
 use anyhow::{Context, Result};
 use fmu_plant::{step_response, Family, Plant, ReductionOptions};
 use plotters::coord::Shift;
@@ -19,7 +19,7 @@ const RED_LINE: RGBColor = RGBColor(214, 39, 40);
 pub fn write_all(
     reduced: &[ReducedPlant],
     tuned: &TunedFile,
-    rbf: &RbfFile,
+    rbf: &RbfScheduler,
     out: &Path,
     quiet: bool,
 ) -> Result<Vec<PathBuf>> {
@@ -65,7 +65,7 @@ fn curve_parameters(family: Family) -> Vec<f64> {
     }
 }
 
-fn rbf_curves(rbf: &RbfFile, quiet: bool) -> Result<Vec<Curve>> {
+fn rbf_curves(rbf: &RbfScheduler, quiet: bool) -> Result<Vec<Curve>> {
     let jobs: Vec<(usize, Plant)> = Family::TEST_BENCH
         .iter()
         .enumerate()
@@ -120,13 +120,7 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("plotting failed: {e:?}")
 }
 
-fn controller_figure(
-    path: &Path,
-    family: Family,
-    fractional: bool,
-    tuned: &TunedFile,
-    curve: &Curve,
-) -> Result<()> {
+fn controller_figure(path: &Path, family: Family, fractional: bool, tuned: &TunedFile, curve: &Curve) -> Result<()> {
     let names: &[&str] = if fractional {
         &["Kp", "Ki", "Kd", "lambda", "mu"]
     } else {
@@ -162,16 +156,7 @@ fn controller_figure(
             .parameter
             .iter()
             .enumerate()
-            .map(|(i, &p)| {
-                (
-                    p,
-                    if fractional {
-                        curve.fopid[i][j]
-                    } else {
-                        curve.pid[i][j]
-                    },
-                )
-            })
+            .map(|(i, &p)| (p, if fractional { curve.fopid[i][j] } else { curve.pid[i][j] }))
             .collect();
         let dots: Vec<(f64, f64)> = points.iter().map(|(p, v)| (*p, v[j])).collect();
         panel_plot(panel, family, name, &line, &dots)?;
@@ -188,16 +173,12 @@ fn panel_plot(
     dots: &[(f64, f64)],
 ) -> Result<()> {
     let ys = line.iter().chain(dots).map(|p| p.1);
-    let (mut lo, mut hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
-        (a.min(y), b.max(y))
-    });
+    let (mut lo, mut hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
     let pad = ((hi - lo) * 0.1).max(1e-3);
     lo -= pad;
     hi += pad;
     let xs = line.iter().chain(dots).map(|p| p.0);
-    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-        (a.min(x), b.max(x))
-    });
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
     let xlabel = family.parameter_name();
     macro_rules! draw {
         ($chart:expr) => {{
@@ -209,15 +190,10 @@ fn panel_plot(
                 .draw()
                 .map_err(plot_err)?;
             chart
-                .draw_series(LineSeries::new(
-                    line.iter().copied(),
-                    RED_LINE.stroke_width(2),
-                ))
+                .draw_series(LineSeries::new(line.iter().copied(), RED_LINE.stroke_width(2)))
                 .map_err(plot_err)?
                 .label("RBF network")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], RED_LINE.stroke_width(2))
-                });
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED_LINE.stroke_width(2)));
             chart
                 .draw_series(dots.iter().map(|&p| Circle::new(p, 4, BLUE_DOT.filled())))
                 .map_err(plot_err)?
@@ -232,18 +208,13 @@ fn panel_plot(
         }};
     }
     let mut builder = ChartBuilder::on(area);
-    builder
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60);
+    builder.margin(10).x_label_area_size(35).y_label_area_size(60);
     if family == Family::P3 {
         draw!(builder
             .build_cartesian_2d((x0..x1).log_scale(), lo..hi)
             .map_err(plot_err)?);
     } else {
-        draw!(builder
-            .build_cartesian_2d(x0..x1, lo..hi)
-            .map_err(plot_err)?);
+        draw!(builder.build_cartesian_2d(x0..x1, lo..hi).map_err(plot_err)?);
     }
     Ok(())
 }
@@ -258,10 +229,7 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
         )
         .map_err(plot_err)?;
     for (area, family) in root.split_evenly((2, 2)).iter().zip(Family::TEST_BENCH) {
-        let members: Vec<&ReducedPlant> = reduced
-            .iter()
-            .filter(|r| r.family == family.number())
-            .collect();
+        let members: Vec<&ReducedPlant> = reduced.iter().filter(|r| r.family == family.number()).collect();
         let horizon = members
             .iter()
             .map(|r| 6.0 * r.model.residence_time())
@@ -295,16 +263,9 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
                 .draw_series(LineSeries::new(pts(&full), color.stroke_width(2)))
                 .map_err(plot_err)?
                 .label(format!("{} = {}", family.parameter_name(), r.parameter))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 15, y)], color.stroke_width(2))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], color.stroke_width(2)));
             chart
-                .draw_series(DashedLineSeries::new(
-                    pts(&soptd),
-                    4,
-                    3,
-                    color.stroke_width(1),
-                ))
+                .draw_series(DashedLineSeries::new(pts(&soptd), 4, 3, color.stroke_width(1)))
                 .map_err(plot_err)?;
         }
         chart

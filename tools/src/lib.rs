@@ -2,4 +2,5 @@
 #![forbid(unsafe_code)]
 
 pub mod figures;
+pub mod package;
 pub mod pipeline;

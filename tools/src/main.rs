@@ -5,7 +5,7 @@ use clap::{Args, Parser, Subcommand};
 use fmu_controller::fopid::FopidParams;
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
-use fopid_tools::pipeline::{self, RbfFile, ReducedPlant, TunedFile};
+use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,6 +32,18 @@ enum Command {
     Figures(FiguresArgs),
     /// Evaluate one controller on one plant: J on the reduced model and on the full process.
     Evaluate(EvaluateArgs),
+    /// Build the FMUs: dist/FopidController.fmu and dist/TestBenchPlant.fmu.
+    Package(PackageArgs),
+}
+
+#[derive(Args)]
+struct PackageArgs {
+    /// Directory for the .fmu files.
+    #[arg(long, default_value = "dist")]
+    out: PathBuf,
+    /// Directory with rbf.json and reduced.json (the FMUs' resources).
+    #[arg(long, default_value = "data")]
+    data: PathBuf,
 }
 
 #[derive(Args)]
@@ -125,6 +137,11 @@ fn main() -> ExitCode {
         Command::Train(a) => train(a),
         Command::Figures(a) => figures(a),
         Command::Evaluate(a) => evaluate(a),
+        Command::Package(a) => fopid_tools::package::package(&a.out, &a.data).map(|files| {
+            for f in files {
+                println!("{}", f.display());
+            }
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -144,11 +161,7 @@ fn reduce(a: ReduceArgs) -> Result<()> {
     let reduced = pipeline::reduce_all(&Plant::paper_bench(), &options, a.quiet);
     pipeline::write_json(&a.out, &reduced)?;
     if !a.quiet {
-        eprintln!(
-            "wrote {} reduced models to {}",
-            reduced.len(),
-            a.out.display()
-        );
+        eprintln!("wrote {} reduced models to {}", reduced.len(), a.out.display());
     }
     Ok(())
 }
@@ -202,11 +215,7 @@ fn tune(a: TuneArgs) -> Result<()> {
     let tuned = pipeline::tune_all(&reduced, &settings, a.seed, a.quiet)?;
     pipeline::write_json(&a.out, &tuned)?;
     if !a.quiet {
-        eprintln!(
-            "wrote {} tuned plants to {}",
-            tuned.plants.len(),
-            a.out.display()
-        );
+        eprintln!("wrote {} tuned plants to {}", tuned.plants.len(), a.out.display());
     }
     Ok(())
 }
@@ -226,7 +235,7 @@ fn train(a: TrainArgs) -> Result<()> {
 fn figures(a: FiguresArgs) -> Result<()> {
     let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
     let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
-    let rbf: RbfFile = pipeline::read_json(&a.rbf)?;
+    let rbf: RbfScheduler = pipeline::read_json(&a.rbf)?;
     let written = fopid_tools::figures::write_all(&reduced, &tuned, &rbf, &a.out, a.quiet)?;
     for f in written {
         println!("{}", f.display());
@@ -236,7 +245,7 @@ fn figures(a: FiguresArgs) -> Result<()> {
 
 fn parse_controller(
     text: &str,
-    rbf: &dyn Fn() -> Result<RbfFile>,
+    rbf: &dyn Fn() -> Result<RbfScheduler>,
     model: &fmu_plant::SoptdModel,
 ) -> Result<(String, FopidParams)> {
     match text {
@@ -247,7 +256,9 @@ fn parse_controller(
                 .split(',')
                 .map(|s| s.trim().parse::<f64>())
                 .collect::<Result<_, _>>()
-                .with_context(|| format!("--controller '{other}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]"))?;
+                .with_context(|| {
+                    format!("--controller '{other}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]")
+                })?;
             if v.len() != 3 && v.len() != 5 {
                 bail!(
                     "--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}",
@@ -262,7 +273,7 @@ fn parse_controller(
 fn evaluate(a: EvaluateArgs) -> Result<()> {
     let plant = Plant::parse(&a.plant)?;
     let reduced = pipeline::reduce_one(&plant, &ReductionOptions::default());
-    let load = || pipeline::read_json::<RbfFile>(&a.rbf);
+    let load = || pipeline::read_json::<RbfScheduler>(&a.rbf);
     let (kind, params) = parse_controller(&a.controller, &load, &reduced.model)?;
     let cost_settings = match load() {
         Ok(r) => r.cost,

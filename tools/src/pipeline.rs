@@ -3,9 +3,9 @@
 //! The results are the JSON files in `data/` that every later command reads.
 
 use anyhow::{bail, Context, Result};
-use fmu_controller::fopid::FopidParams;
 use fmu_controller::rbf::{RbfNetwork, DEFAULT_SPACING};
-use fmu_controller::tuning::{self, closed_loop, CostSettings, TunedController, TuningSettings};
+pub use fmu_controller::schedule::{soptd_input, RbfScheduler, FOPID_OUTPUTS, PID_OUTPUTS};
+use fmu_controller::tuning::{self, closed_loop, TunedController, TuningSettings};
 use fmu_plant::{reduce, Family, Plant, ReductionOptions, SoptdModel};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -52,14 +52,6 @@ pub struct TunedFile {
     pub plants: Vec<TunedPlant>,
 }
 
-/// The two networks and the sample step they were tuned for.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RbfFile {
-    pub cost: CostSettings,
-    pub pid: RbfNetwork,
-    pub fopid: RbfNetwork,
-}
-
 pub fn read_json<T: for<'a> Deserialize<'a>>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).with_context(|| {
         format!(
@@ -67,15 +59,13 @@ pub fn read_json<T: for<'a> Deserialize<'a>>(path: &Path) -> Result<T> {
             path.display()
         )
     })?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a valid file of this kind", path.display()))
+    serde_json::from_str(&text).with_context(|| format!("{} is not a valid file of this kind", path.display()))
 }
 
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         }
     }
     let mut text = serde_json::to_string_pretty(value)?;
@@ -89,11 +79,9 @@ pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {
     }
     let bar = ProgressBar::new(len as u64);
     bar.set_style(
-        ProgressStyle::with_template(
-            "{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
-        )
-        .expect("static template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
+            .expect("static template")
+            .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
     bar
@@ -137,12 +125,7 @@ pub fn reduce_all(plants: &[Plant], options: &ReductionOptions, quiet: bool) -> 
 }
 
 /// Tunes both controllers on one reduced plant and evaluates them on the full process.
-pub fn tune_one(
-    reduced: &ReducedPlant,
-    full: Option<&Plant>,
-    settings: &TuningSettings,
-    seed: u64,
-) -> TunedPlant {
+pub fn tune_one(reduced: &ReducedPlant, full: Option<&Plant>, settings: &TuningSettings, seed: u64) -> TunedPlant {
     let (mut pid, mut fopid) = tuning::tune_both(&reduced.model, settings, seed);
     let horizon = settings.cost.horizon(&reduced.model);
     if let Some(plant) = full {
@@ -160,12 +143,7 @@ pub fn tune_one(
     }
 }
 
-pub fn tune_all(
-    reduced: &[ReducedPlant],
-    settings: &TuningSettings,
-    seed: u64,
-    quiet: bool,
-) -> Result<TunedFile> {
+pub fn tune_all(reduced: &[ReducedPlant], settings: &TuningSettings, seed: u64, quiet: bool) -> Result<TunedFile> {
     let plants: Vec<Plant> = reduced.iter().map(|r| r.plant()).collect::<Result<_>>()?;
     let bar = progress(reduced.len(), "tune", quiet);
     let tuned = reduced
@@ -183,10 +161,7 @@ pub fn tune_all(
     })
 }
 
-pub const PID_OUTPUTS: [&str; 3] = ["Kp", "Ki", "Kd"];
-pub const FOPID_OUTPUTS: [&str; 5] = ["Kp", "Ki", "Kd", "lambda", "mu"];
-
-pub fn train(tuned: &TunedFile) -> Result<RbfFile> {
+pub fn train(tuned: &TunedFile) -> Result<RbfScheduler> {
     if tuned.plants.is_empty() {
         bail!("the tuned set is empty: run `fopid tune` first");
     }
@@ -199,20 +174,10 @@ pub fn train(tuned: &TunedFile) -> Result<RbfFile> {
         .iter()
         .map(|p| p.pid.params.to_vec()[..3].to_vec())
         .collect();
-    let fopid_targets: Vec<Vec<f64>> = tuned
-        .plants
-        .iter()
-        .map(|p| p.fopid.params.to_vec())
-        .collect();
-    Ok(RbfFile {
+    let fopid_targets: Vec<Vec<f64>> = tuned.plants.iter().map(|p| p.fopid.params.to_vec()).collect();
+    Ok(RbfScheduler {
         cost: s.cost,
-        pid: RbfNetwork::train(
-            &inputs,
-            &pid_targets,
-            &PID_OUTPUTS,
-            &[g, g, g],
-            DEFAULT_SPACING,
-        )?,
+        pid: RbfNetwork::train(&inputs, &pid_targets, &PID_OUTPUTS, &[g, g, g], DEFAULT_SPACING)?,
         fopid: RbfNetwork::train(
             &inputs,
             &fopid_targets,
@@ -221,23 +186,4 @@ pub fn train(tuned: &TunedFile) -> Result<RbfFile> {
             DEFAULT_SPACING,
         )?,
     })
-}
-
-/// The network input `{K, L, tau1, tau2}`.
-pub fn soptd_input(m: &SoptdModel) -> [f64; 4] {
-    [m.k, m.l, m.tau1, m.tau2]
-}
-
-impl RbfFile {
-    pub fn pid_params(&self, m: &SoptdModel) -> FopidParams {
-        let mut out = [0.0; 3];
-        self.pid.evaluate(&soptd_input(m), &mut out);
-        FopidParams::from_slice(&out)
-    }
-
-    pub fn fopid_params(&self, m: &SoptdModel) -> FopidParams {
-        let mut out = [0.0; 5];
-        self.fopid.evaluate(&soptd_input(m), &mut out);
-        FopidParams::from_slice(&out)
-    }
 }

@@ -1,0 +1,197 @@
+//! The modelDescription.xml of a model, generated from its variable table, so the two
+//! never drift apart. Safe Rust.
+
+use crate::model::{Causality, Initial, ModelInfo, VarType, Variability};
+use std::fmt::Write;
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn number(v: f64, ty: VarType) -> String {
+    match ty {
+        VarType::Real => format!("{v:?}"),
+        VarType::Integer => format!("{}", v as i64),
+        VarType::Boolean => (if v != 0.0 { "true" } else { "false" }).to_string(),
+    }
+}
+
+pub fn model_description(info: &ModelInfo) -> String {
+    let mut x = String::new();
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        x,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="fopid-fmu {}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        escape(info.model_name),
+        escape(info.guid),
+        escape(info.description),
+        escape(info.version),
+        env!("CARGO_PKG_VERSION"),
+    );
+    let _ = writeln!(
+        x,
+        r#"  <CoSimulation modelIdentifier="{}" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
+        escape(info.model_identifier)
+    );
+    if !info.units.is_empty() {
+        let _ = writeln!(x, "  <UnitDefinitions>");
+        for u in info.units {
+            if u.s == 0 {
+                let _ = writeln!(x, r#"    <Unit name="{}"/>"#, escape(u.name));
+            } else {
+                let _ = writeln!(x, r#"    <Unit name="{}">"#, escape(u.name));
+                let _ = writeln!(x, r#"      <BaseUnit s="{}"/>"#, u.s);
+                let _ = writeln!(x, "    </Unit>");
+            }
+        }
+        let _ = writeln!(x, "  </UnitDefinitions>");
+    }
+    let _ = writeln!(x, "  <LogCategories>");
+    for (name, description) in info.log_categories {
+        let _ = writeln!(
+            x,
+            r#"    <Category name="{}" description="{}"/>"#,
+            escape(name),
+            escape(description)
+        );
+    }
+    let _ = writeln!(x, "  </LogCategories>");
+    let (start, stop, step) = info.default_experiment;
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="{start:?}" stopTime="{stop:?}" stepSize="{step:?}"/>"#
+    );
+    let _ = writeln!(x, "  <ModelVariables>");
+    for (i, v) in info.variables.iter().enumerate() {
+        let causality = match v.causality {
+            Causality::Parameter => "parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        };
+        let variability = match v.variability {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        };
+        let mut attrs = format!(
+            r#"name="{}" valueReference="{}" causality="{causality}" variability="{variability}""#,
+            escape(v.name),
+            v.vr
+        );
+        if let Some(initial) = v.initial {
+            let _ = write!(
+                attrs,
+                r#" initial="{}""#,
+                if initial == Initial::Exact {
+                    "exact"
+                } else {
+                    "calculated"
+                }
+            );
+        }
+        if !v.description.is_empty() {
+            let _ = write!(attrs, r#" description="{}""#, escape(v.description));
+        }
+        let _ = writeln!(x, "    <!-- index {} -->", i + 1);
+        let _ = writeln!(x, "    <ScalarVariable {attrs}>");
+        let tag = match v.ty {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+        };
+        let mut t = String::new();
+        if let Some(unit) = v.unit {
+            let _ = write!(t, r#" unit="{}""#, escape(unit));
+        }
+        if let Some(min) = v.min {
+            let _ = write!(t, r#" min="{}""#, number(min, v.ty));
+        }
+        if let Some(max) = v.max {
+            let _ = write!(t, r#" max="{}""#, number(max, v.ty));
+        }
+        if let Some(start) = v.start {
+            let _ = write!(t, r#" start="{}""#, number(start, v.ty));
+        }
+        let _ = writeln!(x, "      <{tag}{t}/>");
+        let _ = writeln!(x, "    </ScalarVariable>");
+    }
+    let _ = writeln!(x, "  </ModelVariables>");
+    let _ = writeln!(x, "  <ModelStructure>");
+    let index = |vr: u32, ty: VarType| {
+        info.variables
+            .iter()
+            .position(|v| v.vr == vr && v.ty == ty)
+            .map(|i| i + 1)
+    };
+    let inputs: Vec<usize> = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Input)
+        .map(|(i, _)| i + 1)
+        .collect();
+    let deps = |v: &crate::model::Variable| -> Vec<usize> {
+        match v.depends_on {
+            None => inputs.clone(),
+            Some(vrs) => {
+                let mut d: Vec<usize> = vrs
+                    .iter()
+                    .filter_map(|&vr| {
+                        info.variables
+                            .iter()
+                            .position(|w| w.vr == vr && w.causality == Causality::Input)
+                            .map(|i| i + 1)
+                    })
+                    .collect();
+                d.sort_unstable();
+                d
+            }
+        }
+    };
+    let outputs: Vec<&crate::model::Variable> = info
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .collect();
+    let _ = writeln!(x, "    <Outputs>");
+    for v in &outputs {
+        let d = deps(v);
+        let list = d.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ");
+        let kinds = d.iter().map(|_| "dependent").collect::<Vec<_>>().join(" ");
+        let _ = writeln!(
+            x,
+            r#"      <Unknown index="{}" dependencies="{list}" dependenciesKind="{kinds}"/>"#,
+            index(v.vr, v.ty).expect("output is in the table")
+        );
+    }
+    let _ = writeln!(x, "    </Outputs>");
+    let _ = writeln!(x, "    <InitialUnknowns>");
+    for v in &outputs {
+        // At initialization an output may depend on the inputs and on every parameter.
+        let mut d = deps(v);
+        d.extend(
+            info.variables
+                .iter()
+                .enumerate()
+                .filter(|(_, w)| w.causality == Causality::Parameter)
+                .map(|(i, _)| i + 1),
+        );
+        d.sort_unstable();
+        let list = d.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ");
+        let kinds = d.iter().map(|_| "dependent").collect::<Vec<_>>().join(" ");
+        let _ = writeln!(
+            x,
+            r#"      <Unknown index="{}" dependencies="{list}" dependenciesKind="{kinds}"/>"#,
+            index(v.vr, v.ty).expect("output is in the table")
+        );
+    }
+    let _ = writeln!(x, "    </InitialUnknowns>");
+    let _ = writeln!(x, "  </ModelStructure>");
+    let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}

@@ -1,0 +1,208 @@
+//! What a model provides to the FMI layer: its variable table and a small trait. Safe Rust.
+
+use serde::{de::DeserializeOwned, Serialize};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    Local,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+/// One scalar variable of the model description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variable {
+    pub name: &'static str,
+    pub vr: u32,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    /// Start value (Integer and Boolean as whole numbers, Boolean 0 or 1).
+    pub start: Option<f64>,
+    pub unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub description: &'static str,
+    /// For outputs: the value references of the inputs the output depends on directly
+    /// (ModelStructure). `None` means all of them.
+    pub depends_on: Option<&'static [u32]>,
+}
+
+impl Variable {
+    /// A variable with no start, unit, range or description yet; outputs get
+    /// `initial = calculated` and no dependency until `depends_on` says otherwise.
+    pub const fn new(name: &'static str, vr: u32, ty: VarType, causality: Causality, variability: Variability) -> Self {
+        let output = matches!(causality, Causality::Output);
+        Variable {
+            name,
+            vr,
+            ty,
+            causality,
+            variability,
+            initial: if output { Some(Initial::Calculated) } else { None },
+            start: None,
+            unit: None,
+            min: None,
+            max: None,
+            description: "",
+            depends_on: None,
+        }
+    }
+
+    pub const fn start(self, start: f64) -> Self {
+        Variable {
+            start: Some(start),
+            ..self
+        }
+    }
+
+    pub const fn unit(self, unit: &'static str) -> Self {
+        Variable {
+            unit: Some(unit),
+            ..self
+        }
+    }
+
+    pub const fn range(self, min: f64, max: f64) -> Self {
+        Variable {
+            min: Some(min),
+            max: Some(max),
+            ..self
+        }
+    }
+
+    pub const fn describe(self, description: &'static str) -> Self {
+        Variable { description, ..self }
+    }
+
+    pub const fn depends_on(self, inputs: &'static [u32]) -> Self {
+        Variable {
+            depends_on: Some(inputs),
+            ..self
+        }
+    }
+
+    /// Whether the layer lets an importer set it in the given phase.
+    pub fn settable(&self, initialized: bool) -> bool {
+        match (self.causality, self.variability) {
+            (Causality::Input, _) => true,
+            (Causality::Parameter, Variability::Tunable) => true,
+            (Causality::Parameter, Variability::Fixed) => !initialized,
+            _ => false,
+        }
+    }
+}
+
+/// A unit and its SI base-unit exponents (only the ones used here).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unit {
+    pub name: &'static str,
+    /// Exponent of the second; all others are zero for the units of this project.
+    pub s: i32,
+}
+
+/// Everything the model description says about a model, and what the layer checks.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    pub model_identifier: &'static str,
+    pub guid: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub variables: &'static [Variable],
+    pub units: &'static [Unit],
+    /// (name, description) of each log category.
+    pub log_categories: &'static [(&'static str, &'static str)],
+    /// (start, stop, step) of the DefaultExperiment.
+    pub default_experiment: (f64, f64, f64),
+}
+
+impl ModelInfo {
+    pub fn variable(&self, vr: u32, ty: VarType) -> Option<&'static Variable> {
+        self.variables.iter().find(|v| v.vr == vr && v.ty == ty)
+    }
+}
+
+/// Where the model finds what it needs at instantiation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstantiateContext {
+    pub instance_name: String,
+    /// The FMU's `resources/` directory, if the importer gave a usable location.
+    pub resources: Option<PathBuf>,
+}
+
+/// A message for the importer's logger, with one of the model's log categories.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogMessage {
+    pub category: &'static str,
+    pub warning: bool,
+    pub text: String,
+}
+
+/// A co-simulation model behind the FMI layer. Value references have been checked against
+/// the variable table before a getter or setter is called, and inputs are finite.
+pub trait CoSimulation: Sized + Send + 'static {
+    /// The model's whole dynamic state, for fmi2Get/SetFMUstate and serialization.
+    type State: Clone + Serialize + DeserializeOwned + Send;
+
+    fn info() -> &'static ModelInfo;
+
+    fn instantiate(context: &InstantiateContext) -> Result<Self, String>;
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, String>;
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+        Err(format!("no Integer variable with value reference {vr}"))
+    }
+    fn set_integer(&mut self, vr: u32, _value: i32) -> Result<(), String> {
+        Err(format!("no Integer variable with value reference {vr}"))
+    }
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+        Err(format!("no Boolean variable with value reference {vr}"))
+    }
+    fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), String> {
+        Err(format!("no Boolean variable with value reference {vr}"))
+    }
+
+    /// End of initialization: parameters are final, the model computes its initial outputs.
+    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// Advances from `t` to `t + h` under the inputs held since they were last set.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
+
+    /// Back to the state right after instantiation.
+    fn reset(&mut self) -> Result<(), String>;
+
+    fn state(&self) -> Self::State;
+    fn set_state(&mut self, state: &Self::State) -> Result<(), String>;
+
+    /// Messages produced since the last call, for the logger.
+    fn take_messages(&mut self) -> Vec<LogMessage> {
+        Vec::new()
+    }
+}

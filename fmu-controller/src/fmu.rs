@@ -1,0 +1,569 @@
+//! The `FopidController` co-simulation model behind the FMI layer (`fmi2-slave`): safe
+//! Rust, exported as a C ABI by the `fopid-controller` cdylib.
+//!
+//! Inputs: set-point `r`, measurement `y`, and the supervisor's SOPTD model `K`, `L`,
+//! `tau1`, `tau2`. Outputs: `u`, `e = r - y`, and the parameters in force `Kp`, `Ki`,
+//! `Kd`, `lambda`, `mu`. With `scheduling` on, the RBF networks of `resources/rbf.json`
+//! map the SOPTD inputs to the parameters (the PID network with `controllerType` 0, the
+//! FOPID network with 1); off, the `fixed_*` parameters apply (a PID uses lambda = mu = 1).
+//!
+//! `u` has direct feedthrough from every input: it is computed from the controller's
+//! memory and the inputs as they are when it is read. fmi2DoStep advances the memory over
+//! the step with the inputs held, exactly as `tuning::closed_loop` does, so the FMU in a
+//! loop gives the J the controller was tuned for. The operators are discretized for the
+//! communication step; `sampleStep` is the step assumed before the first fmi2DoStep, and a
+//! step of another length re-discretizes them (their memory carries over, as at an order
+//! change: see `fo`). With `bumpless` on, a change of the parameters moves the integral so
+//! that u does not jump; off (default), the switching transients of the paper's Figs.
+//! 11-12 appear.
+
+use crate::fo::Approximation;
+use crate::fopid::{Fopid, FopidParams, Limits};
+use crate::schedule::RbfScheduler;
+use fmi2_slave::{
+    Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
+};
+use fmu_plant::SoptdModel;
+use serde::{Deserialize, Serialize};
+
+pub mod vr {
+    pub const R: u32 = 0;
+    pub const Y: u32 = 1;
+    pub const K: u32 = 2;
+    pub const L: u32 = 3;
+    pub const TAU1: u32 = 4;
+    pub const TAU2: u32 = 5;
+    pub const U: u32 = 10;
+    pub const E: u32 = 11;
+    pub const KP: u32 = 12;
+    pub const KI: u32 = 13;
+    pub const KD: u32 = 14;
+    pub const LAMBDA: u32 = 15;
+    pub const MU: u32 = 16;
+    pub const CONTROLLER_TYPE: u32 = 20;
+    pub const SCHEDULING: u32 = 21;
+    pub const FIXED_KP: u32 = 22;
+    pub const FIXED_KI: u32 = 23;
+    pub const FIXED_KD: u32 = 24;
+    pub const FIXED_LAMBDA: u32 = 25;
+    pub const FIXED_MU: u32 = 26;
+    pub const APPROXIMATION: u32 = 27;
+    pub const OUSTALOUP_N: u32 = 28;
+    pub const W_LOW: u32 = 29;
+    pub const W_HIGH: u32 = 30;
+    pub const GL_MEMORY: u32 = 31;
+    pub const LIMIT_OUTPUT: u32 = 32;
+    pub const U_MIN: u32 = 33;
+    pub const U_MAX: u32 = 34;
+    pub const BUMPLESS: u32 = 35;
+    pub const SAMPLE_STEP: u32 = 36;
+}
+
+const SOPTD_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2];
+const ERROR_INPUTS: &[u32] = &[vr::R, vr::Y];
+const ALL_INPUTS: &[u32] = &[vr::R, vr::Y, vr::K, vr::L, vr::TAU1, vr::TAU2];
+
+use Causality::{Input, Output, Parameter};
+use VarType::{Boolean, Integer, Real};
+use Variability::{Continuous, Discrete, Fixed, Tunable};
+
+pub const VARIABLES: &[Variable] = &[
+    Variable::new("r", vr::R, Real, Input, Continuous)
+        .start(0.0)
+        .describe("Set-point"),
+    Variable::new("y", vr::Y, Real, Input, Continuous)
+        .start(0.0)
+        .describe("Measured process output"),
+    Variable::new("K", vr::K, Real, Input, Discrete)
+        .start(1.0)
+        .describe("Supervisor: gain of the process's SOPTD model"),
+    Variable::new("L", vr::L, Real, Input, Discrete)
+        .start(0.5)
+        .unit("s")
+        .describe("Supervisor: delay of the SOPTD model"),
+    Variable::new("tau1", vr::TAU1, Real, Input, Discrete)
+        .start(1.0)
+        .unit("s")
+        .describe("Supervisor: first time constant of the SOPTD model"),
+    Variable::new("tau2", vr::TAU2, Real, Input, Discrete)
+        .start(0.5)
+        .unit("s")
+        .describe("Supervisor: second time constant of the SOPTD model"),
+    Variable::new("u", vr::U, Real, Output, Continuous)
+        .depends_on(ALL_INPUTS)
+        .describe("Control signal Kp e + Ki D^-lambda e + Kd D^mu e (limited if limitOutput)"),
+    Variable::new("e", vr::E, Real, Output, Continuous)
+        .depends_on(ERROR_INPUTS)
+        .describe("Control error r - y"),
+    Variable::new("Kp", vr::KP, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("Proportional gain in force"),
+    Variable::new("Ki", vr::KI, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("Integral gain in force"),
+    Variable::new("Kd", vr::KD, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("Derivative gain in force"),
+    Variable::new("lambda", vr::LAMBDA, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("Integral order in force"),
+    Variable::new("mu", vr::MU, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("Derivative order in force"),
+    Variable::new("controllerType", vr::CONTROLLER_TYPE, Integer, Parameter, Fixed)
+        .start(1.0)
+        .range(0.0, 1.0)
+        .describe("0 = PID (lambda = mu = 1), 1 = FOPID"),
+    Variable::new("scheduling", vr::SCHEDULING, Boolean, Parameter, Fixed)
+        .start(1.0)
+        .describe("Parameters from the RBF network of the SOPTD inputs (true) or the fixed_* parameters (false)"),
+    Variable::new("fixed_Kp", vr::FIXED_KP, Real, Parameter, Tunable)
+        .start(1.0)
+        .describe("Kp when scheduling is off"),
+    Variable::new("fixed_Ki", vr::FIXED_KI, Real, Parameter, Tunable)
+        .start(0.5)
+        .describe("Ki when scheduling is off"),
+    Variable::new("fixed_Kd", vr::FIXED_KD, Real, Parameter, Tunable)
+        .start(0.1)
+        .describe("Kd when scheduling is off"),
+    Variable::new("fixed_lambda", vr::FIXED_LAMBDA, Real, Parameter, Tunable)
+        .start(1.0)
+        .describe("lambda when scheduling is off (FOPID)"),
+    Variable::new("fixed_mu", vr::FIXED_MU, Real, Parameter, Tunable)
+        .start(1.0)
+        .describe("mu when scheduling is off (FOPID)"),
+    Variable::new("approximation", vr::APPROXIMATION, Integer, Parameter, Fixed)
+        .start(0.0)
+        .range(0.0, 1.0)
+        .describe("Fractional operators: 0 = Oustaloup, 1 = Grunwald-Letnikov"),
+    Variable::new("oustaloupN", vr::OUSTALOUP_N, Integer, Parameter, Fixed)
+        .start(5.0)
+        .range(1.0, 20.0)
+        .describe("Oustaloup: 2N+1 zero-pole pairs"),
+    Variable::new("wLow", vr::W_LOW, Real, Parameter, Fixed)
+        .start(1e-3)
+        .unit("rad/s")
+        .describe("Oustaloup: lower band edge"),
+    Variable::new("wHigh", vr::W_HIGH, Real, Parameter, Fixed)
+        .start(0.0)
+        .unit("rad/s")
+        .describe("Oustaloup: upper band edge; 0 = 2/h"),
+    Variable::new("glMemory", vr::GL_MEMORY, Real, Parameter, Fixed)
+        .start(10.0)
+        .unit("s")
+        .describe("Grunwald-Letnikov: memory length"),
+    Variable::new("limitOutput", vr::LIMIT_OUTPUT, Boolean, Parameter, Fixed)
+        .start(0.0)
+        .describe("Clamp u to [uMin, uMax] with anti-windup"),
+    Variable::new("uMin", vr::U_MIN, Real, Parameter, Fixed)
+        .start(-100.0)
+        .describe("Lower limit of u"),
+    Variable::new("uMax", vr::U_MAX, Real, Parameter, Fixed)
+        .start(100.0)
+        .describe("Upper limit of u"),
+    Variable::new("bumpless", vr::BUMPLESS, Boolean, Parameter, Fixed)
+        .start(0.0)
+        .describe("Keep u continuous when the parameters change"),
+    Variable::new("sampleStep", vr::SAMPLE_STEP, Real, Parameter, Fixed)
+        .start(0.05)
+        .unit("s")
+        .describe("Controller step until the first fmi2DoStep gives the real one"),
+];
+
+pub const GUID: &str = "{3b0c7e52-9a41-4d2f-8e6b-2c9f5a1d0001}";
+
+pub const INFO: ModelInfo = ModelInfo {
+    model_name: "FopidController",
+    model_identifier: "FopidController",
+    guid: GUID,
+    description: "RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)",
+    version: env!("CARGO_PKG_VERSION"),
+    variables: VARIABLES,
+    units: &[Unit { name: "s", s: 1 }, Unit { name: "rad/s", s: -1 }],
+    log_categories: &[
+        ("logEvents", "Parameter schedules and re-discretizations"),
+        ("logStatusWarning", "Warnings"),
+        ("logStatusError", "Errors"),
+    ],
+    default_experiment: (0.0, 100.0, 0.05),
+};
+
+/// The settings fixed at initialization.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Settings {
+    fractional: bool,
+    scheduling: bool,
+    approximation: i32,
+    oustaloup_n: i32,
+    w_low: f64,
+    w_high: f64,
+    gl_memory: f64,
+    limit_output: bool,
+    u_min: f64,
+    u_max: f64,
+    bumpless: bool,
+    sample_step: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerState {
+    settings: Settings,
+    fixed: FopidParams,
+    r: f64,
+    y: f64,
+    soptd: [f64; 4],
+    h: f64,
+    /// The parameters in force and the controller's memory, once initialized.
+    running: Option<(FopidParams, Vec<f64>, Vec<f64>)>,
+}
+
+pub struct FopidController {
+    networks: RbfScheduler,
+    settings: Settings,
+    fixed: FopidParams,
+    r: f64,
+    y: f64,
+    soptd: [f64; 4],
+    h: f64,
+    controller: Option<Fopid>,
+    /// The SOPTD input and the network's answer for it: the network runs only on a change.
+    scheduled: Option<([f64; 4], FopidParams)>,
+    messages: Vec<LogMessage>,
+}
+
+impl FopidController {
+    pub fn new(networks: RbfScheduler) -> Self {
+        FopidController {
+            networks,
+            settings: Settings {
+                fractional: true,
+                scheduling: true,
+                approximation: 0,
+                oustaloup_n: 5,
+                w_low: 1e-3,
+                w_high: 0.0,
+                gl_memory: 10.0,
+                limit_output: false,
+                u_min: -100.0,
+                u_max: 100.0,
+                bumpless: false,
+                sample_step: 0.05,
+            },
+            fixed: FopidParams {
+                kp: 1.0,
+                ki: 0.5,
+                kd: 0.1,
+                lambda: 1.0,
+                mu: 1.0,
+            },
+            r: 0.0,
+            y: 0.0,
+            soptd: [1.0, 0.5, 1.0, 0.5],
+            h: 0.05,
+            controller: None,
+            scheduled: None,
+            messages: Vec::new(),
+        }
+    }
+
+    fn approximation(&self) -> Approximation {
+        let s = &self.settings;
+        match s.approximation {
+            1 => Approximation::GrunwaldLetnikov { memory: s.gl_memory },
+            _ => Approximation::Oustaloup {
+                n: s.oustaloup_n as usize,
+                w_low: s.w_low,
+                w_high: (s.w_high > 0.0).then_some(s.w_high),
+            },
+        }
+    }
+
+    /// The parameters the inputs call for now.
+    fn target_params(&mut self) -> FopidParams {
+        let p = if self.settings.scheduling {
+            match self.scheduled {
+                Some((key, p)) if key == self.soptd => p,
+                _ => {
+                    let [k, l, tau1, tau2] = self.soptd;
+                    let m = SoptdModel { k, l, tau1, tau2 };
+                    let p = if self.settings.fractional {
+                        self.networks.fopid_params(&m)
+                    } else {
+                        self.networks.pid_params(&m)
+                    };
+                    if self.scheduled.is_some() {
+                        self.messages.push(LogMessage {
+                            category: "logEvents",
+                            warning: false,
+                            text: format!("scheduled Kp = {:.5}, Ki = {:.5}, Kd = {:.5}, lambda = {:.5}, mu = {:.5} for SOPTD {:?}", p.kp, p.ki, p.kd, p.lambda, p.mu, self.soptd),
+                        });
+                    }
+                    self.scheduled = Some((self.soptd, p));
+                    p
+                }
+            }
+        } else {
+            self.fixed
+        };
+        if self.settings.fractional {
+            p
+        } else {
+            FopidParams {
+                lambda: 1.0,
+                mu: 1.0,
+                ..p
+            }
+        }
+    }
+
+    fn build(&self, params: FopidParams, h: f64) -> Result<Fopid, String> {
+        let limits = self.settings.limit_output.then_some(Limits {
+            min: self.settings.u_min,
+            max: self.settings.u_max,
+        });
+        Fopid::new(params, self.approximation(), h)
+            .map(|c| c.with_limits(limits))
+            .map_err(|e| e.to_string())
+    }
+
+    /// Brings the controller's parameters up to date with the inputs.
+    fn refresh(&mut self) -> Result<&mut Fopid, String> {
+        let target = self.target_params();
+        let e = self.r - self.y;
+        let bumpless = self.settings.bumpless;
+        let c = self
+            .controller
+            .as_mut()
+            .ok_or("the controller is not initialized (call fmi2ExitInitializationMode)")?;
+        if c.params() != target {
+            let before = c.output(e);
+            c.set_params(target).map_err(|err| err.to_string())?;
+            if bumpless {
+                c.match_output(e, before);
+            }
+        }
+        Ok(c)
+    }
+
+    fn output(&mut self, vr: u32) -> Result<f64, String> {
+        let e = self.r - self.y;
+        let c = self.refresh()?;
+        let p = c.params();
+        Ok(match vr {
+            vr::U => c.output(e),
+            vr::E => e,
+            vr::KP => p.kp,
+            vr::KI => p.ki,
+            vr::KD => p.kd,
+            vr::LAMBDA => p.lambda,
+            _ => p.mu,
+        })
+    }
+}
+
+impl CoSimulation for FopidController {
+    type State = ControllerState;
+
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn instantiate(context: &InstantiateContext) -> Result<Self, String> {
+        let dir = context
+            .resources
+            .as_ref()
+            .ok_or("no resource location: the controller needs resources/rbf.json")?;
+        let path = dir.join("rbf.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let networks = RbfScheduler::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(FopidController::new(networks))
+    }
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        let s = &self.settings;
+        Ok(match vr {
+            vr::R => self.r,
+            vr::Y => self.y,
+            vr::K..=vr::TAU2 => self.soptd[(vr - vr::K) as usize],
+            vr::U..=vr::MU => {
+                if self.controller.is_none() {
+                    // Initialization mode: outputs from a controller at rest with the inputs so far.
+                    let p = self.target_params();
+                    let c = self.build(p, self.h)?;
+                    self.controller = Some(c);
+                    let v = self.output(vr);
+                    self.controller = None;
+                    return v;
+                }
+                return self.output(vr);
+            }
+            vr::FIXED_KP => self.fixed.kp,
+            vr::FIXED_KI => self.fixed.ki,
+            vr::FIXED_KD => self.fixed.kd,
+            vr::FIXED_LAMBDA => self.fixed.lambda,
+            vr::FIXED_MU => self.fixed.mu,
+            vr::W_LOW => s.w_low,
+            vr::W_HIGH => s.w_high,
+            vr::GL_MEMORY => s.gl_memory,
+            vr::U_MIN => s.u_min,
+            vr::U_MAX => s.u_max,
+            vr::SAMPLE_STEP => s.sample_step,
+            _ => return Err(format!("no Real variable {vr}")),
+        })
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        let positive = |name: &str| {
+            if value > 0.0 {
+                Ok(value)
+            } else {
+                Err(format!("{name} must be > 0, got {value}"))
+            }
+        };
+        match vr {
+            vr::R => self.r = value,
+            vr::Y => self.y = value,
+            vr::K..=vr::TAU2 => self.soptd[(vr - vr::K) as usize] = value,
+            vr::FIXED_KP => self.fixed.kp = value,
+            vr::FIXED_KI => self.fixed.ki = value,
+            vr::FIXED_KD => self.fixed.kd = value,
+            vr::FIXED_LAMBDA => self.fixed.lambda = value,
+            vr::FIXED_MU => self.fixed.mu = value,
+            vr::W_LOW => self.settings.w_low = positive("wLow")?,
+            vr::W_HIGH => self.settings.w_high = value.max(0.0),
+            vr::GL_MEMORY => self.settings.gl_memory = positive("glMemory")?,
+            vr::U_MIN => self.settings.u_min = value,
+            vr::U_MAX => self.settings.u_max = value,
+            vr::SAMPLE_STEP => {
+                self.settings.sample_step = positive("sampleStep")?;
+                self.h = value;
+            }
+            _ => return Err(format!("Real variable {vr} cannot be set")),
+        }
+        Ok(())
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+        match vr {
+            vr::CONTROLLER_TYPE => Ok(self.settings.fractional as i32),
+            vr::APPROXIMATION => Ok(self.settings.approximation),
+            vr::OUSTALOUP_N => Ok(self.settings.oustaloup_n),
+            _ => Err(format!("no Integer variable {vr}")),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+        match vr {
+            vr::CONTROLLER_TYPE if (0..=1).contains(&value) => self.settings.fractional = value == 1,
+            vr::APPROXIMATION if (0..=1).contains(&value) => self.settings.approximation = value,
+            vr::OUSTALOUP_N if (1..=20).contains(&value) => self.settings.oustaloup_n = value,
+            vr::CONTROLLER_TYPE => return Err(format!("controllerType must be 0 (PID) or 1 (FOPID), got {value}")),
+            vr::APPROXIMATION => {
+                return Err(format!(
+                    "approximation must be 0 (Oustaloup) or 1 (Grunwald-Letnikov), got {value}"
+                ))
+            }
+            vr::OUSTALOUP_N => return Err(format!("oustaloupN must be in 1..=20, got {value}")),
+            _ => return Err(format!("Integer variable {vr} cannot be set")),
+        }
+        self.scheduled = None;
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+        match vr {
+            vr::SCHEDULING => Ok(self.settings.scheduling),
+            vr::LIMIT_OUTPUT => Ok(self.settings.limit_output),
+            vr::BUMPLESS => Ok(self.settings.bumpless),
+            _ => Err(format!("no Boolean variable {vr}")),
+        }
+    }
+
+    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String> {
+        match vr {
+            vr::SCHEDULING => self.settings.scheduling = value,
+            vr::LIMIT_OUTPUT => self.settings.limit_output = value,
+            vr::BUMPLESS => self.settings.bumpless = value,
+            _ => return Err(format!("Boolean variable {vr} cannot be set")),
+        }
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
+        if self.settings.limit_output
+            && self.settings.u_min.partial_cmp(&self.settings.u_max) != Some(std::cmp::Ordering::Less)
+        {
+            return Err(format!(
+                "uMin ({}) must be below uMax ({})",
+                self.settings.u_min, self.settings.u_max
+            ));
+        }
+        let p = self.target_params();
+        self.controller = Some(self.build(p, self.h)?);
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+        if h != self.h {
+            let old = self.controller.take().ok_or("the controller is not initialized")?;
+            let mut c = self.build(old.params(), h)?;
+            let (i, d) = old.memory();
+            // Same structure, other step: the memory carries over (see the module docs).
+            c.set_memory(&i, &d).map_err(|e| e.to_string())?;
+            self.messages.push(LogMessage {
+                category: "logEvents",
+                warning: false,
+                text: format!("re-discretized for step {h} (was {})", self.h),
+            });
+            self.controller = Some(c);
+            self.h = h;
+        }
+        let e = self.r - self.y;
+        self.refresh()?.advance(e);
+        Ok(())
+    }
+
+    fn reset(&mut self) -> Result<(), String> {
+        let networks = self.networks.clone();
+        *self = FopidController::new(networks);
+        Ok(())
+    }
+
+    fn state(&self) -> ControllerState {
+        ControllerState {
+            settings: self.settings,
+            fixed: self.fixed,
+            r: self.r,
+            y: self.y,
+            soptd: self.soptd,
+            h: self.h,
+            running: self.controller.as_ref().map(|c| {
+                let (i, d) = c.memory();
+                (c.params(), i, d)
+            }),
+        }
+    }
+
+    fn set_state(&mut self, s: &ControllerState) -> Result<(), String> {
+        self.settings = s.settings;
+        self.fixed = s.fixed;
+        self.r = s.r;
+        self.y = s.y;
+        self.soptd = s.soptd;
+        self.h = s.h;
+        self.scheduled = None;
+        self.controller = match &s.running {
+            None => None,
+            Some((p, i, d)) => {
+                let mut c = self.build(*p, s.h)?;
+                c.set_memory(i, d).map_err(|e| e.to_string())?;
+                Some(c)
+            }
+        };
+        Ok(())
+    }
+
+    fn take_messages(&mut self) -> Vec<LogMessage> {
+        std::mem::take(&mut self.messages)
+    }
+}

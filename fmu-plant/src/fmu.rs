@@ -1,0 +1,409 @@
+//! The `TestBenchPlant` co-simulation model behind the FMI layer (`fmi2-slave`): safe Rust,
+//! exported as a C ABI by the `test-bench-plant` cdylib.
+//!
+//! Inputs `u`, `family` (0 = the SOPTD model of the `soptd_*` parameters, 1-4 = P1-P4) and
+//! `plantParameter` (n, alpha or T). Outputs `y` and the current process's reduced SOPTD
+//! model `K`, `L`, `tau1`, `tau2` (the supervisor of the paper's Fig. 2): the shipped table
+//! for grid values, an on-line reduction (eq. 1, default options) for any other value.
+//!
+//! A switch takes effect at the communication point where the new `family` or
+//! `plantParameter` is first used (the next fmi2DoStep or read of an output), so a master
+//! may set the two one after the other. `switchMode` says what the new process starts from:
+//! 1 (default) at rest under the current input u (so y stays continuous when the loop is at
+//! rest and the DC gains agree, as they do on the test bench), 0 from zero state.
+
+use crate::process::{Family, Plant, SoptdModel};
+use crate::reduction::{reduce, ReductionOptions};
+use crate::sim::ProcessSimulator;
+use fmi2_slave::{
+    Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
+};
+use serde::{Deserialize, Serialize};
+
+pub mod vr {
+    pub const U: u32 = 0;
+    pub const FAMILY: u32 = 1;
+    pub const PARAMETER: u32 = 2;
+    pub const SOPTD_K: u32 = 3;
+    pub const SOPTD_L: u32 = 4;
+    pub const SOPTD_TAU1: u32 = 5;
+    pub const SOPTD_TAU2: u32 = 6;
+    pub const SWITCH_MODE: u32 = 7;
+    pub const Y: u32 = 10;
+    pub const K: u32 = 11;
+    pub const L: u32 = 12;
+    pub const TAU1: u32 = 13;
+    pub const TAU2: u32 = 14;
+}
+
+const SELECTION: &[u32] = &[vr::FAMILY, vr::PARAMETER];
+
+use Causality::{Input, Output, Parameter};
+use VarType::{Integer, Real};
+use Variability::{Continuous, Discrete, Fixed, Tunable};
+
+pub const VARIABLES: &[Variable] = &[
+    Variable::new("u", vr::U, Real, Input, Continuous)
+        .start(0.0)
+        .describe("Process input (the controller's output), held over each step"),
+    Variable::new("family", vr::FAMILY, Integer, Input, Discrete)
+        .start(1.0)
+        .range(0.0, 4.0)
+        .describe("Process: 0 = SOPTD from the soptd_* parameters, 1-4 = P1-P4 (eqs. 3-6)"),
+    Variable::new("plantParameter", vr::PARAMETER, Real, Input, Discrete)
+        .start(3.0)
+        .describe("n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20)"),
+    Variable::new("soptd_K", vr::SOPTD_K, Real, Parameter, Tunable)
+        .start(1.0)
+        .describe("Gain K of the SOPTD process (family 0)"),
+    Variable::new("soptd_L", vr::SOPTD_L, Real, Parameter, Tunable)
+        .start(0.5)
+        .unit("s")
+        .describe("Delay L of the SOPTD process (family 0)"),
+    Variable::new("soptd_tau1", vr::SOPTD_TAU1, Real, Parameter, Tunable)
+        .start(1.0)
+        .unit("s")
+        .describe("Time constant tau1 of the SOPTD process (family 0)"),
+    Variable::new("soptd_tau2", vr::SOPTD_TAU2, Real, Parameter, Tunable)
+        .start(0.5)
+        .unit("s")
+        .describe("Time constant tau2 of the SOPTD process (family 0)"),
+    Variable::new("switchMode", vr::SWITCH_MODE, Integer, Parameter, Fixed)
+        .start(1.0)
+        .range(0.0, 1.0)
+        .describe("State after a switch: 1 = at rest under the current u, 0 = zero"),
+    Variable::new("y", vr::Y, Real, Output, Continuous)
+        .depends_on(&[])
+        .describe("Process output"),
+    Variable::new("K", vr::K, Real, Output, Discrete)
+        .depends_on(SELECTION)
+        .describe("Gain of the current process's reduced SOPTD model"),
+    Variable::new("L", vr::L, Real, Output, Discrete)
+        .depends_on(SELECTION)
+        .unit("s")
+        .describe("Delay of the reduced SOPTD model"),
+    Variable::new("tau1", vr::TAU1, Real, Output, Discrete)
+        .depends_on(SELECTION)
+        .unit("s")
+        .describe("First time constant of the reduced SOPTD model"),
+    Variable::new("tau2", vr::TAU2, Real, Output, Discrete)
+        .depends_on(SELECTION)
+        .unit("s")
+        .describe("Second time constant of the reduced SOPTD model"),
+];
+
+pub const GUID: &str = "{6f1d2a3c-58e4-4b7e-9c1a-3b5e0f7d0001}";
+
+pub const INFO: ModelInfo = ModelInfo {
+    model_name: "TestBenchPlant",
+    model_identifier: "TestBenchPlant",
+    guid: GUID,
+    description:
+        "Switchable test bench of higher-order processes P1-P4 (Das et al., 2011) with their reduced SOPTD models",
+    version: env!("CARGO_PKG_VERSION"),
+    variables: VARIABLES,
+    units: &[Unit { name: "s", s: 1 }],
+    log_categories: &[
+        ("logEvents", "Process switches and on-line reductions"),
+        ("logStatusWarning", "Warnings"),
+        ("logStatusError", "Errors"),
+    ],
+    default_experiment: (0.0, 100.0, 0.05),
+};
+
+/// The shipped reduced models of the grid, as in `data/reduced.json`.
+#[derive(Clone, Debug, Deserialize)]
+struct TableEntry {
+    family: u8,
+    parameter: f64,
+    #[serde(rename = "K")]
+    k: f64,
+    #[serde(rename = "L")]
+    l: f64,
+    tau1: f64,
+    tau2: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantState {
+    family: i32,
+    parameter: f64,
+    soptd: [f64; 4],
+    switch_mode: i32,
+    u: f64,
+    pending: bool,
+    active: Option<(i32, f64, [f64; 4])>,
+    reduced: [f64; 4],
+    x: Vec<f64>,
+    initial_input: f64,
+    history: Vec<(f64, f64)>,
+}
+
+pub struct TestBenchPlant {
+    table: Vec<TableEntry>,
+    family: i32,
+    parameter: f64,
+    soptd: [f64; 4],
+    switch_mode: i32,
+    u: f64,
+    /// The selection changed since it was last applied.
+    pending: bool,
+    /// The selection the simulator runs: (family, parameter, SOPTD parameters).
+    active: Option<(i32, f64, [f64; 4])>,
+    reduced: SoptdModel,
+    sim: Option<ProcessSimulator>,
+    messages: Vec<LogMessage>,
+}
+
+impl TestBenchPlant {
+    pub fn new(table_json: &str) -> Result<Self, String> {
+        let table: Vec<TableEntry> =
+            serde_json::from_str(table_json).map_err(|e| format!("reduced.json is corrupt: {e}"))?;
+        Ok(TestBenchPlant {
+            table,
+            family: 1,
+            parameter: 3.0,
+            soptd: [1.0, 0.5, 1.0, 0.5],
+            switch_mode: 1,
+            u: 0.0,
+            pending: true,
+            active: None,
+            reduced: SoptdModel {
+                k: 1.0,
+                l: 0.0,
+                tau1: 1.0,
+                tau2: 0.0,
+            },
+            sim: None,
+            messages: Vec::new(),
+        })
+    }
+
+    fn selected_plant(&self) -> Result<Plant, String> {
+        let family = Family::from_number(self.family as i64).map_err(|e| e.to_string())?;
+        if family == Family::Soptd {
+            let [k, l, tau1, tau2] = self.soptd;
+            Plant::soptd(SoptdModel { k, l, tau1, tau2 }).map_err(|e| e.to_string())
+        } else {
+            Plant::test_bench(family, self.parameter).map_err(|e| e.to_string())
+        }
+    }
+
+    fn reduced_model(&mut self, plant: &Plant) -> SoptdModel {
+        match plant {
+            Plant::Soptd(m) => *m,
+            Plant::TestBench { family, parameter } => {
+                let hit = self
+                    .table
+                    .iter()
+                    .find(|e| e.family == family.number() && e.parameter == *parameter);
+                match hit {
+                    Some(e) => SoptdModel {
+                        k: e.k,
+                        l: e.l,
+                        tau1: e.tau1,
+                        tau2: e.tau2,
+                    },
+                    None => {
+                        let r = reduce(&plant.process(), &ReductionOptions::default());
+                        self.messages.push(LogMessage {
+                            category: "logEvents",
+                            warning: false,
+                            text: format!(
+                                "{plant} is not in the shipped table: reduced on line (J_nyquist = {:.3e})",
+                                r.j_nyquist
+                            ),
+                        });
+                        r.model
+                    }
+                }
+            }
+        }
+    }
+
+    /// Switches to the selected process if the selection changed.
+    fn apply(&mut self, t: f64) -> Result<(), String> {
+        if !self.pending {
+            return Ok(());
+        }
+        let plant = self.selected_plant()?;
+        let key = (self.family, self.parameter, self.soptd);
+        if self.active == Some(key) {
+            self.pending = false;
+            return Ok(());
+        }
+        let mut sim = ProcessSimulator::new(&plant.process());
+        if self.switch_mode == 1 {
+            sim.set_rest(self.u);
+        }
+        self.reduced = self.reduced_model(&plant);
+        if self.active.is_some() {
+            let m = self.reduced;
+            self.messages.push(LogMessage {
+                category: "logEvents",
+                warning: false,
+                text: format!(
+                    "t = {t}: switched to {plant} (SOPTD K = {:.4}, L = {:.4}, tau1 = {:.4}, tau2 = {:.4})",
+                    m.k, m.l, m.tau1, m.tau2
+                ),
+            });
+        }
+        self.sim = Some(sim);
+        self.active = Some(key);
+        self.pending = false;
+        Ok(())
+    }
+}
+
+impl CoSimulation for TestBenchPlant {
+    type State = PlantState;
+
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn instantiate(context: &InstantiateContext) -> Result<Self, String> {
+        let dir = context
+            .resources
+            .as_ref()
+            .ok_or("no resource location: the plant needs resources/reduced.json")?;
+        let path = dir.join("reduced.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        TestBenchPlant::new(&text)
+    }
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        if matches!(vr, vr::Y | vr::K | vr::L | vr::TAU1 | vr::TAU2) {
+            self.apply(f64::NAN)?;
+        }
+        Ok(match vr {
+            vr::U => self.u,
+            vr::PARAMETER => self.parameter,
+            vr::SOPTD_K => self.soptd[0],
+            vr::SOPTD_L => self.soptd[1],
+            vr::SOPTD_TAU1 => self.soptd[2],
+            vr::SOPTD_TAU2 => self.soptd[3],
+            vr::Y => self.sim.as_ref().map_or(0.0, |s| s.output()),
+            vr::K => self.reduced.k,
+            vr::L => self.reduced.l,
+            vr::TAU1 => self.reduced.tau1,
+            vr::TAU2 => self.reduced.tau2,
+            _ => return Err(format!("no Real variable {vr}")),
+        })
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        match vr {
+            vr::U => self.u = value,
+            vr::PARAMETER => {
+                self.pending |= value != self.parameter;
+                self.parameter = value;
+            }
+            vr::SOPTD_K..=vr::SOPTD_TAU2 => {
+                let i = (vr - vr::SOPTD_K) as usize;
+                self.pending |= value != self.soptd[i];
+                self.soptd[i] = value;
+            }
+            _ => return Err(format!("Real variable {vr} cannot be set")),
+        }
+        Ok(())
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+        match vr {
+            vr::FAMILY => Ok(self.family),
+            vr::SWITCH_MODE => Ok(self.switch_mode),
+            _ => Err(format!("no Integer variable {vr}")),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+        match vr {
+            vr::FAMILY => {
+                if !(0..=4).contains(&value) {
+                    return Err(format!("family must be 0 (SOPTD) or 1-4 (P1-P4), got {value}"));
+                }
+                self.pending |= value != self.family;
+                self.family = value;
+            }
+            vr::SWITCH_MODE => {
+                if !(0..=1).contains(&value) {
+                    return Err(format!("switchMode must be 0 or 1, got {value}"));
+                }
+                self.switch_mode = value;
+            }
+            _ => return Err(format!("Integer variable {vr} cannot be set")),
+        }
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
+        self.apply(start_time)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        self.apply(t)?;
+        let sim = self.sim.as_mut().ok_or("the plant was not initialized")?;
+        sim.advance(t, self.u, h);
+        Ok(())
+    }
+
+    fn reset(&mut self) -> Result<(), String> {
+        let table = std::mem::take(&mut self.table);
+        *self = TestBenchPlant {
+            table,
+            ..TestBenchPlant::new("[]")?
+        };
+        Ok(())
+    }
+
+    fn state(&self) -> PlantState {
+        let (initial_input, history) = self.sim.as_ref().map_or((0.0, vec![]), |s| s.history());
+        PlantState {
+            family: self.family,
+            parameter: self.parameter,
+            soptd: self.soptd,
+            switch_mode: self.switch_mode,
+            u: self.u,
+            pending: self.pending,
+            active: self.active,
+            reduced: [self.reduced.k, self.reduced.l, self.reduced.tau1, self.reduced.tau2],
+            x: self.sim.as_ref().map_or(vec![], |s| s.state().to_vec()),
+            initial_input,
+            history,
+        }
+    }
+
+    fn set_state(&mut self, s: &PlantState) -> Result<(), String> {
+        self.sim = match s.active {
+            None => None,
+            Some((family, parameter, soptd)) => {
+                let saved = (self.family, self.parameter, self.soptd);
+                (self.family, self.parameter, self.soptd) = (family, parameter, soptd);
+                let plant = self.selected_plant();
+                (self.family, self.parameter, self.soptd) = saved;
+                let mut sim = ProcessSimulator::new(&plant?.process());
+                if sim.order() != s.x.len() {
+                    return Err("the saved state does not fit its process".into());
+                }
+                sim.set_state(&s.x);
+                sim.set_history(s.initial_input, &s.history);
+                Some(sim)
+            }
+        };
+        self.family = s.family;
+        self.parameter = s.parameter;
+        self.soptd = s.soptd;
+        self.switch_mode = s.switch_mode;
+        self.u = s.u;
+        self.pending = s.pending;
+        self.active = s.active;
+        let [k, l, tau1, tau2] = s.reduced;
+        self.reduced = SoptdModel { k, l, tau1, tau2 };
+        Ok(())
+    }
+
+    fn take_messages(&mut self) -> Vec<LogMessage> {
+        std::mem::take(&mut self.messages)
+    }
+}

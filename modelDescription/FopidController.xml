@@ -1,0 +1,160 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{3b0c7e52-9a41-4d2f-8e6b-2c9f5a1d0001}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="FopidController" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Parameter schedules and re-discretizations"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusError" description="Errors"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="100.0" stepSize="0.05"/>
+  <ModelVariables>
+    <!-- index 1 -->
+    <ScalarVariable name="r" valueReference="0" causality="input" variability="continuous" description="Set-point">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 2 -->
+    <ScalarVariable name="y" valueReference="1" causality="input" variability="continuous" description="Measured process output">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 3 -->
+    <ScalarVariable name="K" valueReference="2" causality="input" variability="discrete" description="Supervisor: gain of the process's SOPTD model">
+      <Real start="1.0"/>
+    </ScalarVariable>
+    <!-- index 4 -->
+    <ScalarVariable name="L" valueReference="3" causality="input" variability="discrete" description="Supervisor: delay of the SOPTD model">
+      <Real unit="s" start="0.5"/>
+    </ScalarVariable>
+    <!-- index 5 -->
+    <ScalarVariable name="tau1" valueReference="4" causality="input" variability="discrete" description="Supervisor: first time constant of the SOPTD model">
+      <Real unit="s" start="1.0"/>
+    </ScalarVariable>
+    <!-- index 6 -->
+    <ScalarVariable name="tau2" valueReference="5" causality="input" variability="discrete" description="Supervisor: second time constant of the SOPTD model">
+      <Real unit="s" start="0.5"/>
+    </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="u" valueReference="10" causality="output" variability="continuous" initial="calculated" description="Control signal Kp e + Ki D^-lambda e + Kd D^mu e (limited if limitOutput)">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 8 -->
+    <ScalarVariable name="e" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Control error r - y">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 9 -->
+    <ScalarVariable name="Kp" valueReference="12" causality="output" variability="discrete" initial="calculated" description="Proportional gain in force">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="Ki" valueReference="13" causality="output" variability="discrete" initial="calculated" description="Integral gain in force">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="Kd" valueReference="14" causality="output" variability="discrete" initial="calculated" description="Derivative gain in force">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 12 -->
+    <ScalarVariable name="lambda" valueReference="15" causality="output" variability="discrete" initial="calculated" description="Integral order in force">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="mu" valueReference="16" causality="output" variability="discrete" initial="calculated" description="Derivative order in force">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="controllerType" valueReference="20" causality="parameter" variability="fixed" description="0 = PID (lambda = mu = 1), 1 = FOPID">
+      <Integer min="0" max="1" start="1"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="scheduling" valueReference="21" causality="parameter" variability="fixed" description="Parameters from the RBF network of the SOPTD inputs (true) or the fixed_* parameters (false)">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="fixed_Kp" valueReference="22" causality="parameter" variability="tunable" description="Kp when scheduling is off">
+      <Real start="1.0"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="fixed_Ki" valueReference="23" causality="parameter" variability="tunable" description="Ki when scheduling is off">
+      <Real start="0.5"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="fixed_Kd" valueReference="24" causality="parameter" variability="tunable" description="Kd when scheduling is off">
+      <Real start="0.1"/>
+    </ScalarVariable>
+    <!-- index 19 -->
+    <ScalarVariable name="fixed_lambda" valueReference="25" causality="parameter" variability="tunable" description="lambda when scheduling is off (FOPID)">
+      <Real start="1.0"/>
+    </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="fixed_mu" valueReference="26" causality="parameter" variability="tunable" description="mu when scheduling is off (FOPID)">
+      <Real start="1.0"/>
+    </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="approximation" valueReference="27" causality="parameter" variability="fixed" description="Fractional operators: 0 = Oustaloup, 1 = Grunwald-Letnikov">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- index 22 -->
+    <ScalarVariable name="oustaloupN" valueReference="28" causality="parameter" variability="fixed" description="Oustaloup: 2N+1 zero-pole pairs">
+      <Integer min="1" max="20" start="5"/>
+    </ScalarVariable>
+    <!-- index 23 -->
+    <ScalarVariable name="wLow" valueReference="29" causality="parameter" variability="fixed" description="Oustaloup: lower band edge">
+      <Real unit="rad/s" start="0.001"/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="wHigh" valueReference="30" causality="parameter" variability="fixed" description="Oustaloup: upper band edge; 0 = 2/h">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="glMemory" valueReference="31" causality="parameter" variability="fixed" description="Grunwald-Letnikov: memory length">
+      <Real unit="s" start="10.0"/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="limitOutput" valueReference="32" causality="parameter" variability="fixed" description="Clamp u to [uMin, uMax] with anti-windup">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 27 -->
+    <ScalarVariable name="uMin" valueReference="33" causality="parameter" variability="fixed" description="Lower limit of u">
+      <Real start="-100.0"/>
+    </ScalarVariable>
+    <!-- index 28 -->
+    <ScalarVariable name="uMax" valueReference="34" causality="parameter" variability="fixed" description="Upper limit of u">
+      <Real start="100.0"/>
+    </ScalarVariable>
+    <!-- index 29 -->
+    <ScalarVariable name="bumpless" valueReference="35" causality="parameter" variability="fixed" description="Keep u continuous when the parameters change">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 30 -->
+    <ScalarVariable name="sampleStep" valueReference="36" causality="parameter" variability="fixed" description="Controller step until the first fmi2DoStep gives the real one">
+      <Real unit="s" start="0.05"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="7" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="1 2" dependenciesKind="dependent dependent"/>
+      <Unknown index="9" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="1 2 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

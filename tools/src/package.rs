@@ -1,0 +1,171 @@
+//! `fopid package`: builds the two FMU shared libraries and writes `dist/*.fmu`, with the
+//! model descriptions generated from the Rust variable tables (also written to
+//! `modelDescription/`, where a test checks they are current).
+
+use anyhow::{bail, Context, Result};
+use fmi2_slave::description::model_description;
+use fmi2_slave::ModelInfo;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One FMU: its model, the cargo package of its library, its resources.
+pub struct FmuSpec {
+    pub info: &'static ModelInfo,
+    pub package: &'static str,
+    /// (name in resources/, file in the data directory)
+    pub resources: &'static [(&'static str, &'static str)],
+}
+
+pub const FMUS: [FmuSpec; 2] = [
+    FmuSpec {
+        info: &fmu_controller::fmu::INFO,
+        package: "fopid-controller",
+        resources: &[("rbf.json", "rbf.json")],
+    },
+    FmuSpec {
+        info: &fmu_plant::fmu::INFO,
+        package: "test-bench-plant",
+        resources: &[("reduced.json", "reduced.json")],
+    },
+];
+
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tools/ is in the workspace")
+        .to_path_buf()
+}
+
+/// Builds the cdylibs in release mode and returns each package's library path.
+pub fn build_libraries(root: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.current_dir(root)
+        .args(["build", "--release", "--message-format=json-render-diagnostics"]);
+    for f in &FMUS {
+        cmd.args(["-p", f.package]);
+    }
+    let out = cmd
+        .output()
+        .context("cannot run cargo to build the FMU libraries (is cargo on PATH?)")?;
+    if !out.status.success() {
+        bail!(
+            "building the FMU libraries failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let mut libs = Vec::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let Ok(msg) = serde_json::from_str::<serde_json::Value>(line) else {
+            continue;
+        };
+        if msg["reason"] != "compiler-artifact"
+            || !msg["target"]["kind"]
+                .as_array()
+                .is_some_and(|k| k.iter().any(|x| x == "cdylib"))
+        {
+            continue;
+        }
+        let name = msg["package_id"].as_str().unwrap_or_default();
+        let Some(spec) = FMUS.iter().find(|f| {
+            name.contains(&format!("/{}", f.package))
+                || name.contains(&format!("#{}@", f.package))
+                || msg["target"]["name"] == f.package.replace('-', "_")
+        }) else {
+            continue;
+        };
+        if let Some(file) = msg["filenames"]
+            .as_array()
+            .and_then(|f| f.iter().filter_map(|x| x.as_str()).find(|x| x.ends_with(".so")))
+        {
+            libs.push((spec.package.to_string(), PathBuf::from(file)));
+        }
+    }
+    for f in &FMUS {
+        if !libs.iter().any(|(p, _)| p == f.package) {
+            bail!("cargo built no shared library for {}", f.package);
+        }
+    }
+    Ok(libs)
+}
+
+/// Writes one .fmu: fixed timestamps and sorted entries, so equal inputs give equal bytes.
+pub fn write_fmu(path: &Path, spec: &FmuSpec, library: &Path, data: &Path) -> Result<()> {
+    let id = spec.info.model_identifier;
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
+        ("modelDescription.xml".into(), model_description(spec.info).into_bytes()),
+        (
+            format!("binaries/linux64/{id}.so"),
+            std::fs::read(library).with_context(|| format!("cannot read {}", library.display()))?,
+        ),
+    ];
+    for (name, file) in spec.resources {
+        let src = data.join(file);
+        let bytes = std::fs::read(&src).with_context(|| {
+            format!(
+                "cannot read {} (run the pipeline first: fopid reduce, tune, train)",
+                src.display()
+            )
+        })?;
+        entries.push((format!("resources/{name}"), bytes));
+    }
+    entries.sort();
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let file = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    let mut dirs: Vec<String> = Vec::new();
+    for (name, bytes) in &entries {
+        // Directory entries first, as many importers expect them.
+        let mut prefix = String::new();
+        for part in name.split('/').collect::<Vec<_>>().iter().rev().skip(1).rev() {
+            prefix.push_str(part);
+            prefix.push('/');
+            if !dirs.contains(&prefix) {
+                zip.add_directory(prefix.as_str(), options.unix_permissions(0o755))?;
+                dirs.push(prefix.clone());
+            }
+        }
+        zip.start_file(name.as_str(), options)?;
+        zip.write_all(bytes)?;
+    }
+    zip.finish()?;
+    Ok(())
+}
+
+/// Writes `modelDescription/<id>.xml` for every FMU.
+pub fn write_descriptions(root: &Path) -> Result<Vec<PathBuf>> {
+    let dir = root.join("modelDescription");
+    std::fs::create_dir_all(&dir)?;
+    FMUS.iter()
+        .map(|f| {
+            let path = dir.join(format!("{}.xml", f.info.model_identifier));
+            std::fs::write(&path, model_description(f.info))
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Ok(path)
+        })
+        .collect()
+}
+
+pub fn package(out: &Path, data: &Path) -> Result<Vec<PathBuf>> {
+    let root = workspace_root();
+    write_descriptions(&root)?;
+    let libs = build_libraries(&root)?;
+    FMUS.iter()
+        .map(|spec| {
+            let lib = &libs
+                .iter()
+                .find(|(p, _)| p == spec.package)
+                .expect("checked in build_libraries")
+                .1;
+            let path = out.join(format!("{}.fmu", spec.info.model_identifier));
+            write_fmu(&path, spec, lib, data)?;
+            Ok(path)
+        })
+        .collect()
+}
