@@ -8,7 +8,8 @@
 //!
 //! A switch takes effect at the communication point where the new `family` or
 //! `plantParameter` is first used (the next fmi2DoStep or read of an output), so a master
-//! may set the two one after the other. `switchMode` says what the new process starts from:
+//! may set the two one after the other. The process selected at initialization starts from
+//! zero state (y = 0); at a later switch `switchMode` says what the new process starts from:
 //! 1 (default) at rest under the current input u (so y stays continuous when the loop is at
 //! rest and the DC gains agree, as they do on the test bench), 0 from zero state.
 
@@ -233,7 +234,8 @@ impl TestBenchPlant {
             return Ok(());
         }
         let mut sim = ProcessSimulator::new(&plant.process());
-        if self.switch_mode == 1 {
+        // The first process starts from zero state; a switch follows switchMode.
+        if self.active.is_some() && self.switch_mode == 1 {
             sim.set_rest(self.u);
         }
         self.reduced = self.reduced_model(&plant);

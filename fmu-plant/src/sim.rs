@@ -16,6 +16,9 @@ const CACHE_SIZE: usize = 8;
 /// a delay that is a multiple of h, after rounding of t + L, then stays one whole step.
 const SNAP: f64 = 1e-9;
 
+/// Step lengths are rounded to a multiple of 2^-44 s (about 6e-14 s) before discretizing.
+const QUANTUM: f64 = 1.0 / 17_592_186_044_416.0;
+
 #[derive(Clone, Debug)]
 pub struct ProcessSimulator {
     continuous: StateSpace,
@@ -146,9 +149,15 @@ impl ProcessSimulator {
     }
 
     /// The cache slot holding the discretization for a step `h`, made on a miss.
+    ///
+    /// The step is first rounded to a multiple of `QUANTUM`, and the matrices are those of
+    /// the rounded step, so a sub-step whose length differs in the last bits from one step
+    /// to the next (t + L - t_k) maps to the same matrices whether or not they were cached:
+    /// the result never depends on the cache's history, and a restored state continues
+    /// bit for bit.
     fn discrete(&mut self, h: f64) -> usize {
-        let tol = 1e-12 * h;
-        if let Some(i) = self.cache.iter().position(|(dh, _)| (dh - h).abs() <= tol) {
+        let h = (h / QUANTUM).round() * QUANTUM;
+        if let Some(i) = self.cache.iter().position(|(dh, _)| *dh == h) {
             return i;
         }
         let d = self.continuous.zoh(h);

@@ -34,6 +34,21 @@ enum Command {
     Evaluate(EvaluateArgs),
     /// Build the FMUs: dist/FopidController.fmu and dist/TestBenchPlant.fmu.
     Package(PackageArgs),
+    /// Run one controller on an error signal (CSV: time,e) and print u as CSV.
+    Respond(RespondArgs),
+}
+
+#[derive(Args)]
+struct RespondArgs {
+    /// Kp,Ki,Kd (PID) or Kp,Ki,Kd,lambda,mu (FOPID).
+    #[arg(long)]
+    controller: String,
+    /// CSV with a header and columns time,e; e is held from each time to the next.
+    #[arg(long)]
+    input: PathBuf,
+    /// The controller's sample step (s); the input's times must be multiples of it.
+    #[arg(long, default_value_t = 0.05)]
+    step: f64,
 }
 
 #[derive(Args)]
@@ -137,6 +152,7 @@ fn main() -> ExitCode {
         Command::Train(a) => train(a),
         Command::Figures(a) => figures(a),
         Command::Evaluate(a) => evaluate(a),
+        Command::Respond(a) => respond(a),
         Command::Package(a) => fopid_tools::package::package(&a.out, &a.data).map(|files| {
             for f in files {
                 println!("{}", f.display());
@@ -317,6 +333,34 @@ fn evaluate(a: EvaluateArgs) -> Result<()> {
             "  on the full process:  J={:.6} ITAE={:.6} ISCO={:.6}",
             on_full.j, on_full.itae, on_full.isco
         );
+    }
+    Ok(())
+}
+
+fn respond(a: RespondArgs) -> Result<()> {
+    let model = fmu_plant::SoptdModel {
+        k: 1.0,
+        l: 0.0,
+        tau1: 1.0,
+        tau2: 0.0,
+    };
+    let (_, params) = parse_controller(&a.controller, &|| bail!("respond takes explicit parameters"), &model)?;
+    let text = std::fs::read_to_string(&a.input).with_context(|| format!("cannot read {}", a.input.display()))?;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parse = |j: usize| -> Result<f64> {
+            cells
+                .get(j)
+                .and_then(|c| c.parse::<f64>().ok())
+                .with_context(|| format!("{} line {}: expected two numbers time,e", a.input.display(), i + 1))
+        };
+        rows.push((parse(0)?, parse(1)?));
+    }
+    let mut c = fmu_controller::fopid::Fopid::new(params, Default::default(), a.step)?;
+    println!("time,u");
+    for (t, e) in rows {
+        println!("{t:?},{:?}", c.step(e));
     }
     Ok(())
 }

@@ -1,0 +1,110 @@
+"""Shared fixtures of the fmpy tests: the packaged FMUs, the fopid CLI, a capturing logger."""
+
+import json
+import pathlib
+import shutil
+import subprocess
+import tempfile
+from ctypes import byref
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DIST = ROOT / "dist"
+FOPID = ROOT / "target" / "release" / "fopid"
+
+
+def fmu_path(name):
+    path = DIST / f"{name}.fmu"
+    if not path.exists():
+        pytest.fail(f"{path} is missing: run `fopid package` (tools/run-tests.sh does)")
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def plant_fmu():
+    return fmu_path("TestBenchPlant")
+
+
+@pytest.fixture(scope="session")
+def controller_fmu():
+    return fmu_path("FopidController")
+
+
+def fopid(*args):
+    """Runs the fopid CLI and returns its stdout."""
+    out = subprocess.run([str(FOPID), *args], check=True, capture_output=True, text=True)
+    return out.stdout
+
+
+def fopid_json(*args):
+    return json.loads(fopid(*args, "--json"))
+
+
+class Messages:
+    """An fmi2CallbackFunctions whose logger keeps every message (formatted by fmpy's proxy)."""
+
+    def __init__(self):
+        self.records = []
+        self.callbacks = fmi2CallbackFunctions()
+        self._logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks.logger = self._logger
+        from fmpy.logging import addLoggerProxy
+
+        addLoggerProxy(byref(self.callbacks))
+
+    def _log(self, env, name, status, category, message):
+        self.records.append((status, category.decode(), message.decode()))
+
+    def text(self):
+        return "\n".join(m for _, _, m in self.records)
+
+
+class Slave:
+    """An extracted FMU with its value references by name, and an FMU2Slave on it."""
+
+    def __init__(self, path, name="instance", logging_on=False):
+        self.dir = tempfile.mkdtemp(prefix="fopid-test-")
+        extract(path, self.dir)
+        self.md = read_model_description(path)
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages = Messages()
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.logging_on = logging_on
+
+    def instantiate(self):
+        self.fmu.instantiate(callbacks=self.messages.callbacks, loggingOn=self.logging_on)
+        return self
+
+    def initialize(self, reals=None, integers=None, booleans=None, start=0.0):
+        self.fmu.setupExperiment(startTime=start)
+        self.fmu.enterInitializationMode()
+        for name, v in (reals or {}).items():
+            self.fmu.setReal([self.vr[name]], [v])
+        for name, v in (integers or {}).items():
+            self.fmu.setInteger([self.vr[name]], [v])
+        for name, v in (booleans or {}).items():
+            self.fmu.setBoolean([self.vr[name]], [v])
+        self.fmu.exitInitializationMode()
+        return self
+
+    def get(self, name):
+        return self.fmu.getReal([self.vr[name]])[0]
+
+    def set(self, name, value):
+        self.fmu.setReal([self.vr[name]], [value])
+
+    def close(self):
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
