@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Sets up (tools/setup.sh) and runs every test: the Rust workspace (unit, property and
-# cross-crate tests, in release mode: the pipeline tests re-run the reduction and GA) and
-# the fmpy tests of the FMUs.
+# Sets up (tools/setup.sh) and runs every test: builds the FMUs (fopid package), then the
+# Rust workspace in release mode (unit, property, cross-crate tests: the pipeline tests
+# re-run the reduction and the GA), valgrind's leak check of the FMU libraries, and the
+# fmpy tests of the FMUs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
+cargo build --release -q --bin fopid
+target/release/fopid package --out dist
 cargo test --release --workspace
-if ls tests/python/test_*.py >/dev/null 2>&1; then
-  cargo run --release -q --bin fopid -- package --out dist
-  .venv/bin/python -m pytest -q tests/python
-fi
+bash tests/leak/run.sh
+.venv/bin/python -m pytest -q tests/python

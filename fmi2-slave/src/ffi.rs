@@ -1170,12 +1170,51 @@ pub unsafe fn deserialize_fmu_state<M: CoSimulation>(
     }
 }
 
+/// The exported functions as Rust function pointers, for the layer's own tests
+/// (`testing`), which drive an FMU through exactly the C ABI an importer uses.
+#[derive(Clone, Copy)]
+pub struct Api {
+    pub instantiate: unsafe extern "C" fn(
+        fmi2String,
+        fmi2Type,
+        fmi2String,
+        fmi2String,
+        *const fmi2CallbackFunctions,
+        fmi2Boolean,
+        fmi2Boolean,
+    ) -> fmi2Component,
+    pub free_instance: unsafe extern "C" fn(fmi2Component),
+    pub set_debug_logging: unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
+    pub setup_experiment:
+        unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status,
+    pub enter_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub exit_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub get_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status,
+    pub set_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
+    pub get_integer:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status,
+    pub set_integer:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
+    pub set_boolean:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
+    pub do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
+    pub get_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
+    pub set_fmu_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
+    pub free_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
+    pub serialized_fmu_state_size: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
+    pub serialize_fmu_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
+    pub deserialize_fmu_state:
+        unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
+}
+
 /// Exports every FMI 2.0 common and co-simulation function for a model type.
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
         #[allow(non_snake_case, clippy::missing_safety_doc)]
-        mod fmi2_exports {
+        pub mod fmi2_exports {
             use super::*;
             use ::std::ffi::c_char;
             use $crate::ffi;
@@ -1429,6 +1468,32 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { ffi::get_boolean_status::<M>(c, k, v) }
             }
+            /// The exports as function pointers, for `fmi2_slave::testing`.
+            pub fn api() -> ffi::Api {
+                ffi::Api {
+                    instantiate: fmi2Instantiate,
+                    free_instance: fmi2FreeInstance,
+                    set_debug_logging: fmi2SetDebugLogging,
+                    setup_experiment: fmi2SetupExperiment,
+                    enter_initialization_mode: fmi2EnterInitializationMode,
+                    exit_initialization_mode: fmi2ExitInitializationMode,
+                    terminate: fmi2Terminate,
+                    reset: fmi2Reset,
+                    get_real: fmi2GetReal,
+                    set_real: fmi2SetReal,
+                    get_integer: fmi2GetInteger,
+                    set_integer: fmi2SetInteger,
+                    set_boolean: fmi2SetBoolean,
+                    do_step: fmi2DoStep,
+                    get_fmu_state: fmi2GetFMUstate,
+                    set_fmu_state: fmi2SetFMUstate,
+                    free_fmu_state: fmi2FreeFMUstate,
+                    serialized_fmu_state_size: fmi2SerializedFMUstateSize,
+                    serialize_fmu_state: fmi2SerializeFMUstate,
+                    deserialize_fmu_state: fmi2DeSerializeFMUstate,
+                }
+            }
+
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStringStatus(
                 c: fmi2Component,

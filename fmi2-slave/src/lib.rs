@@ -11,6 +11,8 @@
 pub mod description;
 pub mod ffi;
 pub mod model;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod uri;
 
 pub use fmi_sys::fmi2;

@@ -1,2 +1,57 @@
 //! The FopidController FMU: every `fmi2*` function, from the one FMI layer.
 fmi2_slave::export_fmi2!(fmu_controller::fmu::FopidController);
+
+#[cfg(test)]
+mod tests {
+    use fmi2_slave::testing::{call, Target};
+    use proptest::prelude::*;
+
+    fn target() -> Target {
+        let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+        Target {
+            api: super::fmi2_exports::api(),
+            info: &fmu_controller::fmu::INFO,
+            resources: data.canonicalize().unwrap(),
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #[test]
+        fn random_call_sequences_keep_the_contract(calls in proptest::collection::vec(call(), 1..60)) {
+            prop_assert_eq!(target().run(&calls), Ok(()));
+        }
+    }
+
+    #[test]
+    fn instances_on_threads_are_independent() {
+        // Two threads each run their own instance with different set-points; each must
+        // match a lone instance run with the same inputs.
+        let run = |r: f64| -> Vec<u64> {
+            let t = target();
+            let c = t.instantiate(false, false);
+            let api = t.api;
+            let mut out = Vec::new();
+            // SAFETY: c is live for the whole closure.
+            unsafe {
+                (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0);
+                (api.enter_initialization_mode)(c);
+                (api.exit_initialization_mode)(c);
+                let (vr_r, vr_u) = (fmu_controller::fmu::vr::R, fmu_controller::fmu::vr::U);
+                (api.set_real)(c, &vr_r, 1, &r);
+                for k in 0..500 {
+                    let mut u = 0.0;
+                    assert_eq!((api.get_real)(c, &vr_u, 1, &mut u), 0);
+                    out.push(u.to_bits());
+                    assert_eq!((api.do_step)(c, k as f64 * 0.05, 0.05, 1), 0);
+                }
+                (api.free_instance)(c);
+            }
+            out
+        };
+        let alone = (run(1.0), run(-2.0));
+        let a = std::thread::spawn(move || run(1.0));
+        let b = std::thread::spawn(move || run(-2.0));
+        assert_eq!((a.join().unwrap(), b.join().unwrap()), alone);
+    }
+}

@@ -1,0 +1,446 @@
+//! Random call sequences through an FMU's exported C functions (feature `testing`): a
+//! reference of the FMI 2.0 state machine says which calls must fail, and every call must
+//! answer fmi2OK or fmi2Error without crashing. Also a save/restore continuation check.
+
+use crate::ffi::Api;
+use crate::fmi2::*;
+use crate::model::{Causality, ModelInfo, VarType};
+use proptest::prelude::*;
+use std::ffi::{c_char, CString};
+
+/// One call of a random sequence.
+#[derive(Clone, Debug)]
+pub enum Call {
+    Instantiate { bad_guid: bool, bad_location: bool },
+    Free,
+    UseAfterFree,
+    Setup { start: f64 },
+    EnterInit,
+    ExitInit,
+    DoStep { offset: f64, h: f64 },
+    SetReal { index: usize, value: f64 },
+    GetReal { index: usize },
+    SetInteger { index: usize, value: i32 },
+    UnknownReference,
+    NullArguments,
+    Terminate,
+    Reset,
+    SaveRestore,
+    DebugLogging { index: usize, on: bool },
+}
+
+pub fn call() -> impl Strategy<Value = Call> {
+    let value = prop_oneof![
+        3 => -5.0f64..5.0,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(0.0),
+    ];
+    prop_oneof![
+        2 => (any::<bool>(), any::<bool>()).prop_map(|(a, b)| Call::Instantiate { bad_guid: a && b, bad_location: a && !b }),
+        1 => Just(Call::Free),
+        1 => Just(Call::UseAfterFree),
+        2 => prop_oneof![Just(0.0), -1.0f64..1.0, Just(f64::NAN)].prop_map(|start| Call::Setup { start }),
+        2 => Just(Call::EnterInit),
+        2 => Just(Call::ExitInit),
+        6 => (prop_oneof![4 => Just(0.0), 1 => -0.5f64..0.5], prop_oneof![4 => 0.01f64..0.3, 1 => Just(0.0), 1 => Just(-0.1), 1 => Just(f64::NAN)])
+            .prop_map(|(offset, h)| Call::DoStep { offset, h }),
+        4 => (0usize..64, value).prop_map(|(index, value)| Call::SetReal { index, value }),
+        3 => (0usize..64).prop_map(|index| Call::GetReal { index }),
+        2 => (0usize..64, -2i32..6).prop_map(|(index, value)| Call::SetInteger { index, value }),
+        1 => Just(Call::UnknownReference),
+        1 => Just(Call::NullArguments),
+        1 => Just(Call::Terminate),
+        1 => Just(Call::Reset),
+        1 => Just(Call::SaveRestore),
+        1 => (0usize..8, any::<bool>()).prop_map(|(index, on)| Call::DebugLogging { index, on }),
+    ]
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum S {
+    Instantiated,
+    Init,
+    StepComplete,
+    StepFailed,
+    Terminated,
+}
+
+/// An FMU under test: its exports, model description and resources.
+pub struct Target {
+    pub api: Api,
+    pub info: &'static ModelInfo,
+    pub resources: std::path::PathBuf,
+}
+
+struct Live {
+    c: fmi2Component,
+    state: S,
+    time: f64,
+}
+
+fn check(status: fmi2Status, what: &str) -> Result<(), String> {
+    if status == fmi2Status_fmi2OK || status == fmi2Status_fmi2Error {
+        Ok(())
+    } else {
+        Err(format!("{what} returned status {status}, expected OK or Error"))
+    }
+}
+
+fn must_fail(status: fmi2Status, what: &str) -> Result<(), String> {
+    if status == fmi2Status_fmi2Error {
+        Ok(())
+    } else {
+        Err(format!("{what} must fail, returned {status}"))
+    }
+}
+
+fn must_pass(status: fmi2Status, what: &str) -> Result<(), String> {
+    if status == fmi2Status_fmi2OK {
+        Ok(())
+    } else {
+        Err(format!("{what} must succeed, returned {status}"))
+    }
+}
+
+impl Target {
+    fn reals(&self) -> Vec<u32> {
+        self.info
+            .variables
+            .iter()
+            .filter(|v| v.ty == VarType::Real)
+            .map(|v| v.vr)
+            .collect()
+    }
+
+    fn integers(&self) -> Vec<u32> {
+        self.info
+            .variables
+            .iter()
+            .filter(|v| v.ty == VarType::Integer)
+            .map(|v| v.vr)
+            .collect()
+    }
+
+    fn outputs(&self) -> Vec<u32> {
+        self.info
+            .variables
+            .iter()
+            .filter(|v| v.ty == VarType::Real && v.causality == Causality::Output)
+            .map(|v| v.vr)
+            .collect()
+    }
+
+    fn location(&self) -> CString {
+        CString::new(format!("file://{}", self.resources.display())).expect("path without NUL")
+    }
+
+    /// Instantiates; NULL where the GUID or the location is wrong.
+    pub fn instantiate(&self, bad_guid: bool, bad_location: bool) -> fmi2Component {
+        let name = c"test";
+        let guid = CString::new(if bad_guid { "{not-the-guid}" } else { self.info.guid }).expect("guid");
+        let location = if bad_location {
+            CString::new("file:///no/such/place").expect("static")
+        } else {
+            self.location()
+        };
+        let callbacks = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        // SAFETY: all pointers are valid C strings or a valid callbacks struct.
+        unsafe {
+            (self.api.instantiate)(
+                name.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                location.as_ptr(),
+                &callbacks,
+                0,
+                0,
+            )
+        }
+    }
+
+    /// # Safety
+    /// `c` is a live instance of this target.
+    unsafe fn outputs_now(&self, c: fmi2Component) -> Vec<u64> {
+        let vrs = self.outputs();
+        let mut values = vec![0.0; vrs.len()];
+        // SAFETY: c is live; the buffers hold vrs.len() elements.
+        let status = unsafe { (self.api.get_real)(c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        if status != fmi2Status_fmi2OK {
+            return vec![u64::MAX];
+        }
+        values.iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// Saves the state, steps, restores (directly and through serialization), steps again:
+    /// the continuations must agree bit for bit.
+    ///
+    /// # Safety
+    /// `c` is a live, initialized instance of this target at time `t`.
+    pub unsafe fn save_restore(&self, c: fmi2Component, t: f64) -> Result<(), String> {
+        let api = &self.api;
+        let steps = |from: f64| -> Vec<Vec<u64>> {
+            (0..4)
+                .map(|k| {
+                    // SAFETY: c is live (the caller's contract).
+                    unsafe {
+                        (api.do_step)(c, from + k as f64 * 0.1, 0.1, 1);
+                        self.outputs_now(c)
+                    }
+                })
+                .collect()
+        };
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: c is live; state is a valid out pointer.
+        unsafe {
+            must_pass((api.get_fmu_state)(c, &mut state), "fmi2GetFMUstate")?;
+            let mut size = 0usize;
+            must_pass(
+                (api.serialized_fmu_state_size)(c, state, &mut size),
+                "fmi2SerializedFMUstateSize",
+            )?;
+            let mut bytes = vec![0 as c_char; size];
+            must_pass(
+                (api.serialize_fmu_state)(c, state, bytes.as_mut_ptr(), size),
+                "fmi2SerializeFMUstate",
+            )?;
+            must_fail(
+                (api.serialize_fmu_state)(c, state, bytes.as_mut_ptr(), size.saturating_sub(1)),
+                "fmi2SerializeFMUstate, short buffer",
+            )?;
+            let first = steps(t);
+            must_pass((api.set_fmu_state)(c, state), "fmi2SetFMUstate")?;
+            let second = steps(t);
+            let mut copy: fmi2FMUstate = std::ptr::null_mut();
+            must_pass(
+                (api.deserialize_fmu_state)(c, bytes.as_ptr(), size, &mut copy),
+                "fmi2DeSerializeFMUstate",
+            )?;
+            must_pass((api.set_fmu_state)(c, copy), "fmi2SetFMUstate (deserialized)")?;
+            let third = steps(t);
+            must_fail(
+                (api.deserialize_fmu_state)(c, bytes.as_ptr(), size / 2, &mut std::ptr::null_mut()),
+                "fmi2DeSerializeFMUstate, truncated",
+            )?;
+            must_pass((api.free_fmu_state)(c, &mut state), "fmi2FreeFMUstate")?;
+            let mut dangling = copy;
+            must_pass((api.free_fmu_state)(c, &mut copy), "fmi2FreeFMUstate")?;
+            must_fail((api.free_fmu_state)(c, &mut dangling), "fmi2FreeFMUstate twice")?;
+            must_fail((api.set_fmu_state)(c, dangling), "fmi2SetFMUstate after free")?;
+            if first != second || first != third {
+                return Err(format!(
+                    "restored continuation differs: {first:?} / {second:?} / {third:?}"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs one random sequence; Err says which call broke the contract.
+    pub fn run(&self, calls: &[Call]) -> Result<(), String> {
+        let api = &self.api;
+        let reals = self.reals();
+        let integers = self.integers();
+        let mut live: Option<Live> = None;
+        let mut stale: fmi2Component = std::ptr::null_mut();
+        for (i, call) in calls.iter().enumerate() {
+            let what = format!("call {i} {call:?}");
+            // SAFETY: every pointer handed over is either live, NULL, or a freed one the layer
+            // must recognize; buffers hold the element counts passed.
+            unsafe {
+                match (call, live.as_mut()) {
+                    (Call::Instantiate { bad_guid, bad_location }, None) => {
+                        let c = self.instantiate(*bad_guid, *bad_location);
+                        if *bad_guid || *bad_location {
+                            if !c.is_null() {
+                                return Err(format!("{what}: instantiate must give NULL"));
+                            }
+                        } else if c.is_null() {
+                            return Err(format!("{what}: instantiate gave NULL"));
+                        } else {
+                            live = Some(Live {
+                                c,
+                                state: S::Instantiated,
+                                time: 0.0,
+                            });
+                        }
+                    }
+                    (Call::Instantiate { .. }, Some(_)) => {
+                        // A second instance alongside, independent, freed at once.
+                        let c = self.instantiate(false, false);
+                        if c.is_null() {
+                            return Err(format!("{what}: second instance gave NULL"));
+                        }
+                        (api.free_instance)(c);
+                    }
+                    (Call::Free, Some(l)) => {
+                        (api.free_instance)(l.c);
+                        stale = l.c;
+                        live = None;
+                    }
+                    (Call::Free, None) => (api.free_instance)(stale),
+                    (Call::UseAfterFree, _) => {
+                        if !stale.is_null() && live.as_ref().is_none_or(|l| l.c != stale) {
+                            must_fail((api.do_step)(stale, 0.0, 0.1, 1), &what)?;
+                            must_fail((api.terminate)(stale), &what)?;
+                        }
+                        must_fail((api.do_step)(std::ptr::null_mut(), 0.0, 0.1, 1), &what)?;
+                    }
+                    (_, None) => {}
+                    (Call::Setup { start }, Some(l)) => {
+                        let s = (api.setup_experiment)(l.c, 0, 0.0, *start, 0, 0.0);
+                        if l.state == S::Instantiated && start.is_finite() {
+                            must_pass(s, &what)?;
+                            l.time = *start;
+                        } else {
+                            must_fail(s, &what)?;
+                        }
+                    }
+                    (Call::EnterInit, Some(l)) => {
+                        let s = (api.enter_initialization_mode)(l.c);
+                        if l.state == S::Instantiated {
+                            must_pass(s, &what)?;
+                            l.state = S::Init;
+                        } else {
+                            must_fail(s, &what)?;
+                        }
+                    }
+                    (Call::ExitInit, Some(l)) => {
+                        let s = (api.exit_initialization_mode)(l.c);
+                        if l.state == S::Init {
+                            check(s, &what)?;
+                            if s == fmi2Status_fmi2OK {
+                                l.state = S::StepComplete;
+                            }
+                        } else {
+                            must_fail(s, &what)?;
+                        }
+                    }
+                    (Call::DoStep { offset, h }, Some(l)) => {
+                        let t = l.time + offset;
+                        let s = (api.do_step)(l.c, t, *h, 1);
+                        let good_args = *h > 0.0 && h.is_finite() && *offset == 0.0;
+                        if l.state == S::StepComplete && good_args {
+                            check(s, &what)?;
+                            if s == fmi2Status_fmi2OK {
+                                l.time = t + h;
+                            } else {
+                                l.state = S::StepFailed;
+                            }
+                        } else {
+                            must_fail(s, &what)?;
+                        }
+                    }
+                    (Call::SetReal { index, value }, Some(l)) => {
+                        let vr = reals[index % reals.len()];
+                        let s = (api.set_real)(l.c, &vr, 1, value);
+                        if !value.is_finite() || !matches!(l.state, S::Instantiated | S::Init | S::StepComplete) {
+                            must_fail(s, &what)?;
+                        } else {
+                            check(s, &what)?;
+                        }
+                    }
+                    (Call::GetReal { index }, Some(l)) => {
+                        let vr = reals[index % reals.len()];
+                        let mut v = 0.0;
+                        let s = (api.get_real)(l.c, &vr, 1, &mut v);
+                        if l.state == S::Instantiated {
+                            must_fail(s, &what)?;
+                        } else {
+                            check(s, &what)?;
+                        }
+                    }
+                    (Call::SetInteger { index, value }, Some(l)) => {
+                        if integers.is_empty() {
+                            continue;
+                        }
+                        let vr = integers[index % integers.len()];
+                        check((api.set_integer)(l.c, &vr, 1, value), &what)?;
+                    }
+                    (Call::UnknownReference, Some(l)) => {
+                        let vr = 987_654u32;
+                        let mut v = 0.0;
+                        must_fail((api.get_real)(l.c, &vr, 1, &mut v), &what)?;
+                        must_fail((api.set_real)(l.c, &vr, 1, &1.0), &what)?;
+                        let mut n = 0;
+                        must_fail((api.get_integer)(l.c, &vr, 1, &mut n), &what)?;
+                    }
+                    (Call::NullArguments, Some(l)) => {
+                        must_fail((api.get_real)(l.c, std::ptr::null(), 2, std::ptr::null_mut()), &what)?;
+                        must_fail((api.set_real)(l.c, std::ptr::null(), 1, std::ptr::null()), &what)?;
+                        must_fail((api.get_fmu_state)(l.c, std::ptr::null_mut()), &what)?;
+                        must_fail((api.set_debug_logging)(l.c, 1, 1, std::ptr::null()), &what)?;
+                        // nvr = 0 with NULL arrays is a valid empty call.
+                        must_pass_or_state(
+                            (api.get_real)(l.c, std::ptr::null(), 0, std::ptr::null_mut()),
+                            l.state != S::Instantiated,
+                            &what,
+                        )?;
+                    }
+                    (Call::Terminate, Some(l)) => {
+                        let s = (api.terminate)(l.c);
+                        if matches!(l.state, S::StepComplete | S::StepFailed) {
+                            must_pass(s, &what)?;
+                            l.state = S::Terminated;
+                        } else {
+                            must_fail(s, &what)?;
+                        }
+                    }
+                    (Call::Reset, Some(l)) => {
+                        must_pass((api.reset)(l.c), &what)?;
+                        l.state = S::Instantiated;
+                        l.time = 0.0;
+                    }
+                    (Call::SaveRestore, Some(l)) => {
+                        if l.state == S::StepComplete {
+                            let probe = (api.do_step)(l.c, l.time, 0.1, 1);
+                            if probe == fmi2Status_fmi2OK {
+                                l.time += 0.1;
+                                self.save_restore(l.c, l.time).map_err(|e| format!("{what}: {e}"))?;
+                                // save_restore left the FMU 0.4 s on.
+                                l.time += 0.4;
+                            } else {
+                                l.state = S::StepFailed;
+                            }
+                        }
+                    }
+                    (Call::DebugLogging { index, on }, Some(l)) => {
+                        let names: Vec<CString> = self
+                            .info
+                            .log_categories
+                            .iter()
+                            .map(|(n, _)| CString::new(*n).expect("name"))
+                            .collect();
+                        let unknown = c"noSuchCategory";
+                        let p = names.get(*index).map_or(unknown.as_ptr(), |n| n.as_ptr());
+                        let s = (api.set_debug_logging)(l.c, *on as fmi2Boolean, 1, &p);
+                        if *index < names.len() {
+                            must_pass(s, &what)?;
+                        } else {
+                            must_fail(s, &what)?;
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(l) = live {
+            // SAFETY: l.c is live.
+            unsafe { (api.free_instance)(l.c) };
+        }
+        Ok(())
+    }
+}
+
+fn must_pass_or_state(status: fmi2Status, allowed: bool, what: &str) -> Result<(), String> {
+    if allowed {
+        must_pass(status, what)
+    } else {
+        must_fail(status, what)
+    }
+}
