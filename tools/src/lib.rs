@@ -1,6 +1,8 @@
 //! The `fopid` command line's building blocks, also used by the tests and benchmarks.
-#![forbid(unsafe_code)]
+// The only unsafe code is the master's FMU loading (master/loader.rs), which allows it.
+#![deny(unsafe_code)]
 
 pub mod figures;
 pub mod package;
 pub mod pipeline;
+pub mod master;

@@ -36,6 +36,53 @@ enum Command {
     Package(PackageArgs),
     /// Run one controller on an error signal (CSV: time,e) and print u as CSV.
     Respond(RespondArgs),
+    /// Co-simulate FMI 2.0 co-simulation FMUs from a system file (TOML); with the paper's
+    /// scenario, compare the RBF-scheduled PID and FOPID under random switching (Figs. 11-12).
+    #[command(long_about = SIMULATE_HELP)]
+    Simulate(SimulateArgs),
+}
+
+const SIMULATE_HELP: &str = "\
+Co-simulate FMI 2.0 co-simulation FMUs described by a system file (TOML): FMUs with instance
+names and start values, connections output -> input, the communication step, start and stop
+time, the variables to record, and input signals (an fmpy-style CSV, or the paper's random
+set-point and plant-switching scenario). See scenarios/paper.toml for a commented example.
+
+The step is fixed, t_k = t0 + k*h. Connections are exchanged in the order the model
+descriptions' ModelStructure dependencies require, so a direct feedthrough (the controller's
+u from y) gets this step's value; an algebraic loop is refused. A Discard or Error from an FMU
+stops the run, names the instance, the time and the status, and keeps the results so far.
+
+Writes, in --out: <system>.csv (or <system>-pid.csv and <system>-fopid.csv with --compare),
+fmpy's result layout; <system>.svg, the plots; <system>-metrics.json, the metrics for the
+whole run and each segment between switches, the PID/FOPID comparison and, with --runs, its
+distribution over the seeds.
+
+Exit status: 0 on success, 1 when an FMU stopped a run, 2 on bad input (the message says what
+to fix).";
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// The system file (TOML), e.g. scenarios/paper.toml.
+    system: PathBuf,
+    /// Run the same realization with each controller, e.g. pid,fopid (needs a [compare] table).
+    #[arg(long, value_delimiter = ',')]
+    compare: Vec<String>,
+    /// Number of random realizations (seeds seed, seed+1, ...), run in parallel.
+    #[arg(long, default_value_t = 1)]
+    runs: usize,
+    /// Seed of the scenario (overrides [scenario] seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Directory for the CSV, SVG and metrics JSON.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar and no FMU log messages.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -153,6 +200,7 @@ fn main() -> ExitCode {
         Command::Figures(a) => figures(a),
         Command::Evaluate(a) => evaluate(a),
         Command::Respond(a) => respond(a),
+        Command::Simulate(a) => return simulate(a),
         Command::Package(a) => fopid_tools::package::package(&a.out, &a.data).map(|files| {
             for f in files {
                 println!("{}", f.display());
@@ -363,4 +411,43 @@ fn respond(a: RespondArgs) -> Result<()> {
         println!("{t:?},{:?}", c.step(e));
     }
     Ok(())
+}
+
+fn simulate(a: SimulateArgs) -> ExitCode {
+    use fopid_tools::master::{self, Controller, SimulateOptions};
+    let compare: Result<Vec<Controller>, _> = a.compare.iter().map(|c| Controller::parse(c)).collect();
+    let compare = match compare {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let sink: master::loader::LogSink =
+        if a.quiet { std::sync::Arc::new(|_: &master::loader::LogRecord| {}) } else { master::loader::stderr_sink() };
+    let options = SimulateOptions { compare, runs: a.runs, seed: a.seed, out: a.out, quiet: a.quiet, sink };
+    let report = match master::simulate(&a.system, &options) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if a.json {
+        match serde_json::to_string_pretty(&report) {
+            Ok(s) => println!("{s}"),
+            Err(e) => eprintln!("error: {e}"),
+        }
+    } else {
+        print!("{}", fopid_tools::master::summary(&report));
+    }
+    let stopped = report.stopped();
+    for s in &stopped {
+        eprintln!("error: the run stopped: {s}; the results up to that time are kept");
+    }
+    if stopped.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
 }

@@ -1,0 +1,378 @@
+//! `fopid simulate`: a general FMI 2.0 co-simulation master, and the paper's scheduling
+//! scenarios on top of it.
+
+pub mod description;
+pub mod loader;
+pub mod metrics;
+pub mod plot;
+pub mod run;
+pub mod scenario;
+pub mod signals;
+pub mod system;
+
+use loader::LogSink;
+use metrics::{Comparison, RunMetrics};
+use rayon::prelude::*;
+use run::{RunOptions, StopReason, Trajectories};
+use scenario::Realization;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use system::{System, Value};
+
+#[derive(Debug, thiserror::Error)]
+pub enum MasterError {
+    /// A problem in the system file or its inputs: the user fixes the file.
+    #[error("{0}")]
+    Config(String),
+    /// An FMU that cannot be used, with the reason and what to do.
+    #[error("{}: {reason}", path.display())]
+    Fmu { path: PathBuf, reason: String },
+    /// An FMU refused a call before the first step.
+    #[error("initialization failed: {0}")]
+    Init(String),
+    #[error("{0}")]
+    Io(String),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Controller {
+    Pid,
+    Fopid,
+}
+
+impl Controller {
+    pub fn parse(s: &str) -> Result<Controller, MasterError> {
+        match s.trim().to_lowercase().as_str() {
+            "pid" => Ok(Controller::Pid),
+            "fopid" => Ok(Controller::Fopid),
+            other => Err(MasterError::Config(format!("--compare: unknown controller {other:?}; use pid, fopid or pid,fopid"))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Controller::Pid => "pid",
+            Controller::Fopid => "fopid",
+        }
+    }
+}
+
+pub struct SimulateOptions {
+    pub compare: Vec<Controller>,
+    pub runs: usize,
+    pub seed: Option<u64>,
+    pub out: PathBuf,
+    pub quiet: bool,
+    pub sink: LogSink,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    pub seed: Option<u64>,
+    pub controller: Option<Controller>,
+    pub rows: usize,
+    pub stopped: Option<StopReason>,
+    pub metrics: Option<RunMetrics>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct RealizationReport {
+    pub seed: Option<u64>,
+    pub realization: Option<Realization>,
+    pub runs: Vec<RunReport>,
+    pub comparison: Option<Comparison>,
+}
+
+/// The distribution over seeds of one metric's FOPID/PID ratio.
+#[derive(Clone, Debug, Serialize)]
+pub struct RatioDistribution {
+    pub metric: String,
+    pub min: f64,
+    pub q25: f64,
+    pub median: f64,
+    pub q75: f64,
+    pub max: f64,
+    /// Realizations in which the FOPID's sum over the switch segments was smaller.
+    pub fopid_smaller_in_runs: usize,
+    pub runs: usize,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SimulateReport {
+    pub system: PathBuf,
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+    pub files: Vec<PathBuf>,
+    pub realizations: Vec<RealizationReport>,
+    pub distribution: Vec<RatioDistribution>,
+}
+
+impl SimulateReport {
+    pub fn stopped(&self) -> Vec<&StopReason> {
+        self.realizations.iter().flat_map(|r| r.runs.iter().filter_map(|x| x.stopped.as_ref())).collect()
+    }
+}
+
+struct Outcome {
+    report: RealizationReport,
+    trajectories: Vec<(Option<Controller>, Trajectories)>,
+}
+
+fn run_realization(
+    system: &System,
+    seed: Option<u64>,
+    controllers: &[Option<Controller>],
+    sink: &LogSink,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Outcome, MasterError> {
+    let realization = match (&system.scenario, seed) {
+        (Some(s), Some(seed)) => Some(s.realize(seed, system.step, system.steps)),
+        _ => None,
+    };
+    let events = match &realization {
+        Some(r) => run::scenario_signals(system, r)?,
+        None => Vec::new(),
+    };
+    let mut runs = Vec::new();
+    let mut trajectories = Vec::new();
+    for &controller in controllers {
+        let mut overrides = Vec::new();
+        if let Some(c) = controller {
+            let cmp = system.compare.as_ref().expect("checked before");
+            let v = system.resolve_name(&cmp.variable)?;
+            let code = match c {
+                Controller::Pid => cmp.pid,
+                Controller::Fopid => cmp.fopid,
+            };
+            let value = match v.ty {
+                description::VarType::Integer => Value::Integer(code as i32),
+                description::VarType::Boolean => Value::Boolean(code != 0),
+                _ => Value::Real(code as f64),
+            };
+            overrides.push((v, value));
+        }
+        let traj = run::run(
+            system,
+            RunOptions { overrides, events: events.clone(), sink: sink.clone(), progress: progress.cloned() },
+        )?;
+        let metrics = system.metrics.as_ref().map(|m| {
+            let col = |n: &str| traj.column(n).unwrap_or_default();
+            let (t, r, y, u) = (col("time"), col(&m.setpoint), col(&m.output), col(&m.control));
+            let switches = match &realization {
+                Some(real) => real.switch_steps(),
+                None => (1..r.len()).filter(|&k| r[k] != r[k - 1]).collect(),
+            };
+            metrics::compute(&t, &r, &y, &u, system.step, &switches)
+        });
+        runs.push(RunReport { seed, controller, rows: traj.rows(), stopped: traj.stopped.clone(), metrics });
+        trajectories.push((controller, traj));
+    }
+    let comparison = match (runs.iter().find(|r| r.controller == Some(Controller::Pid)), runs.iter().find(|r| r.controller == Some(Controller::Fopid))) {
+        (Some(p), Some(f)) => match (&p.metrics, &f.metrics) {
+            (Some(pm), Some(fm)) => Some(metrics::compare(pm, fm)),
+            _ => None,
+        },
+        _ => None,
+    };
+    Ok(Outcome { report: RealizationReport { seed, realization, runs, comparison }, trajectories })
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let x = q * (sorted.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    if i + 1 < sorted.len() {
+        sorted[i] + f * (sorted[i + 1] - sorted[i])
+    } else {
+        sorted[i]
+    }
+}
+
+fn distribution(realizations: &[RealizationReport]) -> Vec<RatioDistribution> {
+    metrics::COMPARED
+        .iter()
+        .filter_map(|&m| {
+            let mut ratios = Vec::new();
+            let mut smaller = 0;
+            for r in realizations {
+                if let Some(mc) = r.comparison.as_ref().and_then(|c| c.metrics.iter().find(|x| x.metric == m)) {
+                    if mc.ratio.is_finite() {
+                        ratios.push(mc.ratio);
+                        if mc.fopid < mc.pid {
+                            smaller += 1;
+                        }
+                    }
+                }
+            }
+            if ratios.is_empty() {
+                return None;
+            }
+            ratios.sort_by(f64::total_cmp);
+            Some(RatioDistribution {
+                metric: m.to_string(),
+                min: ratios[0],
+                q25: quantile(&ratios, 0.25),
+                median: quantile(&ratios, 0.5),
+                q75: quantile(&ratios, 0.75),
+                max: ratios[ratios.len() - 1],
+                fopid_smaller_in_runs: smaller,
+                runs: ratios.len(),
+            })
+        })
+        .collect()
+}
+
+/// Loads the system, runs it (per controller, per seed), writes CSV, plots and metrics JSON.
+pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<SimulateReport, MasterError> {
+    let system = System::load(system_path)?;
+    if let Some(s) = &system.scenario {
+        s.validate().map_err(MasterError::Config)?;
+    }
+    if options.runs == 0 {
+        return Err(MasterError::Config("--runs must be at least 1".into()));
+    }
+    if !options.compare.is_empty() && system.compare.is_none() {
+        return Err(MasterError::Config(format!(
+            "--compare needs a [compare] table in {} naming the parameter that selects the controller, e.g.\n\
+             [compare]\nvariable = \"controller.controllerType\"\npid = 0\nfopid = 1",
+            system_path.display()
+        )));
+    }
+    let controllers: Vec<Option<Controller>> =
+        if options.compare.is_empty() { vec![None] } else { options.compare.iter().map(|&c| Some(c)).collect() };
+    let base_seed = options.seed.or(system.scenario.as_ref().map(|s| s.seed));
+    let seeds: Vec<Option<u64>> = match base_seed {
+        Some(s) if system.scenario.is_some() => (0..options.runs as u64).map(|i| Some(s.wrapping_add(i))).collect(),
+        _ => vec![None; options.runs.min(1)],
+    };
+    if options.runs > 1 && system.scenario.is_none() {
+        return Err(MasterError::Config("--runs > 1 needs a [scenario] (each run is one random realization)".into()));
+    }
+    let total = seeds.len() * controllers.len() * system.steps;
+    let progress = (!options.quiet).then(|| crate::pipeline::progress(total, "simulating", false));
+    let outcomes: Vec<Result<Outcome, MasterError>> = seeds
+        .par_iter()
+        .enumerate()
+        .map(|(i, &seed)| {
+            let mut o = run_realization(&system, seed, &controllers, &options.sink, progress.as_ref())?;
+            if i > 0 {
+                // Only the first realization's trajectories are written; keep memory flat.
+                o.trajectories.clear();
+            }
+            Ok(o)
+        })
+        .collect();
+    if let Some(pb) = &progress {
+        pb.finish_and_clear();
+    }
+    let mut outcomes = outcomes.into_iter().collect::<Result<Vec<_>, _>>()?;
+    std::fs::create_dir_all(&options.out)
+        .map_err(|e| MasterError::Io(format!("cannot create {}: {e}", options.out.display())))?;
+    let stem = system_path.file_stem().and_then(|s| s.to_str()).unwrap_or("system").to_string();
+    let mut files = Vec::new();
+    let first = &outcomes[0];
+    for (controller, traj) in &first.trajectories {
+        let name = match controller {
+            Some(c) => format!("{stem}-{}.csv", c.name()),
+            None => format!("{stem}.csv"),
+        };
+        let path = options.out.join(name);
+        traj.write_csv(&path)?;
+        files.push(path);
+    }
+    if let Some(m) = &system.metrics {
+        let switch_times: Vec<f64> = match &first.report.realization {
+            Some(r) => r.switch_steps().iter().map(|&k| system.start + k as f64 * system.step).collect(),
+            None => Vec::new(),
+        };
+        let columns: Vec<(String, &Trajectories)> = first
+            .trajectories
+            .iter()
+            .map(|(c, t)| {
+                let title = match c {
+                    Some(Controller::Pid) => "RBF-scheduled PID (gain scheduling, Fig. 11)".to_string(),
+                    Some(Controller::Fopid) => "RBF-scheduled FOPID (gain and order scheduling, Fig. 12)".to_string(),
+                    None => stem.clone(),
+                };
+                (title, t)
+            })
+            .collect();
+        let refs: Vec<(&str, &Trajectories)> = columns.iter().map(|(s, t)| (s.as_str(), *t)).collect();
+        let path = options.out.join(format!("{stem}.svg"));
+        plot::scenario_figure(&path, &refs, m, &switch_times)?;
+        files.push(path);
+    }
+    let realizations: Vec<RealizationReport> = outcomes.drain(..).map(|o| o.report).collect();
+    let distribution = distribution(&realizations);
+    let metrics_path = options.out.join(format!("{stem}-metrics.json"));
+    files.push(metrics_path.clone());
+    let report = SimulateReport {
+        system: system_path.to_path_buf(),
+        start: system.start,
+        stop: system.stop,
+        step: system.step,
+        files,
+        realizations,
+        distribution,
+    };
+    let json = serde_json::to_string_pretty(&report).map_err(|e| MasterError::Io(e.to_string()))?;
+    std::fs::write(&metrics_path, json + "\n")
+        .map_err(|e| MasterError::Io(format!("cannot write {}: {e}", metrics_path.display())))?;
+    Ok(report)
+}
+
+/// The report as text: per realization the comparison table, with --runs the distribution.
+pub fn summary(report: &SimulateReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "system {} : t = {} .. {} s, step {} s", report.system.display(), report.start, report.stop, report.step);
+    for r in report.realizations.iter().take(if report.realizations.len() > 1 { 0 } else { 1 }) {
+        for run in &r.runs {
+            let who = run.controller.map(|c| c.name().to_uppercase()).unwrap_or_else(|| "run".into());
+            if let Some(m) = &run.metrics {
+                let _ = writeln!(
+                    s,
+                    "{who:>6}: {} segments, ITAE {:.4}, ISE {:.4}, ISCO {:.4}, TV(u) {:.4}, max u jump {}",
+                    m.segments.len(),
+                    m.whole.itae,
+                    m.whole.ise,
+                    m.whole.isco,
+                    m.whole.total_variation,
+                    m.whole.u_jump.map(|v| format!("{v:.4}")).unwrap_or_else(|| "-".into())
+                );
+            } else {
+                let _ = writeln!(s, "{who:>6}: {} rows", run.rows);
+            }
+        }
+        if let Some(c) = &r.comparison {
+            let _ = writeln!(s, "switching transients over {} switches (sum over the segments after each switch):", c.switches);
+            let _ = writeln!(s, "  {:<16} {:>12} {:>12} {:>12}  FOPID smaller in", "metric", "PID", "FOPID", "FOPID/PID");
+            for m in &c.metrics {
+                let _ = writeln!(
+                    s,
+                    "  {:<16} {:>12.4} {:>12.4} {:>12.3}  {}/{}",
+                    m.metric, m.pid, m.fopid, m.ratio, m.fopid_smaller_in, c.switches
+                );
+            }
+        }
+    }
+    if report.realizations.len() > 1 {
+        let _ = writeln!(s, "FOPID/PID ratio of the switching transients over {} realizations:", report.realizations.len());
+        let _ = writeln!(s, "  {:<16} {:>8} {:>8} {:>8} {:>8} {:>8}  FOPID smaller in", "metric", "min", "q25", "median", "q75", "max");
+        for d in &report.distribution {
+            let _ = writeln!(
+                s,
+                "  {:<16} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}/{} runs",
+                d.metric, d.min, d.q25, d.median, d.q75, d.max, d.fopid_smaller_in_runs, d.runs
+            );
+        }
+    }
+    for f in &report.files {
+        let _ = writeln!(s, "wrote {}", f.display());
+    }
+    s
+}

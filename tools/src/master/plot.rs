@@ -1,0 +1,136 @@
+//! SVG plots in the style of the paper's Figs. 11-12: set-point and output, control signal,
+//! scheduled gains and orders, with the switch moments marked; one column per controller.
+
+use super::run::Trajectories;
+use super::system::MetricsEntry;
+use super::MasterError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+fn plot_err<E: std::fmt::Debug>(e: E) -> MasterError {
+    MasterError::Io(format!("plotting failed: {e:?}"))
+}
+
+const SWITCH: RGBColor = RGBColor(150, 150, 150);
+
+/// One column of panels per (title, trajectories); `switch_times` are marked in every panel.
+pub fn scenario_figure(
+    path: &Path,
+    columns: &[(&str, &Trajectories)],
+    signals: &MetricsEntry,
+    switch_times: &[f64],
+) -> Result<(), MasterError> {
+    let gains: Vec<&String> =
+        signals.schedule.iter().filter(|s| !(s.ends_with("lambda") || s.ends_with("mu"))).collect();
+    let orders: Vec<&String> = signals.schedule.iter().filter(|s| s.ends_with("lambda") || s.ends_with("mu")).collect();
+    let mut panels: Vec<(String, Vec<&String>)> = vec![
+        ("set-point and output".into(), vec![&signals.setpoint, &signals.output]),
+        ("control signal".into(), vec![&signals.control]),
+    ];
+    if !gains.is_empty() {
+        panels.push(("scheduled gains".into(), gains));
+    }
+    if !orders.is_empty() {
+        panels.push(("scheduled orders".into(), orders));
+    }
+    let width = 760 * columns.len() as u32;
+    let height = 230 * panels.len() as u32 + 40;
+    let root = SVGBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let areas = root.split_evenly((1, columns.len()));
+    for (area, (title, traj)) in areas.iter().zip(columns) {
+        let area = area.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
+        let time = traj.column("time").unwrap_or_default();
+        for (panel, (label, names)) in area.split_evenly((panels.len(), 1)).iter().zip(&panels) {
+            let series: Vec<(String, Vec<f64>)> =
+                names.iter().filter_map(|n| traj.column(n).map(|c| (n.to_string(), c))).collect();
+            panel_plot(panel, label, &time, &series, switch_times)?;
+        }
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+fn panel_plot(
+    area: &DrawingArea<SVGBackend, Shift>,
+    label: &str,
+    time: &[f64],
+    series: &[(String, Vec<f64>)],
+    switch_times: &[f64],
+) -> Result<(), MasterError> {
+    if time.is_empty() {
+        return Ok(());
+    }
+    let (t0, t1) = (time[0], time[time.len() - 1].max(time[0] + 1e-9));
+    let (mut lo, mut hi) = series
+        .iter()
+        .flat_map(|s| s.1.iter().copied().filter(|v| v.is_finite()))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-3);
+    lo -= pad;
+    hi += pad;
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(55)
+        .build_cartesian_2d(t0..t1, lo..hi)
+        .map_err(plot_err)?;
+    chart.configure_mesh().x_desc("t (s)").y_desc(label).draw().map_err(plot_err)?;
+    for &ts in switch_times {
+        chart
+            .draw_series(DashedLineSeries::new(vec![(ts, lo), (ts, hi)], 3, 3, SWITCH.stroke_width(1)))
+            .map_err(plot_err)?;
+    }
+    // Thin the polyline to about two points per pixel column: the SVG stays small and the
+    // extremes (switching spikes) are kept by taking each bucket's min and max.
+    let buckets = 1500usize;
+    for (i, (name, values)) in series.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let points = thin(time, values, buckets);
+        chart
+            .draw_series(LineSeries::new(points, color.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 12))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)?;
+    Ok(())
+}
+
+fn thin(time: &[f64], values: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+    let n = time.len().min(values.len());
+    if n <= 2 * buckets {
+        return (0..n).map(|k| (time[k], values[k])).collect();
+    }
+    let per = n.div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    for start in (0..n).step_by(per) {
+        let end = (start + per).min(n);
+        let (mut kmin, mut kmax) = (start, start);
+        for k in start..end {
+            if values[k] < values[kmin] {
+                kmin = k;
+            }
+            if values[k] > values[kmax] {
+                kmax = k;
+            }
+        }
+        let (a, b) = if kmin <= kmax { (kmin, kmax) } else { (kmax, kmin) };
+        out.push((time[a], values[a]));
+        if b != a {
+            out.push((time[b], values[b]));
+        }
+    }
+    out
+}

@@ -1,0 +1,447 @@
+//! The master algorithm: fixed communication step, t_k = t0 + k·h.
+//!
+//! 1. Instantiate every FMU (file order), fmi2SetupExperiment(t0, stop), set the start values,
+//!    fmi2EnterInitializationMode on all (FMPy's order).
+//! 2. Apply the external signals at t0 and exchange the connections, then
+//!    fmi2ExitInitializationMode on all.
+//! 3. For k = 0..n: apply the external signals at t_k; exchange the connections in dependency
+//!    order (a connection is exchanged after every connection that feeds an input its source
+//!    output depends on directly, so a feedthrough such as the controller's u from y sees this
+//!    step's y); record; fmi2DoStep(t_k, h) on every instance (file order).
+//! 4. At t_n: signals, exchange, record; fmi2Terminate; free.
+//!
+//! A Discard, Error or Fatal from any call stops the run; the rows recorded so far are kept and
+//! the reason names the instance, the function, the time and the status.
+
+use super::description::VarType;
+use super::loader::{Instance, LogSink, Status};
+use super::scenario::Realization;
+use super::signals::EventSignal;
+use super::system::{System, Value, VarRef};
+use super::MasterError;
+use indicatif::ProgressBar;
+use serde::Serialize;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct StopReason {
+    pub instance: String,
+    pub function: String,
+    pub time: f64,
+    pub status: String,
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {} returned {} at t = {} s", self.instance, self.function, self.status, self.time)
+    }
+}
+
+/// The recorded trajectories: `names[0]` is "time"; `rows` is row-major.
+#[derive(Clone, Debug)]
+pub struct Trajectories {
+    pub names: Vec<String>,
+    pub data: Vec<f64>,
+    pub stopped: Option<StopReason>,
+}
+
+impl Trajectories {
+    pub fn columns(&self) -> usize {
+        self.names.len()
+    }
+
+    pub fn rows(&self) -> usize {
+        self.data.len() / self.columns()
+    }
+
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let c = self.names.iter().position(|n| n == name)?;
+        Some(self.data.chunks_exact(self.columns()).map(|r| r[c]).collect())
+    }
+
+    /// fmpy's result layout: a header of names, time first, one row per communication point.
+    pub fn write_csv(&self, path: &std::path::Path) -> Result<(), MasterError> {
+        let io = |e: std::io::Error| MasterError::Io(format!("{}: {e}", path.display()));
+        let mut text = String::with_capacity(self.data.len() * 12);
+        text.push_str(&self.names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(","));
+        text.push('\n');
+        for row in self.data.chunks_exact(self.columns()) {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
+            text.push_str(&cells.join(","));
+            text.push('\n');
+        }
+        std::fs::write(path, text).map_err(io)
+    }
+}
+
+/// What one run changes on top of the system file.
+pub struct RunOptions {
+    /// Start values applied after the file's (e.g. the controller type of `--compare`).
+    pub overrides: Vec<(VarRef, Value)>,
+    /// Event signals (the scenario), applied after the CSV input.
+    pub events: Vec<EventSignal>,
+    pub sink: LogSink,
+    pub progress: Option<ProgressBar>,
+}
+
+/// Turns a scenario realization into the event signals of its three inputs.
+pub fn scenario_signals(system: &System, realization: &Realization) -> Result<Vec<EventSignal>, MasterError> {
+    let s = system.scenario.as_ref().ok_or_else(|| MasterError::Config("the system has no [scenario]".into()))?;
+    Ok(vec![
+        EventSignal { target: system.resolve_name(&s.setpoint)?, events: realization.setpoint.clone() },
+        EventSignal {
+            target: system.resolve_name(&s.family)?,
+            events: realization.plant.iter().map(|&(k, f, _)| (k, f as f64)).collect(),
+        },
+        EventSignal {
+            target: system.resolve_name(&s.parameter)?,
+            events: realization.plant.iter().map(|&(k, _, p)| (k, p)).collect(),
+        },
+    ])
+}
+
+/// A batch of values of one type moved to or from one instance in one call.
+struct Batch {
+    instance: usize,
+    ty: VarType,
+    vrs: Vec<u32>,
+    /// For gets and sets of connections: slots in the connection buffer; for records: columns.
+    slots: Vec<usize>,
+    real: Vec<f64>,
+    int: Vec<i32>,
+}
+
+impl Batch {
+    fn new(instance: usize, ty: VarType) -> Batch {
+        Batch { instance, ty, vrs: Vec::new(), slots: Vec::new(), real: Vec::new(), int: Vec::new() }
+    }
+
+    fn push(&mut self, vr: u32, slot: usize) {
+        self.vrs.push(vr);
+        self.slots.push(slot);
+        self.real.push(0.0);
+        self.int.push(0);
+    }
+
+    fn get(&mut self, instances: &mut [Instance]) -> Status {
+        let inst = &mut instances[self.instance];
+        match self.ty {
+            VarType::Real => inst.get_real(&self.vrs, &mut self.real),
+            VarType::Integer => inst.get_integer(&self.vrs, &mut self.int),
+            _ => inst.get_boolean(&self.vrs, &mut self.int),
+        }
+    }
+
+    fn set(&mut self, instances: &mut [Instance]) -> Status {
+        let inst = &mut instances[self.instance];
+        match self.ty {
+            VarType::Real => inst.set_real(&self.vrs, &self.real),
+            VarType::Integer => inst.set_integer(&self.vrs, &self.int),
+            _ => inst.set_boolean(&self.vrs, &self.int),
+        }
+    }
+
+    fn value(&self, i: usize) -> f64 {
+        match self.ty {
+            VarType::Real => self.real[i],
+            _ => self.int[i] as f64,
+        }
+    }
+
+    fn store(&mut self, i: usize, v: f64) {
+        match self.ty {
+            VarType::Real => self.real[i] = v,
+            _ => self.int[i] = v.round() as i32,
+        }
+    }
+}
+
+fn group(items: impl IntoIterator<Item = (usize, VarType, u32, usize)>) -> Vec<Batch> {
+    let mut batches: Vec<Batch> = Vec::new();
+    for (instance, ty, vr, slot) in items {
+        let ty_key = if ty == VarType::Boolean { VarType::Boolean } else { ty };
+        match batches.iter_mut().find(|b| b.instance == instance && b.ty == ty_key) {
+            Some(b) => b.push(vr, slot),
+            None => {
+                let mut b = Batch::new(instance, ty_key);
+                b.push(vr, slot);
+                batches.push(b);
+            }
+        }
+    }
+    batches
+}
+
+struct Level {
+    gets: Vec<Batch>,
+    sets: Vec<Batch>,
+}
+
+enum Source {
+    Csv(usize),
+    Events(usize),
+}
+
+struct Plan {
+    levels: Vec<Level>,
+    buffer: Vec<f64>,
+    inputs: Vec<Batch>,
+    input_sources: Vec<Vec<Source>>,
+    record: Vec<Batch>,
+}
+
+fn plan(system: &System, events: &[EventSignal]) -> Plan {
+    let mut levels = Vec::new();
+    let mut i = 0;
+    while i < system.connections.len() {
+        let level = system.levels[i];
+        let mut j = i;
+        while j < system.connections.len() && system.levels[j] == level {
+            j += 1;
+        }
+        let range = i..j;
+        let gets = group(range.clone().map(|c| {
+            let v = system.connections[c].from;
+            (v.instance, v.ty, v.vr, c)
+        }));
+        let sets = group(range.map(|c| {
+            let v = system.connections[c].to;
+            (v.instance, v.ty, v.vr, c)
+        }));
+        levels.push(Level { gets, sets });
+        i = j;
+    }
+    // External inputs: the CSV's columns, then the event signals; a later source for the same
+    // variable wins (set last).
+    let mut targets: Vec<(VarRef, Source)> = Vec::new();
+    if let Some(csv) = &system.csv_input {
+        for (c, col) in csv.columns.iter().enumerate() {
+            targets.push((col.target, Source::Csv(c)));
+        }
+    }
+    for (e, signal) in events.iter().enumerate() {
+        targets.push((signal.target, Source::Events(e)));
+    }
+    let mut unique: Vec<(VarRef, Vec<Source>)> = Vec::new();
+    for (v, s) in targets {
+        match unique.iter_mut().find(|u| u.0 == v) {
+            Some(u) => u.1.push(s),
+            None => unique.push((v, vec![s])),
+        }
+    }
+    let inputs = group(unique.iter().enumerate().map(|(n, (v, _))| (v.instance, v.ty, v.vr, n)));
+    let mut input_sources: Vec<Vec<Source>> = unique.into_iter().map(|u| u.1).collect();
+    // Reorder sources to follow each batch's slots.
+    let mut ordered = Vec::new();
+    for b in &inputs {
+        for &slot in &b.slots {
+            ordered.push(std::mem::take(&mut input_sources[slot]));
+        }
+    }
+    let record = group(system.record.iter().enumerate().map(|(c, v)| (v.instance, v.ty, v.vr, c + 1)));
+    Plan { levels, buffer: vec![0.0; system.connections.len()], inputs, input_sources: ordered, record }
+}
+
+struct Runner<'a> {
+    system: &'a System,
+    instances: Vec<Instance>,
+    plan: Plan,
+    events: &'a [EventSignal],
+    csv_cursor: usize,
+    event_cursors: Vec<usize>,
+}
+
+impl Runner<'_> {
+    fn check(&self, instance: usize, function: &str, time: f64, status: Status) -> Result<(), StopReason> {
+        if status.is_ok() {
+            Ok(())
+        } else {
+            Err(StopReason {
+                instance: self.system.instances[instance].name.clone(),
+                function: function.to_string(),
+                time,
+                status: status.name().to_string(),
+            })
+        }
+    }
+
+    fn apply_inputs(&mut self, k: usize, t: f64) -> Result<(), StopReason> {
+        let tolerance = 1e-9 * self.system.step;
+        let row = match &self.system.csv_input {
+            Some(csv) => csv.row_at(t, tolerance, &mut self.csv_cursor),
+            None => 0,
+        };
+        let mut n = 0;
+        for b in 0..self.plan.inputs.len() {
+            for i in 0..self.plan.inputs[b].vrs.len() {
+                let mut value = 0.0;
+                for source in &self.plan.input_sources[n] {
+                    value = match *source {
+                        Source::Csv(c) => self.system.csv_input.as_ref().expect("csv source").value(c, row, t),
+                        Source::Events(e) => self.events[e].value_at(k, &mut self.event_cursors[e]),
+                    };
+                }
+                self.plan.inputs[b].store(i, value);
+                n += 1;
+            }
+            let status = self.plan.inputs[b].set(&mut self.instances);
+            let instance = self.plan.inputs[b].instance;
+            self.check(instance, "fmi2Set (input signal)", t, status)?;
+        }
+        Ok(())
+    }
+
+    fn exchange(&mut self, t: f64) -> Result<(), StopReason> {
+        for l in 0..self.plan.levels.len() {
+            for b in 0..self.plan.levels[l].gets.len() {
+                let status = self.plan.levels[l].gets[b].get(&mut self.instances);
+                self.check(self.plan.levels[l].gets[b].instance, "fmi2Get (connection)", t, status)?;
+                let batch = &self.plan.levels[l].gets[b];
+                for i in 0..batch.slots.len() {
+                    self.plan.buffer[batch.slots[i]] = batch.value(i);
+                }
+            }
+            for b in 0..self.plan.levels[l].sets.len() {
+                let batch = &mut self.plan.levels[l].sets[b];
+                for i in 0..batch.slots.len() {
+                    let v = self.plan.buffer[batch.slots[i]];
+                    batch.store(i, v);
+                }
+                let status = batch.set(&mut self.instances);
+                let instance = batch.instance;
+                self.check(instance, "fmi2Set (connection)", t, status)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, t: f64, row: &mut [f64]) -> Result<(), StopReason> {
+        row[0] = t;
+        for b in 0..self.plan.record.len() {
+            let status = self.plan.record[b].get(&mut self.instances);
+            self.check(self.plan.record[b].instance, "fmi2Get (record)", t, status)?;
+            let batch = &self.plan.record[b];
+            for i in 0..batch.slots.len() {
+                row[batch.slots[i]] = batch.value(i);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs the system once. Errors before the first step (instantiation, start values,
+/// initialization) are `MasterError`s; a failure while stepping ends the run early and is
+/// reported in `Trajectories::stopped` with everything recorded up to it.
+pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterError> {
+    let mut names = vec!["time".to_string()];
+    names.extend(system.record.iter().map(|&v| system.name_of(v)));
+    let columns = names.len();
+    let mut instances = Vec::with_capacity(system.instances.len());
+    for spec in &system.instances {
+        instances.push(spec.fmu.instantiate(&spec.name, spec.logging, options.sink.clone())?);
+    }
+    let init_error = |inst: &str, what: &str, status: Status| {
+        MasterError::Init(format!("{inst}: {what} returned {}; see the FMU's log messages above", status.name()))
+    };
+    for (spec, inst) in system.instances.iter().zip(instances.iter_mut()) {
+        let status = inst.setup_experiment(system.start, Some(system.stop));
+        if !status.is_ok() {
+            return Err(init_error(&spec.name, "fmi2SetupExperiment", status));
+        }
+    }
+    let mut starts: Vec<(VarRef, Value)> = system.instances.iter().flat_map(|s| s.starts.iter().copied()).collect();
+    starts.extend(options.overrides.iter().copied());
+    for (v, value) in starts {
+        let inst = &mut instances[v.instance];
+        let status = match value {
+            Value::Real(x) => inst.set_real(&[v.vr], &[x]),
+            Value::Integer(x) => inst.set_integer(&[v.vr], &[x]),
+            Value::Boolean(b) => inst.set_boolean(&[v.vr], &[b as i32]),
+        };
+        if !status.is_ok() {
+            return Err(init_error(
+                &system.instances[v.instance].name,
+                &format!("setting the start value of {} to {value:?}", system.name_of(v)),
+                status,
+            ));
+        }
+    }
+    for (spec, inst) in system.instances.iter().zip(instances.iter_mut()) {
+        let status = inst.enter_initialization_mode();
+        if !status.is_ok() {
+            return Err(init_error(&spec.name, "fmi2EnterInitializationMode", status));
+        }
+    }
+    let plan = plan(system, &options.events);
+    let mut runner = Runner {
+        system,
+        instances,
+        plan,
+        events: &options.events,
+        csv_cursor: 0,
+        event_cursors: vec![0; options.events.len()],
+    };
+    let t0 = system.start;
+    if let Err(reason) = runner.apply_inputs(0, t0).and_then(|_| runner.exchange(t0)) {
+        return Err(MasterError::Init(format!("during initialization, {reason}")));
+    }
+    for (spec, inst) in system.instances.iter().zip(runner.instances.iter_mut()) {
+        let status = inst.exit_initialization_mode();
+        if !status.is_ok() {
+            return Err(init_error(&spec.name, "fmi2ExitInitializationMode", status));
+        }
+    }
+    let n = system.steps;
+    let h = system.step;
+    let mut data = vec![0.0; (n + 1) * columns];
+    let mut rows = 0;
+    let mut stopped = None;
+    const TICK: usize = 4096;
+    for k in 0..=n {
+        let t = t0 + k as f64 * h;
+        let row = &mut data[k * columns..(k + 1) * columns];
+        let step = runner.apply_inputs(k, t).and_then(|_| runner.exchange(t)).and_then(|_| runner.record(t, row));
+        if let Err(reason) = step {
+            stopped = Some(reason);
+            break;
+        }
+        rows = k + 1;
+        if k == n {
+            break;
+        }
+        let mut failed = None;
+        for i in 0..runner.instances.len() {
+            let status = runner.instances[i].do_step(t, h);
+            if let Err(reason) = runner.check(i, "fmi2DoStep", t, status) {
+                failed = Some(reason);
+                break;
+            }
+        }
+        if failed.is_some() {
+            stopped = failed;
+            break;
+        }
+        if k % TICK == TICK - 1 {
+            if let Some(pb) = &options.progress {
+                pb.inc(TICK as u64);
+            }
+        }
+    }
+    if let Some(pb) = &options.progress {
+        pb.set_position(pb.length().unwrap_or(0).min(rows as u64));
+    }
+    if stopped.is_none() {
+        for (spec, inst) in system.instances.iter().zip(runner.instances.iter_mut()) {
+            let status = inst.terminate();
+            if !status.is_ok() {
+                stopped = Some(StopReason {
+                    instance: spec.name.clone(),
+                    function: "fmi2Terminate".into(),
+                    time: t0 + n as f64 * h,
+                    status: status.name().into(),
+                });
+            }
+        }
+    }
+    data.truncate(rows * columns);
+    Ok(Trajectories { names, data, stopped })
+}

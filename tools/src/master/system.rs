@@ -1,0 +1,469 @@
+//! The system file (TOML): FMUs, start values, connections, signals, what to record.
+//!
+//! ```toml
+//! record = ["controller.r", "plant.y", "controller.u"]   # before any [table]
+//!
+//! [experiment]
+//! start = 0.0
+//! stop = 600.0
+//! step = 0.05
+//!
+//! [[fmu]]
+//! name = "plant"
+//! path = "../dist/TestBenchPlant.fmu"    # relative to this file
+//! start = { switchMode = 1 }
+//!
+//! [[connection]]
+//! from = "plant.y"
+//! to = "controller.y"
+//!
+//! [input]                                 # optional: signals in fmpy's input CSV layout
+//! csv = "input.csv"                       # columns: time, then instance.variable names
+//!
+//! [scenario]                              # optional: the paper's random scenario (scenario.rs)
+//! [compare]                               # optional: what --compare pid,fopid switches
+//! [metrics]                               # optional: the loop signals the metrics use
+//! ```
+
+use super::description::{ModelInfo, VarType};
+use super::loader::Fmu;
+use super::scenario::ScenarioConfig;
+use super::MasterError;
+use fmi::fmi2::schema::{Causality, Variability};
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemFile {
+    pub experiment: Experiment,
+    #[serde(default)]
+    pub record: Vec<String>,
+    #[serde(rename = "fmu")]
+    pub fmus: Vec<FmuEntry>,
+    #[serde(default, rename = "connection")]
+    pub connections: Vec<ConnectionEntry>,
+    pub input: Option<InputEntry>,
+    pub scenario: Option<ScenarioConfig>,
+    pub compare: Option<CompareEntry>,
+    pub metrics: Option<MetricsEntry>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    #[serde(default)]
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FmuEntry {
+    pub name: String,
+    pub path: PathBuf,
+    #[serde(default)]
+    pub start: toml::Table,
+    /// Turns the FMU's debug logging on (all categories).
+    #[serde(default)]
+    pub logging: bool,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConnectionEntry {
+    pub from: String,
+    pub to: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputEntry {
+    pub csv: PathBuf,
+}
+
+/// The parameter that `--compare pid,fopid` sets to choose the controller.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct CompareEntry {
+    pub variable: String,
+    pub pid: i64,
+    pub fopid: i64,
+}
+
+/// The loop's signals, by `instance.variable`, for the metrics and plots.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsEntry {
+    pub setpoint: String,
+    pub output: String,
+    pub control: String,
+    /// Scheduled parameters to plot under the responses (Kp, Ki, Kd, then the orders).
+    #[serde(default)]
+    pub schedule: Vec<String>,
+}
+
+/// A variable of one instance, resolved against its model description.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VarRef {
+    pub instance: usize,
+    pub index: usize,
+    pub vr: u32,
+    pub ty: VarType,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+impl Value {
+    pub fn as_f64(self) -> f64 {
+        match self {
+            Value::Real(v) => v,
+            Value::Integer(v) => v as f64,
+            Value::Boolean(v) => v as i32 as f64,
+        }
+    }
+}
+
+pub struct InstanceSpec {
+    pub name: String,
+    pub fmu: Arc<Fmu>,
+    pub starts: Vec<(VarRef, Value)>,
+    pub logging: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Connection {
+    pub from: VarRef,
+    pub to: VarRef,
+}
+
+/// A system ready to run: everything named in the file is resolved and type-checked.
+pub struct System {
+    pub file: PathBuf,
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+    pub steps: usize,
+    pub instances: Vec<InstanceSpec>,
+    /// Sorted so that every connection comes after those feeding the inputs its source output
+    /// depends on directly (see `order_connections`).
+    pub connections: Vec<Connection>,
+    pub levels: Vec<usize>,
+    pub record: Vec<VarRef>,
+    pub csv_input: Option<super::signals::CsvInput>,
+    pub scenario: Option<ScenarioConfig>,
+    pub compare: Option<CompareEntry>,
+    pub metrics: Option<MetricsEntry>,
+}
+
+fn config(msg: impl Into<String>) -> MasterError {
+    MasterError::Config(msg.into())
+}
+
+impl System {
+    pub fn load(path: &Path) -> Result<System, MasterError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| config(format!("cannot read the system file {}: {e}", path.display())))?;
+        let file: SystemFile =
+            toml::from_str(&text).map_err(|e| config(format!("{}: {}", path.display(), e.to_string().trim_end())))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::resolve(file, base, path)
+    }
+
+    pub fn resolve(file: SystemFile, base: &Path, path: &Path) -> Result<System, MasterError> {
+        let Experiment { start, stop, step } = file.experiment;
+        if !(step.is_finite() && step > 0.0) {
+            return Err(config(format!("[experiment] step = {step}: the communication step must be > 0")));
+        }
+        if !(start.is_finite() && stop.is_finite() && stop > start) {
+            return Err(config(format!("[experiment] needs finite start < stop (got start = {start}, stop = {stop})")));
+        }
+        let exact = (stop - start) / step;
+        let steps = exact.round() as usize;
+        if (exact - steps as f64).abs() > 1e-9 * exact.max(1.0) {
+            return Err(config(format!(
+                "[experiment] stop - start = {} is not a whole number of steps of {step} s; \
+                 choose a stop time t0 + n·step",
+                stop - start
+            )));
+        }
+        if file.fmus.is_empty() {
+            return Err(config("the system has no [[fmu]]"));
+        }
+        let mut loaded: HashMap<PathBuf, Arc<Fmu>> = HashMap::new();
+        let mut instances = Vec::new();
+        let mut names: HashMap<String, usize> = HashMap::new();
+        for entry in &file.fmus {
+            if entry.name.is_empty() || entry.name.contains('.') {
+                return Err(config(format!("instance name {:?} must be non-empty and contain no '.'", entry.name)));
+            }
+            if names.insert(entry.name.clone(), instances.len()).is_some() {
+                return Err(config(format!("two [[fmu]] entries are named {:?}", entry.name)));
+            }
+            let fmu_path = base.join(&entry.path);
+            let key = std::fs::canonicalize(&fmu_path).unwrap_or(fmu_path.clone());
+            let fmu = match loaded.get(&key) {
+                Some(f) => Arc::clone(f),
+                None => {
+                    let f = Fmu::load(&fmu_path)?;
+                    loaded.insert(key, Arc::clone(&f));
+                    f
+                }
+            };
+            instances.push(InstanceSpec { name: entry.name.clone(), fmu, starts: Vec::new(), logging: entry.logging });
+        }
+        let lookup = |full: &str, what: &str| -> Result<VarRef, MasterError> {
+            resolve_name(full, what, &names, &instances)
+        };
+        let mut starts: Vec<Vec<(VarRef, Value)>> = vec![Vec::new(); instances.len()];
+        for (i, entry) in file.fmus.iter().enumerate() {
+            for (name, value) in &entry.start {
+                let var = lookup(&format!("{}.{}", entry.name, name), "start value")?;
+                let info = &instances[i].fmu.info.variables[var.index];
+                if info.variability == Variability::Constant || info.causality == Causality::Output {
+                    return Err(config(format!(
+                        "start value for {}.{name}: it is a {:?} {:?} variable, which cannot be set",
+                        entry.name, info.variability, info.causality
+                    )));
+                }
+                let value = toml_value(value, var.ty)
+                    .map_err(|e| config(format!("start value for {}.{name}: {e}", entry.name)))?;
+                starts[i].push((var, value));
+            }
+        }
+        let mut connections = Vec::new();
+        for c in &file.connections {
+            let from = lookup(&c.from, "connection source")?;
+            let to = lookup(&c.to, "connection target")?;
+            let fi = &instances[from.instance].fmu.info.variables[from.index];
+            let ti = &instances[to.instance].fmu.info.variables[to.index];
+            if fi.causality != Causality::Output {
+                return Err(config(format!(
+                    "connection {} -> {}: {} is not an output (causality {:?})",
+                    c.from, c.to, c.from, fi.causality
+                )));
+            }
+            if ti.causality != Causality::Input {
+                return Err(config(format!(
+                    "connection {} -> {}: {} is not an input (causality {:?})",
+                    c.from, c.to, c.to, ti.causality
+                )));
+            }
+            if fi.ty != ti.ty || !matches!(fi.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+                return Err(config(format!(
+                    "connection {} -> {}: type mismatch, {} is {} but {} is {}; connect variables of the same \
+                     type (Real, Integer or Boolean)",
+                    c.from,
+                    c.to,
+                    c.from,
+                    fi.ty.name(),
+                    c.to,
+                    ti.ty.name()
+                )));
+            }
+            if connections.iter().any(|k: &Connection| k.to == to) {
+                return Err(config(format!("{} is the target of more than one connection", c.to)));
+            }
+            connections.push(Connection { from, to });
+        }
+        let (connections, levels) = order_connections(&connections, &instances)?;
+        let mut record = Vec::new();
+        for name in &file.record {
+            let v = lookup(name, "recorded variable")?;
+            if !matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+                return Err(config(format!("{name} is a {} variable; only Real, Integer, Boolean are recorded", v.ty.name())));
+            }
+            record.push(v);
+        }
+        if record.is_empty() {
+            // Default: every output, as fmpy records outputs by default.
+            for (i, inst) in instances.iter().enumerate() {
+                for (j, v) in inst.fmu.info.variables.iter().enumerate() {
+                    if v.causality == Causality::Output && matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+                        record.push(VarRef { instance: i, index: j, vr: v.vr, ty: v.ty });
+                    }
+                }
+            }
+        }
+        let csv_input = match &file.input {
+            None => None,
+            Some(entry) => Some(super::signals::CsvInput::load(&base.join(&entry.csv), &|n| lookup(n, "input column"), &instances)?),
+        };
+        if let Some(s) = &file.scenario {
+            for name in [&s.setpoint, &s.family, &s.parameter] {
+                let v = lookup(name, "scenario signal")?;
+                let info = &instances[v.instance].fmu.info.variables[v.index];
+                if info.causality != Causality::Input {
+                    return Err(config(format!("[scenario]: {name} is not an input")));
+                }
+            }
+        }
+        if let Some(c) = &file.compare {
+            lookup(&c.variable, "[compare] variable")?;
+        }
+        if let Some(m) = &file.metrics {
+            for name in [&m.setpoint, &m.output, &m.control].into_iter().chain(m.schedule.iter()) {
+                let v = lookup(name, "[metrics] signal")?;
+                if !record.contains(&v) {
+                    record.push(v);
+                }
+            }
+        }
+        for (inst, s) in instances.iter_mut().zip(starts) {
+            inst.starts = s;
+        }
+        Ok(System {
+            file: path.to_path_buf(),
+            start,
+            stop,
+            step,
+            steps,
+            instances,
+            connections,
+            levels,
+            record,
+            csv_input,
+            scenario: file.scenario,
+            compare: file.compare,
+            metrics: file.metrics,
+        })
+    }
+
+    pub fn resolve_name(&self, full: &str) -> Result<VarRef, MasterError> {
+        let names: HashMap<String, usize> =
+            self.instances.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
+        resolve_name(full, "variable", &names, &self.instances)
+    }
+
+    pub fn name_of(&self, v: VarRef) -> String {
+        format!("{}.{}", self.instances[v.instance].name, self.instances[v.instance].fmu.info.variables[v.index].name)
+    }
+
+    pub fn info(&self, v: VarRef) -> &super::description::VarInfo {
+        &self.instances[v.instance].fmu.info.variables[v.index]
+    }
+}
+
+fn resolve_name(
+    full: &str,
+    what: &str,
+    names: &HashMap<String, usize>,
+    instances: &[InstanceSpec],
+) -> Result<VarRef, MasterError> {
+    let Some((inst, var)) = full.split_once('.') else {
+        return Err(config(format!("{what} {full:?}: write it as instance.variable, e.g. plant.y")));
+    };
+    let Some(&i) = names.get(inst) else {
+        let mut known: Vec<&str> = names.keys().map(|s| s.as_str()).collect();
+        known.sort();
+        return Err(config(format!("{what} {full:?}: no instance {inst:?} (instances: {})", known.join(", "))));
+    };
+    let info: &ModelInfo = &instances[i].fmu.info;
+    let Some(j) = info.index(var) else {
+        return Err(config(format!(
+            "{what} {full:?}: {} ({}) has no variable {var:?}; it has e.g. {}",
+            inst,
+            info.model_name,
+            info.similar(var).join(", ")
+        )));
+    };
+    let v = &info.variables[j];
+    Ok(VarRef { instance: i, index: j, vr: v.vr, ty: v.ty })
+}
+
+fn toml_value(value: &toml::Value, ty: VarType) -> Result<Value, String> {
+    match (ty, value) {
+        (VarType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
+        (VarType::Real, toml::Value::Integer(x)) => Ok(Value::Real(*x as f64)),
+        (VarType::Integer, toml::Value::Integer(x)) => {
+            i32::try_from(*x).map(Value::Integer).map_err(|_| format!("{x} does not fit a 32-bit Integer"))
+        }
+        (VarType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
+        (VarType::Boolean, toml::Value::Integer(x @ (0 | 1))) => Ok(Value::Boolean(*x == 1)),
+        (ty, v) => Err(format!("type mismatch: the variable is {} but the value is {} ({v})", ty.name(), v.type_str())),
+    }
+}
+
+/// Orders connections so that each is exchanged after every connection feeding an input that
+/// its source output depends on directly (ModelStructure); returns the order and each
+/// connection's level. A cycle through direct feedthroughs is an algebraic loop.
+fn order_connections(
+    connections: &[Connection],
+    instances: &[InstanceSpec],
+) -> Result<(Vec<Connection>, Vec<usize>), MasterError> {
+    let n = connections.len();
+    // feeders[c] = connections whose target is an input that c's source output depends on.
+    let feeders: Vec<Vec<usize>> = connections
+        .iter()
+        .map(|c| {
+            let deps = instances[c.from.instance].fmu.info.variables[c.from.index].depends_on.clone().unwrap_or_default();
+            (0..n)
+                .filter(|&d| connections[d].to.instance == c.from.instance && deps.contains(&connections[d].to.index))
+                .collect()
+        })
+        .collect();
+    #[derive(Clone, Copy, PartialEq)]
+    enum Mark {
+        New,
+        Active,
+        Done,
+    }
+    let mut mark = vec![Mark::New; n];
+    let mut level = vec![0usize; n];
+    let mut order = Vec::with_capacity(n);
+    let name = |v: VarRef| {
+        format!("{}.{}", instances[v.instance].name, instances[v.instance].fmu.info.variables[v.index].name)
+    };
+    fn visit(
+        c: usize,
+        feeders: &[Vec<usize>],
+        mark: &mut [Mark],
+        level: &mut [usize],
+        order: &mut Vec<usize>,
+        stack: &mut Vec<usize>,
+    ) -> Result<(), Vec<usize>> {
+        match mark[c] {
+            Mark::Done => return Ok(()),
+            Mark::Active => {
+                let from = stack.iter().position(|&s| s == c).unwrap_or(0);
+                return Err(stack[from..].to_vec());
+            }
+            Mark::New => {}
+        }
+        mark[c] = Mark::Active;
+        stack.push(c);
+        let mut l = 0;
+        for &f in &feeders[c] {
+            visit(f, feeders, mark, level, order, stack)?;
+            l = l.max(level[f] + 1);
+        }
+        stack.pop();
+        mark[c] = Mark::Done;
+        level[c] = l;
+        order.push(c);
+        Ok(())
+    }
+    for c in 0..n {
+        let mut stack = Vec::new();
+        if let Err(cycle) = visit(c, &feeders, &mut mark, &mut level, &mut order, &mut stack) {
+            let path: Vec<String> =
+                cycle.iter().map(|&k| format!("{} -> {}", name(connections[k].from), name(connections[k].to))).collect();
+            return Err(config(format!(
+                "algebraic loop: {} closes a loop of direct feedthroughs (each output depends directly on the \
+                 input before it, per the ModelStructure). This master does not iterate algebraic loops; break \
+                 the loop with a component that has no direct feedthrough",
+                path.join(", ")
+            )));
+        }
+    }
+    order.sort_by_key(|&c| (level[c], c));
+    Ok((order.iter().map(|&c| connections[c]).collect(), order.iter().map(|&c| level[c]).collect()))
+}
