@@ -12,6 +12,12 @@
 //!   jumps at the change like the controller's gains do; an integrator that exists in both
 //!   the old and the new realization keeps its value, one that is added starts at zero.
 //! - Grünwald-Letnikov: the input history is kept and only the weights change.
+//!
+//! An order within `INTEGER_SNAP` of an integer is that integer. Over the approximation band a
+//! fractional part f changes the gain by a factor w^f, below 1e-5 relative for |f| <= 1e-6 —
+//! nothing a loop can tell apart — but it would change the realization's structure (s^-1.0000001
+//! is s^-2 · s^0.9999999): an RBF that schedules λ = 1 ± 1e-9 would then add and remove an
+//! integrator at every switch, with a state that does not carry over.
 
 use fmu_plant::lti::{DiscreteStateSpace, Section, StateSpace};
 use nalgebra::Complex;
@@ -174,7 +180,7 @@ impl FractionalOperator {
             return Err(FoError::BadStep(h));
         }
         approximation.validate(h)?;
-        check_order(order)?;
+        let order = check_order(order)?;
         let kind = build(order, &approximation, h, None);
         Ok(FractionalOperator {
             order,
@@ -190,7 +196,7 @@ impl FractionalOperator {
 
     /// Changes the order, keeping the operator's memory as the module documents.
     pub fn set_order(&mut self, order: f64) -> Result<(), FoError> {
-        check_order(order)?;
+        let order = check_order(order)?;
         if order != self.order {
             let old = std::mem::replace(
                 &mut self.kind,
@@ -349,9 +355,13 @@ impl FractionalOperator {
     }
 }
 
-fn check_order(order: f64) -> Result<(), FoError> {
+/// Orders closer than this to an integer are implemented as the integer (see the module docs).
+pub const INTEGER_SNAP: f64 = 1e-6;
+
+fn check_order(order: f64) -> Result<f64, FoError> {
     if order.is_finite() && (-3.0..=3.0).contains(&order) {
-        Ok(())
+        let nearest = order.round();
+        Ok(if (order - nearest).abs() <= INTEGER_SNAP { nearest } else { order })
     } else {
         Err(FoError::BadOrder(order))
     }

@@ -38,14 +38,27 @@ pub fn scenario_figure(
     let height = 230 * panels.len() as u32 + 40;
     let root = SVGBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
+    // The same y range in every column, so PID and FOPID compare at a glance.
+    let ranges: Vec<(f64, f64)> = panels
+        .iter()
+        .map(|(_, names)| {
+            columns
+                .iter()
+                .flat_map(|(_, traj)| names.iter().filter_map(|n| traj.column(n)))
+                .flatten()
+                .filter(|v| v.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+        })
+        .collect();
     let areas = root.split_evenly((1, columns.len()));
     for (area, (title, traj)) in areas.iter().zip(columns) {
         let area = area.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
         let time = traj.column("time").unwrap_or_default();
-        for (panel, (label, names)) in area.split_evenly((panels.len(), 1)).iter().zip(&panels) {
+        let rows = area.split_evenly((panels.len(), 1));
+        for ((panel, (label, names)), range) in rows.iter().zip(&panels).zip(&ranges) {
             let series: Vec<(String, Vec<f64>)> =
                 names.iter().filter_map(|n| traj.column(n).map(|c| (n.to_string(), c))).collect();
-            panel_plot(panel, label, &time, &series, switch_times)?;
+            panel_plot(panel, label, &time, &series, *range, switch_times)?;
         }
     }
     root.present().map_err(plot_err)?;
@@ -57,16 +70,13 @@ fn panel_plot(
     label: &str,
     time: &[f64],
     series: &[(String, Vec<f64>)],
+    (mut lo, mut hi): (f64, f64),
     switch_times: &[f64],
 ) -> Result<(), MasterError> {
     if time.is_empty() {
         return Ok(());
     }
     let (t0, t1) = (time[0], time[time.len() - 1].max(time[0] + 1e-9));
-    let (mut lo, mut hi) = series
-        .iter()
-        .flat_map(|s| s.1.iter().copied().filter(|v| v.is_finite()))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
         (lo, hi) = (0.0, 1.0);
     }
