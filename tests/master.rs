@@ -1,0 +1,136 @@
+//! The master on the project's FMUs (built by `fopid package` into dist/): it reproduces the
+//! library's closed loop (so the controller's feedthrough u(y) gets this step's y, no extra
+//! delay), and a scenario run is the same bytes for the same seed.
+
+use fmu_controller::fopid::FopidParams;
+use fmu_controller::tuning::{closed_loop, CostSettings};
+use fmu_plant::{Plant, SoptdModel};
+use fopid_tests::root;
+use fopid_tools::master::{self, loader, system::System, Controller, SimulateOptions};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+fn dist(name: &str) -> PathBuf {
+    let p = root().join("dist").join(name);
+    assert!(p.is_file(), "{} is missing: run `fopid package` first (tools/run-tests.sh does)", p.display());
+    p
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fopid-master-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn quiet() -> loader::LogSink {
+    Arc::new(|_: &loader::LogRecord| {})
+}
+
+fn soptd_loop_toml(m: &SoptdModel, p: &FopidParams, h: f64, stop: f64) -> String {
+    format!(
+        r#"record = ["controller.e", "controller.u"]
+[experiment]
+stop = {stop:?}
+step = {h:?}
+[[fmu]]
+name = "plant"
+path = "{plant}"
+start = {{ family = 0, soptd_K = {K:?}, soptd_L = {L:?}, soptd_tau1 = {t1:?}, soptd_tau2 = {t2:?} }}
+[[fmu]]
+name = "controller"
+path = "{ctrl}"
+start = {{ r = 1.0, sampleStep = {h:?}, controllerType = 1, scheduling = false, fixed_Kp = {kp:?}, fixed_Ki = {ki:?}, fixed_Kd = {kd:?}, fixed_lambda = {la:?}, fixed_mu = {mu:?} }}
+[[connection]]
+from = "controller.u"
+to = "plant.u"
+[[connection]]
+from = "plant.y"
+to = "controller.y"
+"#,
+        plant = dist("TestBenchPlant.fmu").display(),
+        ctrl = dist("FopidController.fmu").display(),
+        K = m.k,
+        L = m.l,
+        t1 = m.tau1,
+        t2 = m.tau2,
+        kp = p.kp,
+        ki = p.ki,
+        kd = p.kd,
+        la = p.lambda,
+        mu = p.mu,
+    )
+}
+
+#[test]
+fn master_closed_loop_reproduces_the_library_cost() {
+    let model = SoptdModel { k: 0.97, l: 0.83, tau1: 1.9, tau2: 0.37 };
+    let params = FopidParams { kp: 0.9, ki: 0.45, kd: 0.3, lambda: 0.93, mu: 0.61 };
+    let settings = CostSettings::default();
+    let horizon = settings.horizon(&model);
+    let steps = settings.steps(horizon);
+    let expected = closed_loop(&Plant::soptd(model).unwrap().process(), &params, &settings, horizon, None);
+    let dir = scratch("loop");
+    let file = dir.join("loop.toml");
+    // The connections are listed in the "wrong" order on purpose: the master must order them.
+    std::fs::write(&file, soptd_loop_toml(&model, &params, settings.h, steps as f64 * settings.h)).unwrap();
+    let system = System::load(&file).unwrap();
+    let traj = master::run::run(
+        &system,
+        master::run::RunOptions { overrides: vec![], events: vec![], sink: quiet(), progress: None },
+    )
+    .unwrap();
+    assert!(traj.stopped.is_none());
+    let (t, e, u) = (traj.column("time").unwrap(), traj.column("controller.e").unwrap(), traj.column("controller.u").unwrap());
+    assert_eq!(t.len(), steps + 1);
+    let j: f64 = (0..steps).map(|k| settings.h * (t[k] * e[k].abs() + u[k] * u[k])).sum();
+    assert!((j - expected.j).abs() < 1e-9, "master J = {j}, library J = {}", expected.j);
+    // t_k = t0 + k h exactly, not accumulated.
+    for (k, tk) in t.iter().enumerate() {
+        assert_eq!(*tk, k as f64 * settings.h);
+    }
+}
+
+fn simulate(out: &Path, seed: u64) -> master::SimulateReport {
+    let options = SimulateOptions {
+        compare: vec![Controller::Pid, Controller::Fopid],
+        runs: 1,
+        seed: Some(seed),
+        out: out.to_path_buf(),
+        quiet: true,
+        sink: quiet(),
+    };
+    dist("TestBenchPlant.fmu");
+    dist("FopidController.fmu");
+    master::simulate(&root().join("scenarios/paper.toml"), &options).unwrap()
+}
+
+#[test]
+fn same_seed_same_bytes_and_fopid_metrics_are_reported() {
+    let (a, b, c) = (scratch("a"), scratch("b"), scratch("c"));
+    let ra = simulate(&a, 5);
+    simulate(&b, 5);
+    simulate(&c, 6);
+    for name in ["paper-pid.csv", "paper-fopid.csv", "paper.svg"] {
+        let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
+        assert!(x == y, "{name} differs between two runs with the same seed");
+    }
+    // The metrics JSON names the files it wrote (which include the output directory).
+    let metrics = |d: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join("paper-metrics.json")).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("files");
+        v
+    };
+    assert_eq!(metrics(&a), metrics(&b));
+    assert_ne!(std::fs::read(a.join("paper-fopid.csv")).unwrap(), std::fs::read(c.join("paper-fopid.csv")).unwrap());
+    let r = &ra.realizations[0];
+    let real = r.realization.as_ref().unwrap();
+    let cmp = r.comparison.as_ref().unwrap();
+    assert_eq!(cmp.switches, real.switch_steps().len());
+    assert!(cmp.switches >= 3, "600 s with holds of 60-120 s has at least 4 switches");
+    for run in &r.runs {
+        assert!(run.stopped.is_none());
+        assert_eq!(run.metrics.as_ref().unwrap().segments.len(), cmp.switches + 1);
+    }
+}
