@@ -9,11 +9,12 @@
 //! - and reports through the importer's logger with its componentEnvironment.
 
 use crate::fmi2::*;
-use crate::model::{CoSimulation, InstantiateContext, LogMessage, VarType};
-use std::collections::HashSet;
+use crate::model::{CoSimulation, InstantiateContext, LogMessage, VarType, VariableIndex};
+use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 /// The FMI 2.0 co-simulation states (FMI 2.0 section 4.2.4), as bits for masks.
@@ -66,25 +67,92 @@ pub mod mask {
     pub const GET_STATUS: u32 = STEP_COMPLETE | STEP_FAILED | TERMINATED;
 }
 
+/// What a registered address is: the registry tells an instance from an FMU state, so
+/// neither can be passed where the other is expected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Instance,
+    State,
+}
+
 /// Registry of live instances and FMU states (addresses), so every call can tell a valid
 /// pointer from a freed or foreign one before it dereferences anything.
-fn registry() -> &'static Mutex<HashSet<usize>> {
-    static LIVE: OnceLock<Mutex<HashSet<usize>>> = OnceLock::new();
-    LIVE.get_or_init(|| Mutex::new(HashSet::new()))
+fn registry() -> &'static Mutex<HashMap<usize, Kind, BuildHasherDefault<AddressHasher>>> {
+    static LIVE: OnceLock<Mutex<HashMap<usize, Kind, BuildHasherDefault<AddressHasher>>>> = OnceLock::new();
+    LIVE.get_or_init(|| Mutex::new(HashMap::default()))
 }
 
-fn is_live(p: *const c_void) -> bool {
-    registry().lock().map(|s| s.contains(&(p as usize))).unwrap_or(false)
-}
+/// Addresses are already well spread; a multiply-shift is all the hashing they need.
+#[derive(Default)]
+struct AddressHasher(u64);
 
-fn register(p: *const c_void) {
-    if let Ok(mut s) = registry().lock() {
-        s.insert(p as usize);
+impl std::hash::Hasher for AddressHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 << 8 | b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_usize(&mut self, n: usize) {
+        self.0 = (n as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_right(29);
     }
 }
 
-fn unregister(p: *const c_void) -> bool {
-    registry().lock().map(|mut s| s.remove(&(p as usize))).unwrap_or(false)
+/// Instances found live recently, so the hot path (a master calls get/set/doStep on the same
+/// few instances every step) needs no lock. Entries are written under the registry lock and
+/// all cleared, under the same lock, whenever an address leaves the registry: a freed (and
+/// perhaps reused) address is never answered from here.
+static RECENT: [AtomicUsize; 8] = [const { AtomicUsize::new(0) }; 8];
+
+fn slot(address: usize) -> usize {
+    (address >> 4) % RECENT.len()
+}
+
+fn is_live(p: *const c_void, kind: Kind) -> bool {
+    registry().lock().map(|s| s.get(&(p as usize)) == Some(&kind)).unwrap_or(false)
+}
+
+fn is_instance(p: *const c_void) -> bool {
+    let address = p as usize;
+    if RECENT[slot(address)].load(Ordering::Acquire) == address {
+        return true;
+    }
+    registry()
+        .lock()
+        .map(|s| {
+            let live = s.get(&address) == Some(&Kind::Instance);
+            if live {
+                RECENT[slot(address)].store(address, Ordering::Release);
+            }
+            live
+        })
+        .unwrap_or(false)
+}
+
+fn register(p: *const c_void, kind: Kind) {
+    if let Ok(mut s) = registry().lock() {
+        s.insert(p as usize, kind);
+    }
+}
+
+fn unregister(p: *const c_void, kind: Kind) -> bool {
+    let removed = registry()
+        .lock()
+        .map(|mut s| {
+            if s.get(&(p as usize)) == Some(&kind) {
+                s.remove(&(p as usize));
+                for entry in &RECENT {
+                    entry.store(0, Ordering::Release);
+                }
+                true
+            } else {
+                false
+            }
+        })
+        .unwrap_or(false);
+    removed
 }
 
 /// The importer's logger for one instance, with the instance's category switches.
@@ -133,6 +201,7 @@ pub struct Instance<M: CoSimulation> {
     time: f64,
     start_time: f64,
     busy: AtomicBool,
+    variables: VariableIndex,
 }
 
 struct SavedState<M: CoSimulation> {
@@ -206,7 +275,7 @@ unsafe fn with_instance<M: CoSimulation>(
     mask: u32,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
-    if c.is_null() || !is_live(c) {
+    if c.is_null() || !is_instance(c) {
         return fmi2Status_fmi2Error;
     }
     // SAFETY: registered pointers come from Box::into_raw in instantiate and stay valid
@@ -359,10 +428,11 @@ pub unsafe fn instantiate<M: CoSimulation>(
             time: 0.0,
             start_time: 0.0,
             busy: AtomicBool::new(false),
+            variables: VariableIndex::new(M::info()),
         };
         instance.flush_messages();
         let p = Box::into_raw(Box::new(instance)) as fmi2Component;
-        register(p);
+        register(p, Kind::Instance);
         p
     }));
     result.unwrap_or(std::ptr::null_mut())
@@ -371,7 +441,7 @@ pub unsafe fn instantiate<M: CoSimulation>(
 /// # Safety
 /// `c` is what fmi2Instantiate returned, or anything else (then nothing happens).
 pub unsafe fn free_instance<M: CoSimulation>(c: fmi2Component) {
-    if c.is_null() || !unregister(c) {
+    if c.is_null() || !unregister(c, Kind::Instance) {
         return;
     }
     // SAFETY: c was registered, so it is a Box<Instance<M>> from instantiate, and it was
@@ -587,7 +657,7 @@ unsafe fn get_values<M: CoSimulation, T: Scalar>(
                 return inst.error(function, "vr or value is NULL with nvr > 0");
             };
             for (r, o) in vrs.iter().zip(out.iter_mut()) {
-                if M::info().variable(*r, T::TYPE).is_none() {
+                if inst.variables.get(*r, T::TYPE).is_none() {
                     return inst.error(function, &format!("no {} variable with value reference {r}", T::NAME));
                 }
                 match T::get(&mut inst.model, *r) {
@@ -615,7 +685,7 @@ unsafe fn set_values<M: CoSimulation, T: Scalar>(
             let initialized = inst.state == State::StepComplete;
             // Check all before setting any, so a rejected call changes nothing.
             for (r, v) in vrs.iter().zip(values) {
-                let Some(var) = M::info().variable(*r, T::TYPE) else {
+                let Some(var) = inst.variables.get(*r, T::TYPE) else {
                     return inst.error(function, &format!("no {} variable with value reference {r}", T::NAME));
                 };
                 if !var.settable(initialized) {
@@ -971,13 +1041,13 @@ pub unsafe fn get_fmu_state<M: CoSimulation>(c: fmi2Component, state: *mut fmi2F
             }
             let existing = *state;
             if !existing.is_null() {
-                if !is_live(existing) {
+                if !is_live(existing, Kind::State) {
                     return inst.error("fmi2GetFMUstate", "*FMUstate is neither NULL nor a state of this FMU");
                 }
                 *(existing as *mut SavedState<M>) = saved(inst);
             } else {
                 let p = Box::into_raw(Box::new(saved(inst))) as fmi2FMUstate;
-                register(p);
+                register(p, Kind::State);
                 *state = p;
             }
             fmi2Status_fmi2OK
@@ -990,7 +1060,7 @@ pub unsafe fn get_fmu_state<M: CoSimulation>(c: fmi2Component, state: *mut fmi2F
 pub unsafe fn set_fmu_state<M: CoSimulation>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2SetFMUstate", mask::SET_FMU_STATE, |inst| {
-            if state.is_null() || !is_live(state) || state == c {
+            if state.is_null() || !is_live(state, Kind::State) || state == c {
                 return inst.error(
                     "fmi2SetFMUstate",
                     "FMUstate is not a state of this FMU (NULL, freed or foreign)",
@@ -1022,7 +1092,7 @@ pub unsafe fn free_fmu_state<M: CoSimulation>(c: fmi2Component, state: *mut fmi2
             if p.is_null() {
                 return fmi2Status_fmi2OK;
             }
-            if p == c || !unregister(p) {
+            if p == c || !unregister(p, Kind::State) {
                 return inst.error(
                     "fmi2FreeFMUstate",
                     "*FMUstate is not a live state of this FMU (freed twice?)",
@@ -1057,7 +1127,7 @@ pub unsafe fn serialized_fmu_state_size<M: CoSimulation>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2SerializedFMUstateSize", mask::GET_FMU_STATE, |inst| {
-            if size.is_null() || state.is_null() || state == c || !is_live(state) {
+            if size.is_null() || state.is_null() || state == c || !is_live(state, Kind::State) {
                 return inst.error(
                     "fmi2SerializedFMUstateSize",
                     "size is NULL or FMUstate is not a live state of this FMU",
@@ -1084,7 +1154,7 @@ pub unsafe fn serialize_fmu_state<M: CoSimulation>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2SerializeFMUstate", mask::GET_FMU_STATE, |inst| {
-            if state.is_null() || state == c || !is_live(state) {
+            if state.is_null() || state == c || !is_live(state, Kind::State) {
                 return inst.error("fmi2SerializeFMUstate", "FMUstate is not a live state of this FMU");
             }
             let data = match serialize::<M>(&*(state as *const SavedState<M>)) {
@@ -1158,11 +1228,11 @@ pub unsafe fn deserialize_fmu_state<M: CoSimulation>(
                 start_time: doc.start_time,
             };
             let existing = *state;
-            if !existing.is_null() && existing != c && is_live(existing) {
+            if !existing.is_null() && existing != c && is_live(existing, Kind::State) {
                 *(existing as *mut SavedState<M>) = s;
             } else {
                 let p = Box::into_raw(Box::new(s)) as fmi2FMUstate;
-                register(p);
+                register(p, Kind::State);
                 *state = p;
             }
             fmi2Status_fmi2OK

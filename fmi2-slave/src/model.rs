@@ -147,6 +147,40 @@ impl ModelInfo {
     }
 }
 
+/// (value reference, type) -> variable in O(1): every get and set checks each value
+/// reference, and a linear search of the table was a visible part of a master's step.
+#[derive(Clone, Debug)]
+pub struct VariableIndex {
+    variables: &'static [Variable],
+    /// By value reference: the variable's position for Real, Integer, Boolean (u16::MAX: none).
+    table: Vec<[u16; 3]>,
+}
+
+impl VariableIndex {
+    /// Value references above this are looked up by scanning (none in this project's models).
+    const DENSE_LIMIT: u32 = 4096;
+
+    pub fn new(info: &ModelInfo) -> VariableIndex {
+        let size = info.variables.iter().map(|v| v.vr + 1).filter(|&n| n <= Self::DENSE_LIMIT).max().unwrap_or(0);
+        let mut table = vec![[u16::MAX; 3]; size as usize];
+        for (i, v) in info.variables.iter().enumerate() {
+            if v.vr < size {
+                table[v.vr as usize][v.ty as usize] = i as u16;
+            }
+        }
+        VariableIndex { variables: info.variables, table }
+    }
+
+    #[inline]
+    pub fn get(&self, vr: u32, ty: VarType) -> Option<&'static Variable> {
+        match self.table.get(vr as usize) {
+            Some(slots) => self.variables.get(slots[ty as usize] as usize),
+            None if vr >= Self::DENSE_LIMIT => self.variables.iter().find(|v| v.vr == vr && v.ty == ty),
+            None => None,
+        }
+    }
+}
+
 /// Where the model finds what it needs at instantiation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InstantiateContext {

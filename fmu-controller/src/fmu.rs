@@ -229,6 +229,9 @@ pub struct FopidController {
     /// The SOPTD input and the network's answer for it: the network runs only on a change.
     scheduled: Option<([f64; 4], FopidParams)>,
     messages: Vec<LogMessage>,
+    /// u for the current inputs and state: a master reads u for the connection and again to
+    /// record it. Cleared by every call that changes an input, a parameter or the state.
+    u_cache: Option<f64>,
 }
 
 impl FopidController {
@@ -263,6 +266,7 @@ impl FopidController {
             controller: None,
             scheduled: None,
             messages: Vec::new(),
+            u_cache: None,
         }
     }
 
@@ -350,7 +354,11 @@ impl FopidController {
         let c = self.refresh()?;
         let p = c.params();
         Ok(match vr {
-            vr::U => c.output(e),
+            vr::U => {
+                let u = c.output(e);
+                self.u_cache = Some(u);
+                u
+            }
             vr::E => e,
             vr::KP => p.kp,
             vr::KI => p.ki,
@@ -385,6 +393,7 @@ impl CoSimulation for FopidController {
             vr::R => self.r,
             vr::Y => self.y,
             vr::K..=vr::TAU2 => self.soptd[(vr - vr::K) as usize],
+            vr::U if self.u_cache.is_some() => return Ok(self.u_cache.unwrap_or_default()),
             vr::U..=vr::MU => {
                 if self.controller.is_none() {
                     // Initialization mode: outputs from a controller at rest with the inputs so far.
@@ -413,6 +422,7 @@ impl CoSimulation for FopidController {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        self.u_cache = None;
         let positive = |name: &str| {
             if value > 0.0 {
                 Ok(value)
@@ -453,6 +463,7 @@ impl CoSimulation for FopidController {
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+        self.u_cache = None;
         match vr {
             vr::CONTROLLER_TYPE if (0..=1).contains(&value) => self.settings.fractional = value == 1,
             vr::APPROXIMATION if (0..=1).contains(&value) => self.settings.approximation = value,
@@ -480,6 +491,7 @@ impl CoSimulation for FopidController {
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String> {
+        self.u_cache = None;
         match vr {
             vr::SCHEDULING => self.settings.scheduling = value,
             vr::LIMIT_OUTPUT => self.settings.limit_output = value,
@@ -490,6 +502,7 @@ impl CoSimulation for FopidController {
     }
 
     fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
+        self.u_cache = None;
         if self.settings.limit_output
             && self.settings.u_min.partial_cmp(&self.settings.u_max) != Some(std::cmp::Ordering::Less)
         {
@@ -504,6 +517,7 @@ impl CoSimulation for FopidController {
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+        self.u_cache = None;
         if h != self.h {
             let old = self.controller.take().ok_or("the controller is not initialized")?;
             let mut c = self.build(old.params(), h)?;
@@ -545,6 +559,7 @@ impl CoSimulation for FopidController {
     }
 
     fn set_state(&mut self, s: &ControllerState) -> Result<(), String> {
+        self.u_cache = None;
         self.settings = s.settings;
         self.fixed = s.fixed;
         self.r = s.r;

@@ -187,6 +187,8 @@ struct Plan {
     inputs: Vec<Batch>,
     input_sources: Vec<Vec<Source>>,
     record: Vec<Batch>,
+    /// (column, connection slot) of recorded connection sources.
+    record_from_buffer: Vec<(usize, usize)>,
 }
 
 fn plan(system: &System, events: &[EventSignal]) -> Plan {
@@ -237,8 +239,26 @@ fn plan(system: &System, events: &[EventSignal]) -> Plan {
             ordered.push(std::mem::take(&mut input_sources[slot]));
         }
     }
-    let record = group(system.record.iter().enumerate().map(|(c, v)| (v.instance, v.ty, v.vr, c + 1)));
-    Plan { levels, buffer: vec![0.0; system.connections.len()], inputs, input_sources: ordered, record }
+    // A recorded output that is also a connection source was read in this step's exchange, and
+    // nothing it depends on was set after that read (its feeders are exchanged before it), so
+    // the value is still current: take it from the buffer instead of calling the FMU again.
+    let mut record_from_buffer = Vec::new();
+    let mut fetched = Vec::new();
+    for (c, v) in system.record.iter().enumerate() {
+        match system.connections.iter().position(|k| k.from == *v) {
+            Some(slot) => record_from_buffer.push((c + 1, slot)),
+            None => fetched.push((v.instance, v.ty, v.vr, c + 1)),
+        }
+    }
+    let record = group(fetched);
+    Plan {
+        levels,
+        buffer: vec![0.0; system.connections.len()],
+        inputs,
+        input_sources: ordered,
+        record,
+        record_from_buffer,
+    }
 }
 
 struct Runner<'a> {
@@ -316,6 +336,9 @@ impl Runner<'_> {
 
     fn record(&mut self, t: f64, row: &mut [f64]) -> Result<(), StopReason> {
         row[0] = t;
+        for &(column, slot) in &self.plan.record_from_buffer {
+            row[column] = self.plan.buffer[slot];
+        }
         for b in 0..self.plan.record.len() {
             let status = self.plan.record[b].get(&mut self.instances);
             self.check(self.plan.record[b].instance, "fmi2Get (record)", t, status)?;
