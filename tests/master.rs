@@ -12,7 +12,11 @@ use std::sync::Arc;
 
 fn dist(name: &str) -> PathBuf {
     let p = root().join("dist").join(name);
-    assert!(p.is_file(), "{} is missing: run `fopid package` first (tools/run-tests.sh does)", p.display());
+    assert!(
+        p.is_file(),
+        "{} is missing: run `fopid package` first (tools/run-tests.sh does)",
+        p.display()
+    );
     p
 }
 
@@ -64,27 +68,61 @@ to = "controller.y"
 
 #[test]
 fn master_closed_loop_reproduces_the_library_cost() {
-    let model = SoptdModel { k: 0.97, l: 0.83, tau1: 1.9, tau2: 0.37 };
-    let params = FopidParams { kp: 0.9, ki: 0.45, kd: 0.3, lambda: 0.93, mu: 0.61 };
+    let model = SoptdModel {
+        k: 0.97,
+        l: 0.83,
+        tau1: 1.9,
+        tau2: 0.37,
+    };
+    let params = FopidParams {
+        kp: 0.9,
+        ki: 0.45,
+        kd: 0.3,
+        lambda: 0.93,
+        mu: 0.61,
+    };
     let settings = CostSettings::default();
     let horizon = settings.horizon(&model);
     let steps = settings.steps(horizon);
-    let expected = closed_loop(&Plant::soptd(model).unwrap().process(), &params, &settings, horizon, None);
+    let expected = closed_loop(
+        &Plant::soptd(model).unwrap().process(),
+        &params,
+        &settings,
+        horizon,
+        None,
+    );
     let dir = scratch("loop");
     let file = dir.join("loop.toml");
     // The connections are listed in the "wrong" order on purpose: the master must order them.
-    std::fs::write(&file, soptd_loop_toml(&model, &params, settings.h, steps as f64 * settings.h)).unwrap();
+    std::fs::write(
+        &file,
+        soptd_loop_toml(&model, &params, settings.h, steps as f64 * settings.h),
+    )
+    .unwrap();
     let system = System::load(&file).unwrap();
     let traj = master::run::run(
         &system,
-        master::run::RunOptions { overrides: vec![], events: vec![], sink: quiet(), progress: None },
+        master::run::RunOptions {
+            overrides: vec![],
+            events: vec![],
+            sink: quiet(),
+            progress: None,
+        },
     )
     .unwrap();
     assert!(traj.stopped.is_none());
-    let (t, e, u) = (traj.column("time").unwrap(), traj.column("controller.e").unwrap(), traj.column("controller.u").unwrap());
+    let (t, e, u) = (
+        traj.column("time").unwrap(),
+        traj.column("controller.e").unwrap(),
+        traj.column("controller.u").unwrap(),
+    );
     assert_eq!(t.len(), steps + 1);
     let j: f64 = (0..steps).map(|k| settings.h * (t[k] * e[k].abs() + u[k] * u[k])).sum();
-    assert!((j - expected.j).abs() < 1e-9, "master J = {j}, library J = {}", expected.j);
+    assert!(
+        (j - expected.j).abs() < 1e-9,
+        "master J = {j}, library J = {}",
+        expected.j
+    );
     // t_k = t0 + k h exactly, not accumulated.
     for (k, tk) in t.iter().enumerate() {
         assert_eq!(*tk, k as f64 * settings.h);
@@ -112,7 +150,10 @@ fn same_seed_same_bytes_and_fopid_metrics_are_reported() {
     simulate(&b, 5);
     simulate(&c, 6);
     for name in ["paper-pid.csv", "paper-fopid.csv", "paper.svg"] {
-        let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
+        let (x, y) = (
+            std::fs::read(a.join(name)).unwrap(),
+            std::fs::read(b.join(name)).unwrap(),
+        );
         assert!(x == y, "{name} differs between two runs with the same seed");
     }
     // The metrics JSON names the files it wrote (which include the output directory).
@@ -123,12 +164,18 @@ fn same_seed_same_bytes_and_fopid_metrics_are_reported() {
         v
     };
     assert_eq!(metrics(&a), metrics(&b));
-    assert_ne!(std::fs::read(a.join("paper-fopid.csv")).unwrap(), std::fs::read(c.join("paper-fopid.csv")).unwrap());
+    assert_ne!(
+        std::fs::read(a.join("paper-fopid.csv")).unwrap(),
+        std::fs::read(c.join("paper-fopid.csv")).unwrap()
+    );
     let r = &ra.realizations[0];
     let real = r.realization.as_ref().unwrap();
     let cmp = r.comparison.as_ref().unwrap();
     assert_eq!(cmp.switches, real.switch_steps().len());
-    assert!(cmp.switches >= 3, "600 s with holds of 60-120 s has at least 4 switches");
+    assert!(
+        cmp.switches >= 3,
+        "600 s with holds of 60-120 s has at least 4 switches"
+    );
     for run in &r.runs {
         assert!(run.stopped.is_none());
         assert_eq!(run.metrics.as_ref().unwrap().segments.len(), cmp.switches + 1);

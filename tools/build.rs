@@ -2,5 +2,7 @@
 // variadic function, so a tiny C shim formats the message and hands it to Rust.
 fn main() {
     println!("cargo:rerun-if-changed=src/master/logger.c");
-    cc::Build::new().file("src/master/logger.c").compile("fopid_master_logger");
+    cc::Build::new()
+        .file("src/master/logger.c")
+        .compile("fopid_master_logger");
 }

@@ -11,8 +11,8 @@
 use crate::fmi2::*;
 use crate::model::{CoSimulation, InstantiateContext, LogMessage, VarType, VariableIndex};
 use std::collections::HashMap;
-use std::hash::BuildHasherDefault;
 use std::ffi::{c_char, c_void, CStr, CString};
+use std::hash::BuildHasherDefault;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
@@ -111,7 +111,10 @@ fn slot(address: usize) -> usize {
 }
 
 fn is_live(p: *const c_void, kind: Kind) -> bool {
-    registry().lock().map(|s| s.get(&(p as usize)) == Some(&kind)).unwrap_or(false)
+    registry()
+        .lock()
+        .map(|s| s.get(&(p as usize)) == Some(&kind))
+        .unwrap_or(false)
 }
 
 fn is_instance(p: *const c_void) -> bool {

@@ -161,14 +161,23 @@ impl VariableIndex {
     const DENSE_LIMIT: u32 = 4096;
 
     pub fn new(info: &ModelInfo) -> VariableIndex {
-        let size = info.variables.iter().map(|v| v.vr + 1).filter(|&n| n <= Self::DENSE_LIMIT).max().unwrap_or(0);
+        let size = info
+            .variables
+            .iter()
+            .map(|v| v.vr + 1)
+            .filter(|&n| n <= Self::DENSE_LIMIT)
+            .max()
+            .unwrap_or(0);
         let mut table = vec![[u16::MAX; 3]; size as usize];
         for (i, v) in info.variables.iter().enumerate() {
             if v.vr < size {
                 table[v.vr as usize][v.ty as usize] = i as u16;
             }
         }
-        VariableIndex { variables: info.variables, table }
+        VariableIndex {
+            variables: info.variables,
+            table,
+        }
     }
 
     #[inline]

@@ -361,7 +361,11 @@ pub const INTEGER_SNAP: f64 = 1e-6;
 fn check_order(order: f64) -> Result<f64, FoError> {
     if order.is_finite() && (-3.0..=3.0).contains(&order) {
         let nearest = order.round();
-        Ok(if (order - nearest).abs() <= INTEGER_SNAP { nearest } else { order })
+        Ok(if (order - nearest).abs() <= INTEGER_SNAP {
+            nearest
+        } else {
+            order
+        })
     } else {
         Err(FoError::BadOrder(order))
     }

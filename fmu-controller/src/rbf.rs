@@ -5,9 +5,9 @@
 //! Inputs `{K, L, tau1, tau2}` differ in scale by orders of magnitude, so the network
 //! works on normalized inputs, and the normalization is stored with it: for each input
 //! `z = (ln(x + offset) - mean) / scale` (`offset` > 0 keeps L = 0 and tau2 = 0 finite), or
-//! `z = (x - mean) / scale` where `log` is false. `mean` and `scale` are the training set's
-//! mean and standard deviation of the (log) feature, times `spacing`, which spreads the
-//! points so the Gaussians of spread 1 stay distinguishable (see `train`).
+//! `z = (x - mean) / scale` where `log` is false. `mean` is the training set's mean of the
+//! (log) feature and `scale` its standard deviation divided by `spacing` (1.5), which spreads
+//! the points so the Gaussians of spread 1 stay distinguishable (see `train`).
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};

@@ -5,6 +5,7 @@
 //! - the closed loop of the two FMUs at h = 0.01 s in the Rust master (target >= 10^6
 //!   communication steps per second on one core) and, in the same run, the same system in the
 //!   Python master on fmpy's FMU2Slave (tests/python/master_loop.py; target: Rust >= 100x).
+//!
 //! Prints its figures; asserts nothing.
 
 use fopid_tools::master::loader::{self, Fmu, Instance};
@@ -17,7 +18,10 @@ use std::time::Instant;
 const H: f64 = 0.01;
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
 }
 
 fn quiet() -> loader::LogSink {
@@ -106,7 +110,15 @@ fn main() {
     let mut c = ready(
         &controller,
         "controller",
-        &[("r", 1.0), ("y", 0.3), ("K", 1.0), ("L", 0.4), ("tau1", 1.2), ("tau2", 0.3), ("sampleStep", H)],
+        &[
+            ("r", 1.0),
+            ("y", 0.3),
+            ("K", 1.0),
+            ("L", 0.4),
+            ("tau1", 1.2),
+            ("tau2", 0.3),
+            ("sampleStep", H),
+        ],
         &[("controllerType", 1)],
     );
     per_step(&mut c, 10_000);
@@ -126,7 +138,12 @@ fn main() {
     }
     let ns_set = start.elapsed().as_secs_f64() / steps as f64 * 1e9;
     println!("controller fmi2GetReal(u): {ns_get:.1} ns, fmi2SetReal(y): {ns_set:.1} ns");
-    let mut p = ready(&plant, "plant", &[("u", 1.0), ("plantParameter", 20.0)], &[("family", 1)]);
+    let mut p = ready(
+        &plant,
+        "plant",
+        &[("u", 1.0), ("plantParameter", 20.0)],
+        &[("family", 1)],
+    );
     per_step(&mut p, 10_000);
     let ns_plant = per_step(&mut p, steps);
     println!("plant fmi2DoStep (P1, n = 20, h = {H}): {ns_plant:.1} ns (target <= 500 ns)");
@@ -134,7 +151,12 @@ fn main() {
 
     let dir = std::env::temp_dir();
     let long = System::load(&system_file(&dir, steps as f64 * H)).expect("system");
-    let options = || RunOptions { overrides: vec![], events: vec![], sink: quiet(), progress: None };
+    let options = || RunOptions {
+        overrides: vec![],
+        events: vec![],
+        sink: quiet(),
+        progress: None,
+    };
     run(&long, options()).expect("warm-up"); // page in the libraries and the allocator
     let start = Instant::now();
     let traj = run(&long, options()).expect("run");

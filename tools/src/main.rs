@@ -40,6 +40,16 @@ enum Command {
     /// scenario, compare the RBF-scheduled PID and FOPID under random switching (Figs. 11-12).
     #[command(long_about = SIMULATE_HELP)]
     Simulate(SimulateArgs),
+    /// Print the Markdown table of the reduced models and tuned controllers (as in the README).
+    Table(TableArgs),
+}
+
+#[derive(Args)]
+struct TableArgs {
+    #[arg(long, default_value = "data/reduced.json")]
+    reduced: PathBuf,
+    #[arg(long, default_value = "data/tuned.json")]
+    tuned: PathBuf,
 }
 
 const SIMULATE_HELP: &str = "\
@@ -201,6 +211,7 @@ fn main() -> ExitCode {
         Command::Evaluate(a) => evaluate(a),
         Command::Respond(a) => respond(a),
         Command::Simulate(a) => return simulate(a),
+        Command::Table(a) => table(a),
         Command::Package(a) => fopid_tools::package::package(&a.out, &a.data).map(|files| {
             for f in files {
                 println!("{}", f.display());
@@ -423,9 +434,19 @@ fn simulate(a: SimulateArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let sink: master::loader::LogSink =
-        if a.quiet { std::sync::Arc::new(|_: &master::loader::LogRecord| {}) } else { master::loader::stderr_sink() };
-    let options = SimulateOptions { compare, runs: a.runs, seed: a.seed, out: a.out, quiet: a.quiet, sink };
+    let sink: master::loader::LogSink = if a.quiet {
+        std::sync::Arc::new(|_: &master::loader::LogRecord| {})
+    } else {
+        master::loader::stderr_sink()
+    };
+    let options = SimulateOptions {
+        compare,
+        runs: a.runs,
+        seed: a.seed,
+        out: a.out,
+        quiet: a.quiet,
+        sink,
+    };
     let report = match master::simulate(&a.system, &options) {
         Ok(r) => r,
         Err(e) => {
@@ -450,4 +471,11 @@ fn simulate(a: SimulateArgs) -> ExitCode {
     } else {
         ExitCode::from(1)
     }
+}
+
+fn table(a: TableArgs) -> Result<()> {
+    let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
+    let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
+    print!("{}", fopid_tools::report::markdown_table(&reduced, &tuned));
+    Ok(())
 }

@@ -66,15 +66,19 @@ impl ModelInfo {
                     ScalarVariableElement::Enumeration => VarType::Enumeration,
                 },
                 causality: v.causality.clone(),
-                variability: v.variability.clone().unwrap_or(Variability::Continuous),
+                variability: v.variability.unwrap_or(Variability::Continuous),
                 depends_on: None,
             })
             .collect();
-        let inputs: Vec<usize> =
-            (0..variables.len()).filter(|&i| variables[i].causality == Causality::Input).collect();
+        let inputs: Vec<usize> = (0..variables.len())
+            .filter(|&i| variables[i].causality == Causality::Input)
+            .collect();
         for (index, deps) in output_dependencies(xml)? {
             let i = index.checked_sub(1).filter(|&i| i < variables.len()).ok_or_else(|| {
-                format!("ModelStructure/Outputs names index {index}, but there are {} variables", variables.len())
+                format!(
+                    "ModelStructure/Outputs names index {index}, but there are {} variables",
+                    variables.len()
+                )
             })?;
             variables[i].depends_on = Some(match deps {
                 None => inputs.clone(),
@@ -134,8 +138,11 @@ impl ModelInfo {
     }
 }
 
-/// (1-based index, dependencies or None when the attribute is absent) for each output Unknown.
-fn output_dependencies(xml: &str) -> Result<Vec<(usize, Option<Vec<usize>>)>, String> {
+/// One `<Unknown>` of `<Outputs>`: its 1-based index, and its dependencies (None when the
+/// attribute is absent, which means "all").
+type OutputUnknown = (usize, Option<Vec<usize>>);
+
+fn output_dependencies(xml: &str) -> Result<Vec<OutputUnknown>, String> {
     let Some(start) = xml.find("<ModelStructure") else {
         return Err("modelDescription.xml has no <ModelStructure>".into());
     };
@@ -182,11 +189,16 @@ fn parse_attributes(s: &str) -> Result<HashMap<String, String>, String> {
         let eq = rest.find('=').ok_or_else(|| format!("malformed attributes {s:?}"))?;
         let key = rest[..eq].trim().to_string();
         let after = rest[eq + 1..].trim_start();
-        let quote = after.chars().next().ok_or_else(|| format!("malformed attributes {s:?}"))?;
+        let quote = after
+            .chars()
+            .next()
+            .ok_or_else(|| format!("malformed attributes {s:?}"))?;
         if quote != '"' && quote != '\'' {
             return Err(format!("malformed attributes {s:?}"));
         }
-        let value_end = after[1..].find(quote).ok_or_else(|| format!("malformed attributes {s:?}"))?;
+        let value_end = after[1..]
+            .find(quote)
+            .ok_or_else(|| format!("malformed attributes {s:?}"))?;
         attrs.insert(key, after[1..1 + value_end].to_string());
         rest = after[value_end + 2..].trim_start();
     }

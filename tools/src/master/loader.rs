@@ -149,14 +149,8 @@ struct Functions {
         ffi::fmi2Boolean,
     ) -> ffi::fmi2Component,
     free_instance: unsafe extern "C" fn(ffi::fmi2Component),
-    setup_experiment: unsafe extern "C" fn(
-        ffi::fmi2Component,
-        ffi::fmi2Boolean,
-        f64,
-        f64,
-        ffi::fmi2Boolean,
-        f64,
-    ) -> ffi::fmi2Status,
+    setup_experiment:
+        unsafe extern "C" fn(ffi::fmi2Component, ffi::fmi2Boolean, f64, f64, ffi::fmi2Boolean, f64) -> ffi::fmi2Status,
     enter_initialization_mode: unsafe extern "C" fn(ffi::fmi2Component) -> ffi::fmi2Status,
     exit_initialization_mode: unsafe extern "C" fn(ffi::fmi2Component) -> ffi::fmi2Status,
     terminate: unsafe extern "C" fn(ffi::fmi2Component) -> ffi::fmi2Status,
@@ -189,21 +183,33 @@ unsafe impl Send for Fmu {}
 unsafe impl Sync for Fmu {}
 
 fn fail(path: &Path, what: impl Into<String>) -> MasterError {
-    MasterError::Fmu { path: path.to_path_buf(), reason: what.into() }
+    MasterError::Fmu {
+        path: path.to_path_buf(),
+        reason: what.into(),
+    }
 }
 
 impl Fmu {
     /// Loads an FMU, refusing with a message that says what is wrong and what to do about it.
     pub fn load(path: &Path) -> Result<Arc<Fmu>, MasterError> {
         if !path.exists() {
-            return Err(fail(path, "no such file; check the path (relative paths are relative to the system file)"));
+            return Err(fail(
+                path,
+                "no such file; check the path (relative paths are relative to the system file)",
+            ));
         }
         let bytes = std::fs::read(path).map_err(|e| fail(path, format!("cannot read it: {e}")))?;
         if !bytes.starts_with(b"PK") {
-            return Err(fail(path, "is not a zip archive; an FMU is a zip file with modelDescription.xml at its root"));
+            return Err(fail(
+                path,
+                "is not a zip archive; an FMU is a zip file with modelDescription.xml at its root",
+            ));
         }
         let min = fmi::import::peek_descr_path(path).map_err(|e| {
-            fail(path, format!("has no readable modelDescription.xml at its root ({e}); is it really an FMU?"))
+            fail(
+                path,
+                format!("has no readable modelDescription.xml at its root ({e}); is it really an FMU?"),
+            )
         })?;
         let version = min.fmi_version.trim().to_string();
         if version.starts_with('1') {
@@ -215,11 +221,16 @@ impl Fmu {
         if version.starts_with('3') {
             return Err(fail(
                 path,
-                format!("is an FMI {version} FMU; this master runs FMI 2.0 co-simulation FMUs only (export it as FMI 2.0)"),
+                format!(
+                    "is an FMI {version} FMU; this master runs FMI 2.0 co-simulation FMUs only (export it as FMI 2.0)"
+                ),
             ));
         }
         if !version.starts_with("2.") {
-            return Err(fail(path, format!("declares fmiVersion=\"{version}\"; expected \"2.0\"")));
+            return Err(fail(
+                path,
+                format!("declares fmiVersion=\"{version}\"; expected \"2.0\""),
+            ));
         }
         let import: Fmi2Import = fmi::import::from_path(path)
             .map_err(|e| fail(path, format!("its modelDescription.xml could not be parsed: {e}")))?;
@@ -235,10 +246,17 @@ impl Fmu {
         };
         let identifier = cs.model_identifier.clone();
         let info = ModelInfo::from_description(md, &xml).map_err(|e| fail(path, e))?;
-        let library = import.archive_path().join("binaries/linux64").join(format!("{identifier}.so"));
+        let library = import
+            .archive_path()
+            .join("binaries/linux64")
+            .join(format!("{identifier}.so"));
         if !library.is_file() {
             let platforms: Vec<String> = std::fs::read_dir(import.archive_path().join("binaries"))
-                .map(|d| d.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect())
+                .map(|d| {
+                    d.filter_map(|e| e.ok())
+                        .map(|e| e.file_name().to_string_lossy().into_owned())
+                        .collect()
+                })
                 .unwrap_or_default();
             return Err(fail(
                 path,
@@ -248,11 +266,20 @@ impl Fmu {
                 ),
             ));
         }
-        let binding = import
-            .binding(&identifier)
-            .map_err(|e| fail(path, format!("binaries/linux64/{identifier}.so could not be loaded: {e}")))?;
+        let binding = import.binding(&identifier).map_err(|e| {
+            fail(
+                path,
+                format!("binaries/linux64/{identifier}.so could not be loaded: {e}"),
+            )
+        })?;
         let functions = Self::functions(&binding).map_err(|missing| {
-            fail(path, format!("its library does not export the mandatory FMI 2.0 functions {}", missing.join(", ")))
+            fail(
+                path,
+                format!(
+                    "its library does not export the mandatory FMI 2.0 functions {}",
+                    missing.join(", ")
+                ),
+            )
         })?;
         let resource_uri = CString::new(import.canonical_resource_path_string())
             .map_err(|_| fail(path, "its resource path contains a NUL byte"))?;
@@ -317,7 +344,10 @@ impl Fmu {
     /// Instantiates the FMU for co-simulation; logging on sends every category to `sink`.
     pub fn instantiate(self: &Arc<Self>, name: &str, logging_on: bool, sink: LogSink) -> Result<Instance, MasterError> {
         let cname = CString::new(name).map_err(|_| MasterError::Config(format!("instance name {name:?} has a NUL")))?;
-        let target = Box::new(LogTarget { instance: name.to_string(), sink });
+        let target = Box::new(LogTarget {
+            instance: name.to_string(),
+            sink,
+        });
         let callbacks = Box::new(ffi::fmi2CallbackFunctions {
             // SAFETY: the shim has the fmi2CallbackLogger signature (variadic, same argument types).
             logger: Some(fopid_master_logger),
@@ -345,7 +375,13 @@ impl Fmu {
                 reason: format!("fmi2Instantiate of instance {name:?} returned NULL (see the FMU's log above)"),
             });
         }
-        Ok(Instance { fmu: Arc::clone(self), component, name: name.to_string(), _callbacks: callbacks, _target: target })
+        Ok(Instance {
+            fmu: Arc::clone(self),
+            component,
+            name: name.to_string(),
+            _callbacks: callbacks,
+            _target: target,
+        })
     }
 }
 

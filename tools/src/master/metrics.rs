@@ -42,8 +42,11 @@ pub fn compute(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, switches: &[u
     bounds.extend(switches.iter().copied().filter(|&k| k > 0 && k < n));
     bounds.push(n);
     bounds.dedup();
-    let segments =
-        bounds.windows(2).filter(|w| w[1] > w[0]).map(|w| segment(t, r, y, u, h, w[0], w[1])).collect::<Vec<_>>();
+    let segments = bounds
+        .windows(2)
+        .filter(|w| w[1] > w[0])
+        .map(|w| segment(t, r, y, u, h, w[0], w[1]))
+        .collect::<Vec<_>>();
     let mut whole = segment(t, r, y, u, h, 0, n);
     whole.u_jump = segments.iter().filter_map(|s| s.u_jump).reduce(f64::max);
     whole.overshoot = segments.iter().filter_map(|s| s.overshoot).reduce(f64::max);
@@ -132,8 +135,12 @@ fn pick(s: &SegmentMetrics, metric: &str) -> Option<f64> {
 }
 
 pub fn compare(pid: &RunMetrics, fopid: &RunMetrics) -> Comparison {
-    let pairs: Vec<(&SegmentMetrics, &SegmentMetrics)> =
-        pid.segments.iter().zip(fopid.segments.iter()).filter(|(p, _)| p.u_jump.is_some()).collect();
+    let pairs: Vec<(&SegmentMetrics, &SegmentMetrics)> = pid
+        .segments
+        .iter()
+        .zip(fopid.segments.iter())
+        .filter(|(p, _)| p.u_jump.is_some())
+        .collect();
     let metrics = COMPARED
         .iter()
         .map(|&m| {
@@ -156,7 +163,10 @@ pub fn compare(pid: &RunMetrics, fopid: &RunMetrics) -> Comparison {
             }
         })
         .collect();
-    Comparison { switches: pairs.len(), metrics }
+    Comparison {
+        switches: pairs.len(),
+        metrics,
+    }
 }
 
 #[cfg(test)]
@@ -183,7 +193,10 @@ mod tests {
         assert!((s.settling_time.unwrap() - 50f64.ln()).abs() < 2.0 * h);
         assert_eq!(s.u_jump, None);
         assert_eq!(m.segments[1].u_jump, Some(1.0));
-        assert_eq!(m.segments[1].overshoot, None, "no set-point change in the second segment");
+        assert_eq!(
+            m.segments[1].overshoot, None,
+            "no set-point change in the second segment"
+        );
         assert!((m.whole.total_variation - 1.0).abs() < 1e-15);
         assert!((s.isco - 4.0 * 10.0).abs() < 1e-9);
     }

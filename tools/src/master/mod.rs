@@ -46,7 +46,9 @@ impl Controller {
         match s.trim().to_lowercase().as_str() {
             "pid" => Ok(Controller::Pid),
             "fopid" => Ok(Controller::Fopid),
-            other => Err(MasterError::Config(format!("--compare: unknown controller {other:?}; use pid, fopid or pid,fopid"))),
+            other => Err(MasterError::Config(format!(
+                "--compare: unknown controller {other:?}; use pid, fopid or pid,fopid"
+            ))),
         }
     }
 
@@ -111,7 +113,10 @@ pub struct SimulateReport {
 
 impl SimulateReport {
     pub fn stopped(&self) -> Vec<&StopReason> {
-        self.realizations.iter().flat_map(|r| r.runs.iter().filter_map(|x| x.stopped.as_ref())).collect()
+        self.realizations
+            .iter()
+            .flat_map(|r| r.runs.iter().filter_map(|x| x.stopped.as_ref()))
+            .collect()
     }
 }
 
@@ -155,7 +160,12 @@ fn run_realization(
         }
         let traj = run::run(
             system,
-            RunOptions { overrides, events: events.clone(), sink: sink.clone(), progress: progress.cloned() },
+            RunOptions {
+                overrides,
+                events: events.clone(),
+                sink: sink.clone(),
+                progress: progress.cloned(),
+            },
         )?;
         let metrics = system.metrics.as_ref().map(|m| {
             let col = |n: &str| traj.column(n).unwrap_or_default();
@@ -166,17 +176,34 @@ fn run_realization(
             };
             metrics::compute(&t, &r, &y, &u, system.step, &switches)
         });
-        runs.push(RunReport { seed, controller, rows: traj.rows(), stopped: traj.stopped.clone(), metrics });
+        runs.push(RunReport {
+            seed,
+            controller,
+            rows: traj.rows(),
+            stopped: traj.stopped.clone(),
+            metrics,
+        });
         trajectories.push((controller, traj));
     }
-    let comparison = match (runs.iter().find(|r| r.controller == Some(Controller::Pid)), runs.iter().find(|r| r.controller == Some(Controller::Fopid))) {
+    let comparison = match (
+        runs.iter().find(|r| r.controller == Some(Controller::Pid)),
+        runs.iter().find(|r| r.controller == Some(Controller::Fopid)),
+    ) {
         (Some(p), Some(f)) => match (&p.metrics, &f.metrics) {
             (Some(pm), Some(fm)) => Some(metrics::compare(pm, fm)),
             _ => None,
         },
         _ => None,
     };
-    Ok(Outcome { report: RealizationReport { seed, realization, runs, comparison }, trajectories })
+    Ok(Outcome {
+        report: RealizationReport {
+            seed,
+            realization,
+            runs,
+            comparison,
+        },
+        trajectories,
+    })
 }
 
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -199,7 +226,11 @@ fn distribution(realizations: &[RealizationReport]) -> Vec<RatioDistribution> {
             let mut ratios = Vec::new();
             let mut smaller = 0;
             for r in realizations {
-                if let Some(mc) = r.comparison.as_ref().and_then(|c| c.metrics.iter().find(|x| x.metric == m)) {
+                if let Some(mc) = r
+                    .comparison
+                    .as_ref()
+                    .and_then(|c| c.metrics.iter().find(|x| x.metric == m))
+                {
                     if mc.ratio.is_finite() {
                         ratios.push(mc.ratio);
                         if mc.fopid < mc.pid {
@@ -242,15 +273,20 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
             system_path.display()
         )));
     }
-    let controllers: Vec<Option<Controller>> =
-        if options.compare.is_empty() { vec![None] } else { options.compare.iter().map(|&c| Some(c)).collect() };
+    let controllers: Vec<Option<Controller>> = if options.compare.is_empty() {
+        vec![None]
+    } else {
+        options.compare.iter().map(|&c| Some(c)).collect()
+    };
     let base_seed = options.seed.or(system.scenario.as_ref().map(|s| s.seed));
     let seeds: Vec<Option<u64>> = match base_seed {
         Some(s) if system.scenario.is_some() => (0..options.runs as u64).map(|i| Some(s.wrapping_add(i))).collect(),
         _ => vec![None; options.runs.min(1)],
     };
     if options.runs > 1 && system.scenario.is_none() {
-        return Err(MasterError::Config("--runs > 1 needs a [scenario] (each run is one random realization)".into()));
+        return Err(MasterError::Config(
+            "--runs > 1 needs a [scenario] (each run is one random realization)".into(),
+        ));
     }
     let total = seeds.len() * controllers.len() * system.steps;
     let progress = (!options.quiet).then(|| crate::pipeline::progress(total, "simulating", false));
@@ -272,7 +308,11 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     let mut outcomes = outcomes.into_iter().collect::<Result<Vec<_>, _>>()?;
     std::fs::create_dir_all(&options.out)
         .map_err(|e| MasterError::Io(format!("cannot create {}: {e}", options.out.display())))?;
-    let stem = system_path.file_stem().and_then(|s| s.to_str()).unwrap_or("system").to_string();
+    let stem = system_path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("system")
+        .to_string();
     let mut files = Vec::new();
     let first = &outcomes[0];
     for (controller, traj) in &first.trajectories {
@@ -286,7 +326,11 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     }
     if let Some(m) = &system.metrics {
         let switch_times: Vec<f64> = match &first.report.realization {
-            Some(r) => r.switch_steps().iter().map(|&k| system.start + k as f64 * system.step).collect(),
+            Some(r) => r
+                .switch_steps()
+                .iter()
+                .map(|&k| system.start + k as f64 * system.step)
+                .collect(),
             None => Vec::new(),
         };
         let columns: Vec<(String, &Trajectories)> = first
@@ -329,10 +373,24 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
 pub fn summary(report: &SimulateReport) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "system {} : t = {} .. {} s, step {} s", report.system.display(), report.start, report.stop, report.step);
-    for r in report.realizations.iter().take(if report.realizations.len() > 1 { 0 } else { 1 }) {
+    let _ = writeln!(
+        s,
+        "system {} : t = {} .. {} s, step {} s",
+        report.system.display(),
+        report.start,
+        report.stop,
+        report.step
+    );
+    for r in report
+        .realizations
+        .iter()
+        .take(if report.realizations.len() > 1 { 0 } else { 1 })
+    {
         for run in &r.runs {
-            let who = run.controller.map(|c| c.name().to_uppercase()).unwrap_or_else(|| "run".into());
+            let who = run
+                .controller
+                .map(|c| c.name().to_uppercase())
+                .unwrap_or_else(|| "run".into());
             if let Some(m) = &run.metrics {
                 let _ = writeln!(
                     s,
@@ -349,8 +407,16 @@ pub fn summary(report: &SimulateReport) -> String {
             }
         }
         if let Some(c) = &r.comparison {
-            let _ = writeln!(s, "switching transients over {} switches (sum over the segments after each switch):", c.switches);
-            let _ = writeln!(s, "  {:<16} {:>12} {:>12} {:>12}  FOPID smaller in", "metric", "PID", "FOPID", "FOPID/PID");
+            let _ = writeln!(
+                s,
+                "switching transients over {} switches (sum over the segments after each switch):",
+                c.switches
+            );
+            let _ = writeln!(
+                s,
+                "  {:<16} {:>12} {:>12} {:>12}  FOPID smaller in",
+                "metric", "PID", "FOPID", "FOPID/PID"
+            );
             for m in &c.metrics {
                 let _ = writeln!(
                     s,
@@ -361,8 +427,16 @@ pub fn summary(report: &SimulateReport) -> String {
         }
     }
     if report.realizations.len() > 1 {
-        let _ = writeln!(s, "FOPID/PID ratio of the switching transients over {} realizations:", report.realizations.len());
-        let _ = writeln!(s, "  {:<16} {:>8} {:>8} {:>8} {:>8} {:>8}  FOPID smaller in", "metric", "min", "q25", "median", "q75", "max");
+        let _ = writeln!(
+            s,
+            "FOPID/PID ratio of the switching transients over {} realizations:",
+            report.realizations.len()
+        );
+        let _ = writeln!(
+            s,
+            "  {:<16} {:>8} {:>8} {:>8} {:>8} {:>8}  FOPID smaller in",
+            "metric", "min", "q25", "median", "q75", "max"
+        );
         for d in &report.distribution {
             let _ = writeln!(
                 s,

@@ -21,9 +21,16 @@ pub fn scenario_figure(
     signals: &MetricsEntry,
     switch_times: &[f64],
 ) -> Result<(), MasterError> {
-    let gains: Vec<&String> =
-        signals.schedule.iter().filter(|s| !(s.ends_with("lambda") || s.ends_with("mu"))).collect();
-    let orders: Vec<&String> = signals.schedule.iter().filter(|s| s.ends_with("lambda") || s.ends_with("mu")).collect();
+    let gains: Vec<&String> = signals
+        .schedule
+        .iter()
+        .filter(|s| !(s.ends_with("lambda") || s.ends_with("mu")))
+        .collect();
+    let orders: Vec<&String> = signals
+        .schedule
+        .iter()
+        .filter(|s| s.ends_with("lambda") || s.ends_with("mu"))
+        .collect();
     let mut panels: Vec<(String, Vec<&String>)> = vec![
         ("set-point and output".into(), vec![&signals.setpoint, &signals.output]),
         ("control signal".into(), vec![&signals.control]),
@@ -56,8 +63,10 @@ pub fn scenario_figure(
         let time = traj.column("time").unwrap_or_default();
         let rows = area.split_evenly((panels.len(), 1));
         for ((panel, (label, names)), range) in rows.iter().zip(&panels).zip(&ranges) {
-            let series: Vec<(String, Vec<f64>)> =
-                names.iter().filter_map(|n| traj.column(n).map(|c| (n.to_string(), c))).collect();
+            let series: Vec<(String, Vec<f64>)> = names
+                .iter()
+                .filter_map(|n| traj.column(n).map(|c| (n.to_string(), c)))
+                .collect();
             panel_plot(panel, label, &time, &series, *range, switch_times)?;
         }
     }
@@ -89,10 +98,20 @@ fn panel_plot(
         .y_label_area_size(55)
         .build_cartesian_2d(t0..t1, lo..hi)
         .map_err(plot_err)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc(label).draw().map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(label)
+        .draw()
+        .map_err(plot_err)?;
     for &ts in switch_times {
         chart
-            .draw_series(DashedLineSeries::new(vec![(ts, lo), (ts, hi)], 3, 3, SWITCH.stroke_width(1)))
+            .draw_series(DashedLineSeries::new(
+                vec![(ts, lo), (ts, hi)],
+                3,
+                3,
+                SWITCH.stroke_width(1),
+            ))
             .map_err(plot_err)?;
     }
     // Thin the polyline to about two points per pixel column: the SVG stays small and the

@@ -32,7 +32,11 @@ pub struct StopReason {
 
 impl std::fmt::Display for StopReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}: {} returned {} at t = {} s", self.instance, self.function, self.status, self.time)
+        write!(
+            f,
+            "{}: {} returned {} at t = {} s",
+            self.instance, self.function, self.status, self.time
+        )
     }
 }
 
@@ -62,7 +66,14 @@ impl Trajectories {
     pub fn write_csv(&self, path: &std::path::Path) -> Result<(), MasterError> {
         let io = |e: std::io::Error| MasterError::Io(format!("{}: {e}", path.display()));
         let mut text = String::with_capacity(self.data.len() * 12);
-        text.push_str(&self.names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(","));
+        text.push_str(
+            &self
+                .names
+                .iter()
+                .map(|n| format!("\"{n}\""))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         text.push('\n');
         for row in self.data.chunks_exact(self.columns()) {
             let cells: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
@@ -85,9 +96,15 @@ pub struct RunOptions {
 
 /// Turns a scenario realization into the event signals of its three inputs.
 pub fn scenario_signals(system: &System, realization: &Realization) -> Result<Vec<EventSignal>, MasterError> {
-    let s = system.scenario.as_ref().ok_or_else(|| MasterError::Config("the system has no [scenario]".into()))?;
+    let s = system
+        .scenario
+        .as_ref()
+        .ok_or_else(|| MasterError::Config("the system has no [scenario]".into()))?;
     Ok(vec![
-        EventSignal { target: system.resolve_name(&s.setpoint)?, events: realization.setpoint.clone() },
+        EventSignal {
+            target: system.resolve_name(&s.setpoint)?,
+            events: realization.setpoint.clone(),
+        },
         EventSignal {
             target: system.resolve_name(&s.family)?,
             events: realization.plant.iter().map(|&(k, f, _)| (k, f as f64)).collect(),
@@ -112,7 +129,14 @@ struct Batch {
 
 impl Batch {
     fn new(instance: usize, ty: VarType) -> Batch {
-        Batch { instance, ty, vrs: Vec::new(), slots: Vec::new(), real: Vec::new(), int: Vec::new() }
+        Batch {
+            instance,
+            ty,
+            vrs: Vec::new(),
+            slots: Vec::new(),
+            real: Vec::new(),
+            int: Vec::new(),
+        }
     }
 
     fn push(&mut self, vr: u32, slot: usize) {
@@ -363,7 +387,10 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
         instances.push(spec.fmu.instantiate(&spec.name, spec.logging, options.sink.clone())?);
     }
     let init_error = |inst: &str, what: &str, status: Status| {
-        MasterError::Init(format!("{inst}: {what} returned {}; see the FMU's log messages above", status.name()))
+        MasterError::Init(format!(
+            "{inst}: {what} returned {}; see the FMU's log messages above",
+            status.name()
+        ))
     };
     for (spec, inst) in system.instances.iter().zip(instances.iter_mut()) {
         let status = inst.setup_experiment(system.start, Some(system.stop));
@@ -422,7 +449,10 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
     for k in 0..=n {
         let t = t0 + k as f64 * h;
         let row = &mut data[k * columns..(k + 1) * columns];
-        let step = runner.apply_inputs(k, t).and_then(|_| runner.exchange(t)).and_then(|_| runner.record(t, row));
+        let step = runner
+            .apply_inputs(k, t)
+            .and_then(|_| runner.exchange(t))
+            .and_then(|_| runner.record(t, row));
         if let Err(reason) = step {
             stopped = Some(reason);
             break;

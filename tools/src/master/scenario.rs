@@ -96,8 +96,13 @@ pub struct Realization {
 impl Realization {
     /// Step indices where the plant or the set-point changes, after step 0, sorted.
     pub fn switch_steps(&self) -> Vec<usize> {
-        let mut s: Vec<usize> =
-            self.setpoint.iter().map(|e| e.0).chain(self.plant.iter().map(|e| e.0)).filter(|&k| k > 0).collect();
+        let mut s: Vec<usize> = self
+            .setpoint
+            .iter()
+            .map(|e| e.0)
+            .chain(self.plant.iter().map(|e| e.0))
+            .filter(|&k| k > 0)
+            .collect();
         s.sort_unstable();
         s.dedup();
         s
@@ -111,10 +116,16 @@ impl ScenarioConfig {
             return Err(format!("[scenario] hold = {:?}: need 0 < min <= max", self.hold));
         }
         if !(range_ok(self.plant_hold) && self.plant_hold[0] > 0.0) {
-            return Err(format!("[scenario] plant_hold = {:?}: need 0 < min <= max", self.plant_hold));
+            return Err(format!(
+                "[scenario] plant_hold = {:?}: need 0 < min <= max",
+                self.plant_hold
+            ));
         }
         if !range_ok(self.setpoint_range) {
-            return Err(format!("[scenario] setpoint_range = {:?}: need min <= max", self.setpoint_range));
+            return Err(format!(
+                "[scenario] setpoint_range = {:?}: need min <= max",
+                self.setpoint_range
+            ));
         }
         if self.families.is_empty() {
             return Err("[scenario] families is empty; list some of 1, 2, 3, 4".into());
@@ -130,7 +141,11 @@ impl ScenarioConfig {
     pub fn realize(&self, seed: u64, step: f64, steps: usize) -> Realization {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let hold_steps = |rng: &mut ChaCha8Rng, hold: [f64; 2]| -> usize {
-            let t = if hold[1] > hold[0] { rng.random_range(hold[0]..=hold[1]) } else { hold[0] };
+            let t = if hold[1] > hold[0] {
+                rng.random_range(hold[0]..=hold[1])
+            } else {
+                hold[0]
+            };
             ((t / step).round() as usize).max(1)
         };
         let mut setpoint = Vec::new();

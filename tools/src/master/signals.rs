@@ -47,25 +47,38 @@ impl CsvInput {
                 return Err(bad(format!("column {name}: the variable is not an input")));
             }
             if !matches!(target.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
-                return Err(bad(format!("column {name}: {} inputs are not supported", target.ty.name())));
+                return Err(bad(format!(
+                    "column {name}: {} inputs are not supported",
+                    target.ty.name()
+                )));
             }
             let interpolate = target.ty == VarType::Real && info.variability == Variability::Continuous;
-            columns.push(CsvColumn { target, interpolate, values: Vec::new() });
+            columns.push(CsvColumn {
+                target,
+                interpolate,
+                values: Vec::new(),
+            });
         }
         let mut times = Vec::new();
         for (row, record) in reader.records().enumerate() {
             let record = record.map_err(|e| bad(e.to_string()))?;
             let parse = |i: usize| -> Result<f64, MasterError> {
                 let s = record.get(i).unwrap_or("");
-                s.parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| bad(format!("row {}: column {} is {s:?}, not a finite number", row + 2, i + 1)))
+                s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                    bad(format!(
+                        "row {}: column {} is {s:?}, not a finite number",
+                        row + 2,
+                        i + 1
+                    ))
+                })
             };
             let t = parse(0)?;
             if let Some(&last) = times.last() {
                 if t < last {
-                    return Err(bad(format!("row {}: time {t} is before the previous row's {last}", row + 2)));
+                    return Err(bad(format!(
+                        "row {}: time {t} is before the previous row's {last}",
+                        row + 2
+                    )));
                 }
             }
             times.push(t);

@@ -181,10 +181,14 @@ impl System {
     pub fn resolve(file: SystemFile, base: &Path, path: &Path) -> Result<System, MasterError> {
         let Experiment { start, stop, step } = file.experiment;
         if !(step.is_finite() && step > 0.0) {
-            return Err(config(format!("[experiment] step = {step}: the communication step must be > 0")));
+            return Err(config(format!(
+                "[experiment] step = {step}: the communication step must be > 0"
+            )));
         }
         if !(start.is_finite() && stop.is_finite() && stop > start) {
-            return Err(config(format!("[experiment] needs finite start < stop (got start = {start}, stop = {stop})")));
+            return Err(config(format!(
+                "[experiment] needs finite start < stop (got start = {start}, stop = {stop})"
+            )));
         }
         let exact = (stop - start) / step;
         let steps = exact.round() as usize;
@@ -203,7 +207,10 @@ impl System {
         let mut names: HashMap<String, usize> = HashMap::new();
         for entry in &file.fmus {
             if entry.name.is_empty() || entry.name.contains('.') {
-                return Err(config(format!("instance name {:?} must be non-empty and contain no '.'", entry.name)));
+                return Err(config(format!(
+                    "instance name {:?} must be non-empty and contain no '.'",
+                    entry.name
+                )));
             }
             if names.insert(entry.name.clone(), instances.len()).is_some() {
                 return Err(config(format!("two [[fmu]] entries are named {:?}", entry.name)));
@@ -218,11 +225,15 @@ impl System {
                     f
                 }
             };
-            instances.push(InstanceSpec { name: entry.name.clone(), fmu, starts: Vec::new(), logging: entry.logging });
+            instances.push(InstanceSpec {
+                name: entry.name.clone(),
+                fmu,
+                starts: Vec::new(),
+                logging: entry.logging,
+            });
         }
-        let lookup = |full: &str, what: &str| -> Result<VarRef, MasterError> {
-            resolve_name(full, what, &names, &instances)
-        };
+        let lookup =
+            |full: &str, what: &str| -> Result<VarRef, MasterError> { resolve_name(full, what, &names, &instances) };
         let mut starts: Vec<Vec<(VarRef, Value)>> = vec![Vec::new(); instances.len()];
         for (i, entry) in file.fmus.iter().enumerate() {
             for (name, value) in &entry.start {
@@ -279,7 +290,10 @@ impl System {
         for name in &file.record {
             let v = lookup(name, "recorded variable")?;
             if !matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
-                return Err(config(format!("{name} is a {} variable; only Real, Integer, Boolean are recorded", v.ty.name())));
+                return Err(config(format!(
+                    "{name} is a {} variable; only Real, Integer, Boolean are recorded",
+                    v.ty.name()
+                )));
             }
             record.push(v);
         }
@@ -287,15 +301,26 @@ impl System {
             // Default: every output, as fmpy records outputs by default.
             for (i, inst) in instances.iter().enumerate() {
                 for (j, v) in inst.fmu.info.variables.iter().enumerate() {
-                    if v.causality == Causality::Output && matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
-                        record.push(VarRef { instance: i, index: j, vr: v.vr, ty: v.ty });
+                    if v.causality == Causality::Output
+                        && matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean)
+                    {
+                        record.push(VarRef {
+                            instance: i,
+                            index: j,
+                            vr: v.vr,
+                            ty: v.ty,
+                        });
                     }
                 }
             }
         }
         let csv_input = match &file.input {
             None => None,
-            Some(entry) => Some(super::signals::CsvInput::load(&base.join(&entry.csv), &|n| lookup(n, "input column"), &instances)?),
+            Some(entry) => Some(super::signals::CsvInput::load(
+                &base.join(&entry.csv),
+                &|n| lookup(n, "input column"),
+                &instances,
+            )?),
         };
         if let Some(s) = &file.scenario {
             for name in [&s.setpoint, &s.family, &s.parameter] {
@@ -310,7 +335,10 @@ impl System {
             lookup(&c.variable, "[compare] variable")?;
         }
         if let Some(m) = &file.metrics {
-            for name in [&m.setpoint, &m.output, &m.control].into_iter().chain(m.schedule.iter()) {
+            for name in [&m.setpoint, &m.output, &m.control]
+                .into_iter()
+                .chain(m.schedule.iter())
+            {
                 let v = lookup(name, "[metrics] signal")?;
                 if !record.contains(&v) {
                     record.push(v);
@@ -338,13 +366,20 @@ impl System {
     }
 
     pub fn resolve_name(&self, full: &str) -> Result<VarRef, MasterError> {
-        let names: HashMap<String, usize> =
-            self.instances.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
+        let names: HashMap<String, usize> = self
+            .instances
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.name.clone(), i))
+            .collect();
         resolve_name(full, "variable", &names, &self.instances)
     }
 
     pub fn name_of(&self, v: VarRef) -> String {
-        format!("{}.{}", self.instances[v.instance].name, self.instances[v.instance].fmu.info.variables[v.index].name)
+        format!(
+            "{}.{}",
+            self.instances[v.instance].name, self.instances[v.instance].fmu.info.variables[v.index].name
+        )
     }
 
     pub fn info(&self, v: VarRef) -> &super::description::VarInfo {
@@ -359,12 +394,17 @@ fn resolve_name(
     instances: &[InstanceSpec],
 ) -> Result<VarRef, MasterError> {
     let Some((inst, var)) = full.split_once('.') else {
-        return Err(config(format!("{what} {full:?}: write it as instance.variable, e.g. plant.y")));
+        return Err(config(format!(
+            "{what} {full:?}: write it as instance.variable, e.g. plant.y"
+        )));
     };
     let Some(&i) = names.get(inst) else {
         let mut known: Vec<&str> = names.keys().map(|s| s.as_str()).collect();
         known.sort();
-        return Err(config(format!("{what} {full:?}: no instance {inst:?} (instances: {})", known.join(", "))));
+        return Err(config(format!(
+            "{what} {full:?}: no instance {inst:?} (instances: {})",
+            known.join(", ")
+        )));
     };
     let info: &ModelInfo = &instances[i].fmu.info;
     let Some(j) = info.index(var) else {
@@ -376,19 +416,28 @@ fn resolve_name(
         )));
     };
     let v = &info.variables[j];
-    Ok(VarRef { instance: i, index: j, vr: v.vr, ty: v.ty })
+    Ok(VarRef {
+        instance: i,
+        index: j,
+        vr: v.vr,
+        ty: v.ty,
+    })
 }
 
 fn toml_value(value: &toml::Value, ty: VarType) -> Result<Value, String> {
     match (ty, value) {
         (VarType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
         (VarType::Real, toml::Value::Integer(x)) => Ok(Value::Real(*x as f64)),
-        (VarType::Integer, toml::Value::Integer(x)) => {
-            i32::try_from(*x).map(Value::Integer).map_err(|_| format!("{x} does not fit a 32-bit Integer"))
-        }
+        (VarType::Integer, toml::Value::Integer(x)) => i32::try_from(*x)
+            .map(Value::Integer)
+            .map_err(|_| format!("{x} does not fit a 32-bit Integer")),
         (VarType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
         (VarType::Boolean, toml::Value::Integer(x @ (0 | 1))) => Ok(Value::Boolean(*x == 1)),
-        (ty, v) => Err(format!("type mismatch: the variable is {} but the value is {} ({v})", ty.name(), v.type_str())),
+        (ty, v) => Err(format!(
+            "type mismatch: the variable is {} but the value is {} ({v})",
+            ty.name(),
+            v.type_str()
+        )),
     }
 }
 
@@ -404,7 +453,10 @@ fn order_connections(
     let feeders: Vec<Vec<usize>> = connections
         .iter()
         .map(|c| {
-            let deps = instances[c.from.instance].fmu.info.variables[c.from.index].depends_on.clone().unwrap_or_default();
+            let deps = instances[c.from.instance].fmu.info.variables[c.from.index]
+                .depends_on
+                .clone()
+                .unwrap_or_default();
             (0..n)
                 .filter(|&d| connections[d].to.instance == c.from.instance && deps.contains(&connections[d].to.index))
                 .collect()
@@ -420,7 +472,10 @@ fn order_connections(
     let mut level = vec![0usize; n];
     let mut order = Vec::with_capacity(n);
     let name = |v: VarRef| {
-        format!("{}.{}", instances[v.instance].name, instances[v.instance].fmu.info.variables[v.index].name)
+        format!(
+            "{}.{}",
+            instances[v.instance].name, instances[v.instance].fmu.info.variables[v.index].name
+        )
     };
     fn visit(
         c: usize,
@@ -454,8 +509,10 @@ fn order_connections(
     for c in 0..n {
         let mut stack = Vec::new();
         if let Err(cycle) = visit(c, &feeders, &mut mark, &mut level, &mut order, &mut stack) {
-            let path: Vec<String> =
-                cycle.iter().map(|&k| format!("{} -> {}", name(connections[k].from), name(connections[k].to))).collect();
+            let path: Vec<String> = cycle
+                .iter()
+                .map(|&k| format!("{} -> {}", name(connections[k].from), name(connections[k].to)))
+                .collect();
             return Err(config(format!(
                 "algebraic loop: {} closes a loop of direct feedthroughs (each output depends directly on the \
                  input before it, per the ModelStructure). This master does not iterate algebraic loops; break \
@@ -465,5 +522,8 @@ fn order_connections(
         }
     }
     order.sort_by_key(|&c| (level[c], c));
-    Ok((order.iter().map(|&c| connections[c]).collect(), order.iter().map(|&c| level[c]).collect()))
+    Ok((
+        order.iter().map(|&c| connections[c]).collect(),
+        order.iter().map(|&c| level[c]).collect(),
+    ))
 }
