@@ -324,32 +324,36 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
         traj.write_csv(&path)?;
         files.push(path);
     }
-    if let Some(m) = &system.metrics {
-        let switch_times: Vec<f64> = match &first.report.realization {
-            Some(r) => r
-                .switch_steps()
-                .iter()
-                .map(|&k| system.start + k as f64 * system.step)
-                .collect(),
-            None => Vec::new(),
-        };
-        let columns: Vec<(String, &Trajectories)> = first
-            .trajectories
-            .iter()
-            .map(|(c, t)| {
-                let title = match c {
-                    Some(Controller::Pid) => "RBF-scheduled PID (gain scheduling, Fig. 11)".to_string(),
-                    Some(Controller::Fopid) => "RBF-scheduled FOPID (gain and order scheduling, Fig. 12)".to_string(),
-                    None => stem.clone(),
-                };
-                (title, t)
-            })
-            .collect();
-        let refs: Vec<(&str, &Trajectories)> = columns.iter().map(|(s, t)| (s.as_str(), *t)).collect();
-        let path = options.out.join(format!("{stem}.svg"));
-        plot::scenario_figure(&path, &refs, m, &switch_times)?;
-        files.push(path);
+    let titles: Vec<String> = first
+        .trajectories
+        .iter()
+        .map(|(c, _)| match c {
+            Some(Controller::Pid) => "RBF-scheduled PID (gain scheduling, Fig. 11)".to_string(),
+            Some(Controller::Fopid) => "RBF-scheduled FOPID (gain and order scheduling, Fig. 12)".to_string(),
+            None => stem.clone(),
+        })
+        .collect();
+    let columns: Vec<(&str, &Trajectories)> = titles
+        .iter()
+        .map(|s| s.as_str())
+        .zip(first.trajectories.iter().map(|(_, t)| t))
+        .collect();
+    let path = options.out.join(format!("{stem}.svg"));
+    match &system.metrics {
+        Some(m) => {
+            let switch_times: Vec<f64> = match &first.report.realization {
+                Some(r) => r
+                    .switch_steps()
+                    .iter()
+                    .map(|&k| system.start + k as f64 * system.step)
+                    .collect(),
+                None => Vec::new(),
+            };
+            plot::scenario_figure(&path, &columns, m, &switch_times)?;
+        }
+        None => plot::recorded_figure(&path, &columns)?,
     }
+    files.push(path);
     let realizations: Vec<RealizationReport> = outcomes.drain(..).map(|o| o.report).collect();
     let distribution = distribution(&realizations);
     let metrics_path = options.out.join(format!("{stem}-metrics.json"));

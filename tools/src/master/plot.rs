@@ -74,6 +74,35 @@ pub fn scenario_figure(
     Ok(())
 }
 
+/// Without a [metrics] table: one panel per recorded variable (the first `MAX_PANELS`), a column
+/// per run.
+pub fn recorded_figure(path: &Path, columns: &[(&str, &Trajectories)]) -> Result<(), MasterError> {
+    const MAX_PANELS: usize = 12;
+    let Some((_, first)) = columns.first() else {
+        return Ok(());
+    };
+    let names: Vec<&String> = first.names.iter().skip(1).take(MAX_PANELS).collect();
+    if names.is_empty() {
+        return Ok(());
+    }
+    let root = SVGBackend::new(path, (760 * columns.len() as u32, 200 * names.len() as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    for (area, (title, traj)) in root.split_evenly((1, columns.len())).iter().zip(columns) {
+        let area = area.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
+        let time = traj.column("time").unwrap_or_default();
+        for (panel, name) in area.split_evenly((names.len(), 1)).iter().zip(&names) {
+            let values = traj.column(name).unwrap_or_default();
+            let range = values
+                .iter()
+                .filter(|v| v.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            panel_plot(panel, name, &time, &[(name.to_string(), values)], range, &[])?;
+        }
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
 fn panel_plot(
     area: &DrawingArea<SVGBackend, Shift>,
     label: &str,

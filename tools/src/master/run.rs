@@ -446,6 +446,7 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
     let mut rows = 0;
     let mut stopped = None;
     const TICK: usize = 4096;
+    let mut ticked = 0;
     for k in 0..=n {
         let t = t0 + k as f64 * h;
         let row = &mut data[k * columns..(k + 1) * columns];
@@ -476,11 +477,13 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
         if k % TICK == TICK - 1 {
             if let Some(pb) = &options.progress {
                 pb.inc(TICK as u64);
+                ticked += TICK;
             }
         }
     }
     if let Some(pb) = &options.progress {
-        pb.set_position(pb.length().unwrap_or(0).min(rows as u64));
+        // The bar counts every run's n steps, also those a stopped run never took.
+        pb.inc((n - ticked) as u64);
     }
     if stopped.is_none() {
         for (spec, inst) in system.instances.iter().zip(runner.instances.iter_mut()) {
