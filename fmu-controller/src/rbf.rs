@@ -160,7 +160,7 @@ impl RbfNetwork {
             *gi = exp_nonpositive(*gi);
         }
         for (o, w) in out.iter_mut().zip(&self.weights) {
-            *o += w.iter().zip(g.iter()).map(|(a, b)| a * b).sum::<f64>();
+            *o += dot(w, g);
         }
     }
 
@@ -178,44 +178,47 @@ impl RbfNetwork {
     }
 }
 
+/// A dot product with four independent partial sums: a single running sum is a chain of
+/// dependent additions the compiler may not reorder; four chains overlap and vectorize.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4.remainder().iter().zip(b4.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in a4.zip(b4) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 /// `e^x` for `x <= 0` (larger x are not needed), written so the compiler can vectorize a
-/// loop of them: Cody-Waite reduction `x = k ln2 + r`, `|r| <= ln2/2`, a degree-12 Taylor
-/// polynomial (truncation below 2e-16 relative), and `2^k` built from the exponent bits
-/// with the round-to-integer trick instead of an f64-to-integer conversion. Below -708
-/// the result is clamped at about 3e-308 instead of underflowing to 0.
+/// loop of them: Cody-Waite reduction `x = k ln2 + r`, `|r| <= ln2/2`, then fdlibm's (musl's)
+/// rational form `e^r = 1 + r + r c / (2 - c)` with `c = r - r^2 P(r^2)`, P of degree 5
+/// (below 1 ulp on the interval: one division instead of a degree-12 polynomial), and `2^k`
+/// built from the exponent bits with the round-to-integer trick instead of an f64-to-integer
+/// conversion. Below -708 the result is clamped at about 3e-308 instead of underflowing to 0.
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
     const LN2_HI: f64 = 0.693_147_180_369_123_8;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     // 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
     const SHIFTER: f64 = 6_755_399_441_055_744.0;
+    const P1: f64 = 1.666_666_666_666_660_190_37e-1;
+    const P2: f64 = -2.777_777_777_701_559_338_42e-3;
+    const P3: f64 = 6.613_756_321_437_934_361_17e-5;
+    const P4: f64 = -1.653_390_220_546_525_153_90e-6;
+    const P5: f64 = 4.138_136_797_057_238_460_39e-8;
     let x = x.clamp(-708.0, 0.0);
     let t = x * std::f64::consts::LOG2_E + SHIFTER;
     let k = t - SHIFTER;
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    // Estrin's scheme: a shallow dependency tree instead of Horner's chain of twelve.
-    const C: [f64; 13] = [
-        1.0,
-        1.0,
-        0.5,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5_040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-    ];
     let r2 = r * r;
-    let r4 = r2 * r2;
-    let r8 = r4 * r4;
-    let q0 = (C[0] + C[1] * r) + (C[2] + C[3] * r) * r2;
-    let q1 = (C[4] + C[5] * r) + (C[6] + C[7] * r) * r2;
-    let q2 = (C[8] + C[9] * r) + (C[10] + C[11] * r) * r2;
-    let p = (q0 + q1 * r4) + (q2 + C[12] * r4) * r8;
+    let c = r - r2 * (P1 + r2 * (P2 + r2 * (P3 + r2 * (P4 + r2 * P5))));
+    let p = 1.0 + (r + r * c / (2.0 - c));
     let bits = t.to_bits().wrapping_sub(SHIFTER.to_bits()).wrapping_add(1023) << 52;
     p * f64::from_bits(bits)
 }
@@ -263,7 +266,7 @@ mod tests {
             let rel = (exp_nonpositive(x) / x.exp() - 1.0).abs();
             worst = worst.max(rel);
         }
-        assert!(worst < 1e-14, "{worst}");
+        assert!(worst < 1e-15, "{worst}");
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert!(exp_nonpositive(-1e6) < 1e-300);
     }
