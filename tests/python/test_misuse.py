@@ -123,3 +123,16 @@ def test_fmu_state_round_trip(plant_fmu):
     s.fmu.freeFMUstate(state)
     s.fmu.freeFMUstate(restored)
     s.close()
+
+
+def test_an_fmu_state_is_not_an_instance(plant_fmu):
+    """A state pointer where a component belongs (and the reverse) is refused, not used."""
+    s = Slave(plant_fmu).instantiate().initialize()
+    state = s.fmu.getFMUstate()
+    status = s.fmu.dll.fmi2DoStep(state, 0.0, 0.1, 1)
+    assert status == 3  # fmi2Error
+    with pytest.raises(FMICallException):
+        s.fmu.setFMUstate(s.fmu.component)
+    s.fmu.freeFMUstate(state)
+    s.fmu.doStep(0.0, 0.1)  # the instance is still usable
+    s.close()
