@@ -64,7 +64,7 @@ def test_default_scenario_matches_fmpy_loop(tmp_path, plant_fmu, controller_fmu,
 # --- an FMU made outside this project ---------------------------------------------------------
 
 
-def build_lag(dest, model_description=None, platform="linux64", library=True):
+def build_lag(dest, model_description=None, platform="linux64", library=True, cflags=()):
     """Compiles tests/external/lag.c and zips it as an FMU; the arguments make broken variants."""
     dest = pathlib.Path(dest)
     build = dest.with_suffix(".build")
@@ -72,7 +72,7 @@ def build_lag(dest, model_description=None, platform="linux64", library=True):
     so = build / "lag.so"
     if not so.exists():
         subprocess.run(
-            ["cc", "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-o", str(so), str(EXTERNAL / "lag.c"), "-lm"],
+            ["cc", "-shared", "-fPIC", "-O2", "-fvisibility=hidden", *cflags, "-o", str(so), str(EXTERNAL / "lag.c"), "-lm"],
             check=True,
         )
     md = model_description or (EXTERNAL / "modelDescription.xml").read_text()
@@ -247,6 +247,10 @@ CASES = {
         "is an FMI 3.0 FMU",
     ),
     "no linux64": (lambda p: variant(p, "win", platform="win64"), "has no binaries/linux64/lag.so (platforms in the archive: win64)"),
+    "missing fmi2DoStep": (
+        lambda p: variant(p, "nostep", cflags=["-DLAG_WITHOUT_DO_STEP"]),
+        "does not export the mandatory FMI 2.0 functions fmi2DoStep",
+    ),
     "model exchange only": (
         lambda p: variant(
             p,
@@ -280,6 +284,8 @@ def test_bad_fmu_files(tmp_path, case):
         ('[[connection]]\nfrom = "lag.y_plus"\nto = "lag.u"', "algebraic loop"),
         ('[[connection]]\nfrom = "lag.u"\nto = "lag.u"', "lag.u is not an output"),
         ('[[connection]]\nfrom = "other.y"\nto = "lag.u"', 'no instance "other"'),
+        ('[[connection]]\nfrom = "lag.y"\nto = "lag.u"', "lag.u is set both by a connection and by the input file"),
+        ('[[connection]]\nfrom = "lag.y"\nto = "lag.u"\n[[connection]]\nfrom = "lag.y"\nto = "lag.u"', "lag.u is the target of more than one connection"),
     ],
 )
 def test_bad_connections(tmp_path, lag_fmu, extra, message):
@@ -293,6 +299,14 @@ def test_bad_step(tmp_path, lag_fmu, step):
     out = simulate(bad_system(tmp_path, lag_fmu, step=step), "--out", tmp_path / "out", check=False)
     assert out.returncode == 2
     assert "the communication step must be > 0" in out.stderr, out.stderr
+
+
+def test_stop_not_a_whole_number_of_steps(tmp_path, lag_fmu):
+    system = bad_system(tmp_path, lag_fmu)
+    system.write_text(system.read_text().replace("stop = 10.0", "stop = 10.01"))
+    out = simulate(system, "--out", tmp_path / "out", check=False)
+    assert out.returncode == 2
+    assert "is not a whole number of steps" in out.stderr, out.stderr
 
 
 def test_bad_start_value_type(tmp_path, lag_fmu):

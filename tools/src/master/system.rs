@@ -322,9 +322,23 @@ impl System {
                 &instances,
             )?),
         };
+        let driven = |v: VarRef, name: &str, by: &str| -> Result<(), MasterError> {
+            if connections.iter().any(|c: &Connection| c.to == v) {
+                return Err(config(format!(
+                    "{name} is set both by a connection and by {by}; keep one"
+                )));
+            }
+            Ok(())
+        };
+        if let Some(csv) = &csv_input {
+            for c in &csv.columns {
+                driven(c.target, &resolve_name_of(c.target, &instances), "the input file")?;
+            }
+        }
         if let Some(s) = &file.scenario {
             for name in [&s.setpoint, &s.family, &s.parameter] {
                 let v = lookup(name, "scenario signal")?;
+                driven(v, name, "the [scenario]")?;
                 let info = &instances[v.instance].fmu.info.variables[v.index];
                 if info.causality != Causality::Input {
                     return Err(config(format!("[scenario]: {name} is not an input")));
@@ -385,6 +399,13 @@ impl System {
     pub fn info(&self, v: VarRef) -> &super::description::VarInfo {
         &self.instances[v.instance].fmu.info.variables[v.index]
     }
+}
+
+fn resolve_name_of(v: VarRef, instances: &[InstanceSpec]) -> String {
+    format!(
+        "{}.{}",
+        instances[v.instance].name, instances[v.instance].fmu.info.variables[v.index].name
+    )
 }
 
 fn resolve_name(
