@@ -198,8 +198,11 @@ impl Fmu {
                 "no such file; check the path (relative paths are relative to the system file)",
             ));
         }
-        let bytes = std::fs::read(path).map_err(|e| fail(path, format!("cannot read it: {e}")))?;
-        if !bytes.starts_with(b"PK") {
+        let mut magic = [0u8; 2];
+        std::fs::File::open(path)
+            .and_then(|mut f| std::io::Read::read(&mut f, &mut magic))
+            .map_err(|e| fail(path, format!("cannot read it: {e}")))?;
+        if &magic != b"PK" {
             return Err(fail(
                 path,
                 "is not a zip archive; an FMU is a zip file with modelDescription.xml at its root",
