@@ -321,3 +321,31 @@ def test_help_explains_every_option():
     out = subprocess.run([str(FOPID), "simulate", "--help"], capture_output=True, text=True, check=True).stdout
     for option in ["--compare", "--runs", "--seed", "--out", "--json", "--quiet", "Exit status"]:
         assert option in out
+
+
+def test_once_per_process_fmu_gets_one_instance(tmp_path):
+    fmu = variant(
+        tmp_path,
+        "once",
+        model_description=md_with(
+            'canHandleVariableCommunicationStepSize="true"',
+            'canHandleVariableCommunicationStepSize="true" canBeInstantiatedOnlyOncePerProcess="true"',
+        ),
+    )
+    text = f"""[experiment]
+stop = 1.0
+step = 0.1
+[[fmu]]
+name = "a"
+path = "{fmu}"
+[[fmu]]
+name = "b"
+path = "{fmu}"
+"""
+    (tmp_path / "two.toml").write_text(text)
+    out = simulate(tmp_path / "two.toml", "--out", tmp_path / "out", check=False)
+    assert out.returncode == 2
+    assert "canBeInstantiatedOnlyOncePerProcess" in out.stderr, out.stderr
+    # One instance is fine.
+    (tmp_path / "one.toml").write_text(text.split('[[fmu]]\nname = "b"')[0])
+    simulate(tmp_path / "one.toml", "--out", tmp_path / "out", "--quiet")

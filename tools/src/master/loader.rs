@@ -168,6 +168,8 @@ struct Functions {
 pub struct Fmu {
     pub info: ModelInfo,
     pub path: PathBuf,
+    /// `canBeInstantiatedOnlyOncePerProcess`: one instance at a time, so no parallel runs.
+    pub once_per_process: bool,
     resource_uri: CString,
     guid: CString,
     functions: Functions,
@@ -248,6 +250,7 @@ impl Fmu {
             ));
         };
         let identifier = cs.model_identifier.clone();
+        let once_per_process = cs.can_be_instantiated_only_once_per_process.unwrap_or(false);
         let info = ModelInfo::from_description(md, &xml).map_err(|e| fail(path, e))?;
         let library = import
             .archive_path()
@@ -290,6 +293,7 @@ impl Fmu {
         Ok(Arc::new(Fmu {
             info,
             path: path.to_path_buf(),
+            once_per_process,
             resource_uri,
             guid,
             functions,

@@ -290,18 +290,21 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     }
     let total = seeds.len() * controllers.len() * system.steps;
     let progress = (!options.quiet).then(|| crate::pipeline::progress(total, "simulating", false));
-    let outcomes: Vec<Result<Outcome, MasterError>> = seeds
-        .par_iter()
-        .enumerate()
-        .map(|(i, &seed)| {
-            let mut o = run_realization(&system, seed, &controllers, &options.sink, progress.as_ref())?;
-            if i > 0 {
-                // Only the first realization's trajectories are written; keep memory flat.
-                o.trajectories.clear();
-            }
-            Ok(o)
-        })
-        .collect();
+    let one = |(i, &seed): (usize, &Option<u64>)| {
+        let mut o = run_realization(&system, seed, &controllers, &options.sink, progress.as_ref())?;
+        if i > 0 {
+            // Only the first realization's trajectories are written; keep memory flat.
+            o.trajectories.clear();
+        }
+        Ok(o)
+    };
+    // An FMU that may be instantiated only once per process cannot run realizations in parallel.
+    let sequential = system.instances.iter().any(|i| i.fmu.once_per_process);
+    let outcomes: Vec<Result<Outcome, MasterError>> = if sequential {
+        seeds.iter().enumerate().map(one).collect()
+    } else {
+        seeds.par_iter().enumerate().map(one).collect()
+    };
     if let Some(pb) = &progress {
         pb.finish_and_clear();
     }

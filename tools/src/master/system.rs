@@ -225,6 +225,13 @@ impl System {
                     f
                 }
             };
+            if fmu.once_per_process && instances.iter().any(|i: &InstanceSpec| Arc::ptr_eq(&i.fmu, &fmu)) {
+                return Err(config(format!(
+                    "{} declares canBeInstantiatedOnlyOncePerProcess, so it cannot have a second instance ({:?})",
+                    fmu_path.display(),
+                    entry.name
+                )));
+            }
             instances.push(InstanceSpec {
                 name: entry.name.clone(),
                 fmu,
