@@ -54,9 +54,12 @@ pub struct ScenarioConfig {
     pub parameter: String,
     #[serde(default)]
     pub seed: u64,
-    /// Time between set-point changes (s): uniform in [min, max], quantized to the step.
+    /// Time between set-point changes (s), in [min, max], quantized to the step.
     #[serde(default = "default_hold")]
     pub hold: [f64; 2],
+    /// How hold times are drawn (set-point and, when independent, plant).
+    #[serde(default = "default_hold_distribution")]
+    pub hold_distribution: HoldDistribution,
     /// The set-point's values.
     #[serde(default = "default_setpoint_range")]
     pub setpoint_range: [f64; 2],
@@ -71,6 +74,20 @@ pub struct ScenarioConfig {
     /// Hold times of the plant when `switch = "independent"`.
     #[serde(default = "default_hold")]
     pub plant_hold: [f64; 2],
+}
+
+fn default_hold_distribution() -> HoldDistribution {
+    HoldDistribution::Uniform
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum HoldDistribution {
+    /// Uniform in [min, max].
+    Uniform,
+    /// min plus an exponential with mean (max − min) / 2, redrawn while it exceeds max: changes
+    /// that come as a Poisson process with a dead time.
+    Exponential,
 }
 
 fn default_distribution() -> Distribution {
@@ -140,11 +157,21 @@ impl ScenarioConfig {
     /// the same realization, bit for bit (ChaCha8).
     pub fn realize(&self, seed: u64, step: f64, steps: usize) -> Realization {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let kind = self.hold_distribution;
         let hold_steps = |rng: &mut ChaCha8Rng, hold: [f64; 2]| -> usize {
-            let t = if hold[1] > hold[0] {
-                rng.random_range(hold[0]..=hold[1])
-            } else {
+            let t = if hold[1] <= hold[0] {
                 hold[0]
+            } else {
+                match kind {
+                    HoldDistribution::Uniform => rng.random_range(hold[0]..=hold[1]),
+                    HoldDistribution::Exponential => loop {
+                        let u: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
+                        let t = hold[0] - 0.5 * (hold[1] - hold[0]) * u.ln();
+                        if t <= hold[1] {
+                            break t;
+                        }
+                    },
+                }
             };
             ((t / step).round() as usize).max(1)
         };
@@ -260,6 +287,19 @@ mod tests {
             let fam = Family::from_number(*f as i64).unwrap();
             assert!(fam.paper_grid().contains(p));
         }
+    }
+
+    #[test]
+    fn exponential_holds_stay_in_their_limits() {
+        let mut c = config();
+        c.hold_distribution = HoldDistribution::Exponential;
+        let a = c.realize(11, 0.05, 200_000);
+        let holds: Vec<f64> = a.setpoint.windows(2).map(|w| (w[1].0 - w[0].0) as f64 * 0.05).collect();
+        assert!(holds.len() > 50);
+        assert!(holds.iter().all(|&t| (60.0 - 1e-9..=120.0 + 1e-9).contains(&t)));
+        // Skewed towards the minimum, unlike the uniform draw (mean 90 s).
+        let mean = holds.iter().sum::<f64>() / holds.len() as f64;
+        assert!(mean < 85.0, "{mean}");
     }
 
     #[test]
