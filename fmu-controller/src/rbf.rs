@@ -160,7 +160,7 @@ impl RbfNetwork {
             *gi = exp_nonpositive(*gi);
         }
         for (o, w) in out.iter_mut().zip(&self.weights) {
-            *o += dot(w, g);
+            *o += w.iter().zip(g.iter()).map(|(a, b)| a * b).sum::<f64>();
         }
     }
 
@@ -176,23 +176,6 @@ impl RbfNetwork {
             *o = if o.is_finite() { o.clamp(b[0], b[1]) } else { b[0] };
         }
     }
-}
-
-/// A dot product with four independent partial sums: a single running sum is a chain of
-/// dependent additions the compiler may not reorder; four chains overlap and vectorize.
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0; 4];
-    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = a4.remainder().iter().zip(b4.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in a4.zip(b4) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// `e^x` for `x <= 0` (larger x are not needed), written so the compiler can vectorize a
