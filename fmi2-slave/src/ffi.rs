@@ -141,7 +141,7 @@ fn register(p: *const c_void, kind: Kind) {
 }
 
 fn unregister(p: *const c_void, kind: Kind) -> bool {
-    let removed = registry()
+    registry()
         .lock()
         .map(|mut s| {
             if s.get(&(p as usize)) == Some(&kind) {
@@ -154,8 +154,7 @@ fn unregister(p: *const c_void, kind: Kind) -> bool {
                 false
             }
         })
-        .unwrap_or(false);
-    removed
+        .unwrap_or(false)
 }
 
 /// The importer's logger for one instance, with the instance's category switches.

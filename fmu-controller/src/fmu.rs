@@ -388,12 +388,14 @@ impl CoSimulation for FopidController {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        if let (vr::U, Some(u)) = (vr, self.u_cache) {
+            return Ok(u);
+        }
         let s = &self.settings;
         Ok(match vr {
             vr::R => self.r,
             vr::Y => self.y,
             vr::K..=vr::TAU2 => self.soptd[(vr - vr::K) as usize],
-            vr::U if self.u_cache.is_some() => return Ok(self.u_cache.unwrap_or_default()),
             vr::U..=vr::MU => {
                 if self.controller.is_none() {
                     // Initialization mode: outputs from a controller at rest with the inputs so far.

@@ -231,10 +231,6 @@ def md_with(old, new):
     return (EXTERNAL / "modelDescription.xml").read_text().replace(old, new)
 
 
-def bad_system(tmp_path, fmu, extra="", step=0.05):
-    return lag_system(tmp_path, fmu, extra=extra, step=step)
-
-
 CASES = {
     "missing": (lambda p: p / "nowhere.fmu", "no such file"),
     "not a zip": (lambda p: (p / "text.fmu").write_text("hello") and p / "text.fmu", "is not a zip archive"),
@@ -269,7 +265,7 @@ CASES = {
 def test_bad_fmu_files(tmp_path, case):
     make, message = CASES[case]
     fmu = make(tmp_path)
-    system = bad_system(tmp_path, fmu)
+    system = lag_system(tmp_path, fmu)
     out = simulate(system, "--out", tmp_path / "out", check=False)
     assert out.returncode == 2, (out.returncode, out.stderr)
     assert message in out.stderr, out.stderr
@@ -289,32 +285,31 @@ def test_bad_fmu_files(tmp_path, case):
     ],
 )
 def test_bad_connections(tmp_path, lag_fmu, extra, message):
-    out = simulate(bad_system(tmp_path, lag_fmu, extra=extra), "--out", tmp_path / "out", check=False)
+    out = simulate(lag_system(tmp_path, lag_fmu, extra=extra), "--out", tmp_path / "out", check=False)
     assert out.returncode == 2, (out.returncode, out.stderr)
     assert message in out.stderr, out.stderr
 
 
 @pytest.mark.parametrize("step", ["0.0", "-0.1"])
 def test_bad_step(tmp_path, lag_fmu, step):
-    out = simulate(bad_system(tmp_path, lag_fmu, step=step), "--out", tmp_path / "out", check=False)
+    out = simulate(lag_system(tmp_path, lag_fmu, step=step), "--out", tmp_path / "out", check=False)
     assert out.returncode == 2
     assert "the communication step must be > 0" in out.stderr, out.stderr
 
 
-def test_stop_not_a_whole_number_of_steps(tmp_path, lag_fmu):
-    system = bad_system(tmp_path, lag_fmu)
-    system.write_text(system.read_text().replace("stop = 10.0", "stop = 10.01"))
+@pytest.mark.parametrize(
+    "old,new,message",
+    [
+        ("stop = 10.0", "stop = 10.01", "is not a whole number of steps"),
+        ("T = 0.7", 'T = "slow"', "start value for lag.T: type mismatch"),
+    ],
+)
+def test_bad_system_values(tmp_path, lag_fmu, old, new, message):
+    system = lag_system(tmp_path, lag_fmu)
+    system.write_text(system.read_text().replace(old, new))
     out = simulate(system, "--out", tmp_path / "out", check=False)
     assert out.returncode == 2
-    assert "is not a whole number of steps" in out.stderr, out.stderr
-
-
-def test_bad_start_value_type(tmp_path, lag_fmu):
-    system = bad_system(tmp_path, lag_fmu)
-    system.write_text(system.read_text().replace("T = 0.7", 'T = "slow"'))
-    out = simulate(system, "--out", tmp_path / "out", check=False)
-    assert out.returncode == 2
-    assert "start value for lag.T: type mismatch" in out.stderr, out.stderr
+    assert message in out.stderr, out.stderr
 
 
 def test_help_explains_every_option():

@@ -39,10 +39,7 @@ pub struct VarInfo {
 #[derive(Clone, Debug)]
 pub struct ModelInfo {
     pub model_name: String,
-    pub guid: String,
     pub variables: Vec<VarInfo>,
-    pub default_step: Option<f64>,
-    pub default_stop: Option<f64>,
     by_name: HashMap<String, usize>,
 }
 
@@ -106,10 +103,7 @@ impl ModelInfo {
         let by_name = variables.iter().enumerate().map(|(i, v)| (v.name.clone(), i)).collect();
         Ok(ModelInfo {
             model_name: md.model_name.clone(),
-            guid: md.guid.clone(),
             variables,
-            default_step: md.default_experiment.as_ref().and_then(|d| d.step_size),
-            default_stop: md.default_experiment.as_ref().and_then(|d| d.stop_time),
             by_name,
         })
     }

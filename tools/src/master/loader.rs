@@ -419,10 +419,6 @@ pub struct Instance {
 unsafe impl Send for Instance {}
 
 impl Instance {
-    pub fn info(&self) -> &ModelInfo {
-        &self.fmu.info
-    }
-
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
         // SAFETY: component is live (freed only in Drop).
         Status::from_raw(unsafe {

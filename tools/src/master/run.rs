@@ -182,11 +182,10 @@ impl Batch {
 fn group(items: impl IntoIterator<Item = (usize, VarType, u32, usize)>) -> Vec<Batch> {
     let mut batches: Vec<Batch> = Vec::new();
     for (instance, ty, vr, slot) in items {
-        let ty_key = if ty == VarType::Boolean { VarType::Boolean } else { ty };
-        match batches.iter_mut().find(|b| b.instance == instance && b.ty == ty_key) {
+        match batches.iter_mut().find(|b| b.instance == instance && b.ty == ty) {
             Some(b) => b.push(vr, slot),
             None => {
-                let mut b = Batch::new(instance, ty_key);
+                let mut b = Batch::new(instance, ty);
                 b.push(vr, slot);
                 batches.push(b);
             }
@@ -209,7 +208,7 @@ struct Plan {
     levels: Vec<Level>,
     buffer: Vec<f64>,
     inputs: Vec<Batch>,
-    input_sources: Vec<Vec<Source>>,
+    input_sources: Vec<Source>,
     record: Vec<Batch>,
     /// (column, connection slot) of recorded connection sources.
     record_from_buffer: Vec<(usize, usize)>,
@@ -237,32 +236,29 @@ fn plan(system: &System, events: &[EventSignal]) -> Plan {
         i = j;
     }
     // External inputs: the CSV's columns, then the event signals; a later source for the same
-    // variable wins (set last).
-    let mut targets: Vec<(VarRef, Source)> = Vec::new();
-    if let Some(csv) = &system.csv_input {
-        for (c, col) in csv.columns.iter().enumerate() {
-            targets.push((col.target, Source::Csv(c)));
+    // variable replaces an earlier one.
+    let mut sources: Vec<(VarRef, Source)> = Vec::new();
+    let csv_columns = system.csv_input.iter().flat_map(|csv| csv.columns.iter().enumerate());
+    let all = csv_columns.map(|(c, col)| (col.target, Source::Csv(c))).chain(
+        events
+            .iter()
+            .enumerate()
+            .map(|(e, signal)| (signal.target, Source::Events(e))),
+    );
+    for (v, source) in all {
+        match sources.iter_mut().find(|u| u.0 == v) {
+            Some(u) => u.1 = source,
+            None => sources.push((v, source)),
         }
     }
-    for (e, signal) in events.iter().enumerate() {
-        targets.push((signal.target, Source::Events(e)));
-    }
-    let mut unique: Vec<(VarRef, Vec<Source>)> = Vec::new();
-    for (v, s) in targets {
-        match unique.iter_mut().find(|u| u.0 == v) {
-            Some(u) => u.1.push(s),
-            None => unique.push((v, vec![s])),
-        }
-    }
-    let inputs = group(unique.iter().enumerate().map(|(n, (v, _))| (v.instance, v.ty, v.vr, n)));
-    let mut input_sources: Vec<Vec<Source>> = unique.into_iter().map(|u| u.1).collect();
-    // Reorder sources to follow each batch's slots.
-    let mut ordered = Vec::new();
-    for b in &inputs {
-        for &slot in &b.slots {
-            ordered.push(std::mem::take(&mut input_sources[slot]));
-        }
-    }
+    // Each input batch's slots index `input_sources`.
+    let inputs = group(
+        sources
+            .iter()
+            .enumerate()
+            .map(|(n, (v, _))| (v.instance, v.ty, v.vr, n)),
+    );
+    let input_sources = sources.into_iter().map(|u| u.1).collect();
     // A recorded output that is also a connection source was read in this step's exchange, and
     // nothing it depends on was set after that read (its feeders are exchanged before it), so
     // the value is still current: take it from the buffer instead of calling the FMU again.
@@ -279,7 +275,7 @@ fn plan(system: &System, events: &[EventSignal]) -> Plan {
         levels,
         buffer: vec![0.0; system.connections.len()],
         inputs,
-        input_sources: ordered,
+        input_sources,
         record,
         record_from_buffer,
     }
@@ -314,18 +310,13 @@ impl Runner<'_> {
             Some(csv) => csv.row_at(t, tolerance, &mut self.csv_cursor),
             None => 0,
         };
-        let mut n = 0;
         for b in 0..self.plan.inputs.len() {
             for i in 0..self.plan.inputs[b].vrs.len() {
-                let mut value = 0.0;
-                for source in &self.plan.input_sources[n] {
-                    value = match *source {
-                        Source::Csv(c) => self.system.csv_input.as_ref().expect("csv source").value(c, row, t),
-                        Source::Events(e) => self.events[e].value_at(k, &mut self.event_cursors[e]),
-                    };
-                }
+                let value = match self.plan.input_sources[self.plan.inputs[b].slots[i]] {
+                    Source::Csv(c) => self.system.csv_input.as_ref().expect("csv source").value(c, row, t),
+                    Source::Events(e) => self.events[e].value_at(k, &mut self.event_cursors[e]),
+                };
                 self.plan.inputs[b].store(i, value);
-                n += 1;
             }
             let status = self.plan.inputs[b].set(&mut self.instances);
             let instance = self.plan.inputs[b].instance;

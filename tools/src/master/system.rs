@@ -122,16 +122,6 @@ pub enum Value {
     Boolean(bool),
 }
 
-impl Value {
-    pub fn as_f64(self) -> f64 {
-        match self {
-            Value::Real(v) => v,
-            Value::Integer(v) => v as f64,
-            Value::Boolean(v) => v as i32 as f64,
-        }
-    }
-}
-
 pub struct InstanceSpec {
     pub name: String,
     pub fmu: Arc<Fmu>,
@@ -147,7 +137,6 @@ pub struct Connection {
 
 /// A system ready to run: everything named in the file is resolved and type-checked.
 pub struct System {
-    pub file: PathBuf,
     pub start: f64,
     pub stop: f64,
     pub step: f64,
@@ -175,10 +164,10 @@ impl System {
         let file: SystemFile =
             toml::from_str(&text).map_err(|e| config(format!("{}: {}", path.display(), e.to_string().trim_end())))?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Self::resolve(file, base, path)
+        Self::resolve(file, base)
     }
 
-    pub fn resolve(file: SystemFile, base: &Path, path: &Path) -> Result<System, MasterError> {
+    pub fn resolve(file: SystemFile, base: &Path) -> Result<System, MasterError> {
         let Experiment { start, stop, step } = file.experiment;
         if !(step.is_finite() && step > 0.0) {
             return Err(config(format!(
@@ -339,7 +328,7 @@ impl System {
         };
         if let Some(csv) = &csv_input {
             for c in &csv.columns {
-                driven(c.target, &resolve_name_of(c.target, &instances), "the input file")?;
+                driven(c.target, &full_name(c.target, &instances), "the input file")?;
             }
         }
         if let Some(s) = &file.scenario {
@@ -370,7 +359,6 @@ impl System {
             inst.starts = s;
         }
         Ok(System {
-            file: path.to_path_buf(),
             start,
             stop,
             step,
@@ -397,18 +385,12 @@ impl System {
     }
 
     pub fn name_of(&self, v: VarRef) -> String {
-        format!(
-            "{}.{}",
-            self.instances[v.instance].name, self.instances[v.instance].fmu.info.variables[v.index].name
-        )
-    }
-
-    pub fn info(&self, v: VarRef) -> &super::description::VarInfo {
-        &self.instances[v.instance].fmu.info.variables[v.index]
+        full_name(v, &self.instances)
     }
 }
 
-fn resolve_name_of(v: VarRef, instances: &[InstanceSpec]) -> String {
+/// `instance.variable`, as the system file and the CSV header write it.
+fn full_name(v: VarRef, instances: &[InstanceSpec]) -> String {
     format!(
         "{}.{}",
         instances[v.instance].name, instances[v.instance].fmu.info.variables[v.index].name
@@ -499,12 +481,6 @@ fn order_connections(
     let mut mark = vec![Mark::New; n];
     let mut level = vec![0usize; n];
     let mut order = Vec::with_capacity(n);
-    let name = |v: VarRef| {
-        format!(
-            "{}.{}",
-            instances[v.instance].name, instances[v.instance].fmu.info.variables[v.index].name
-        )
-    };
     fn visit(
         c: usize,
         feeders: &[Vec<usize>],
@@ -539,7 +515,13 @@ fn order_connections(
         if let Err(cycle) = visit(c, &feeders, &mut mark, &mut level, &mut order, &mut stack) {
             let path: Vec<String> = cycle
                 .iter()
-                .map(|&k| format!("{} -> {}", name(connections[k].from), name(connections[k].to)))
+                .map(|&k| {
+                    format!(
+                        "{} -> {}",
+                        full_name(connections[k].from, instances),
+                        full_name(connections[k].to, instances)
+                    )
+                })
                 .collect();
             return Err(config(format!(
                 "algebraic loop: {} closes a loop of direct feedthroughs (each output depends directly on the \
