@@ -19,7 +19,7 @@
 
 use crate::fo::Approximation;
 use crate::fopid::{Fopid, FopidParams, Limits};
-use crate::schedule::RbfScheduler;
+use crate::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmi2_slave::{
     Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
 };
@@ -57,6 +57,13 @@ pub mod vr {
     pub const U_MAX: u32 = 34;
     pub const BUMPLESS: u32 = 35;
     pub const SAMPLE_STEP: u32 = 36;
+    pub const NETWORK: u32 = 37;
+    pub const SUPERVISOR: u32 = 38;
+    pub const IN_DOMAIN: u32 = 40;
+    pub const FALLBACK: u32 = 41;
+    pub const MS: u32 = 42;
+    pub const GAIN_MARGIN: u32 = 43;
+    pub const PHASE_MARGIN: u32 = 44;
 }
 
 const SOPTD_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2];
@@ -110,6 +117,22 @@ pub const VARIABLES: &[Variable] = &[
     Variable::new("mu", vr::MU, Real, Output, Discrete)
         .depends_on(SOPTD_INPUTS)
         .describe("Derivative order in force"),
+    Variable::new("inDomain", vr::IN_DOMAIN, Boolean, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("The SOPTD inputs lie in the scheduling map's training domain"),
+    Variable::new("fallback", vr::FALLBACK, Boolean, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("The supervisor replaced the network's parameters (outside the domain, or the loop check failed)"),
+    Variable::new("Ms", vr::MS, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("Maximum sensitivity of the parameters in force with the SOPTD model (0 when unknown)"),
+    Variable::new("gainMargin", vr::GAIN_MARGIN, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .describe("Gain margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
+    Variable::new("phaseMargin", vr::PHASE_MARGIN, Real, Output, Discrete)
+        .depends_on(SOPTD_INPUTS)
+        .unit("deg")
+        .describe("Phase margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
     Variable::new("controllerType", vr::CONTROLLER_TYPE, Integer, Parameter, Fixed)
         .start(1.0)
         .range(0.0, 1.0)
@@ -168,6 +191,13 @@ pub const VARIABLES: &[Variable] = &[
         .start(0.05)
         .unit("s")
         .describe("Controller step until the first fmi2DoStep gives the real one"),
+    Variable::new("network", vr::NETWORK, Integer, Parameter, Fixed)
+        .start(0.0)
+        .range(0.0, 1.0)
+        .describe("0 = the generalizing map (schedule.json), 1 = the paper's exact RBF network (rbf.json)"),
+    Variable::new("supervisor", vr::SUPERVISOR, Boolean, Parameter, Fixed)
+        .start(1.0)
+        .describe("Check every schedule (domain, stability, margins, Ms) and fall back to a robust SIMC controller when it fails"),
 ];
 
 pub const GUID: &str = "{3b0c7e52-9a41-4d2f-8e6b-2c9f5a1d0001}";
@@ -179,7 +209,11 @@ pub const INFO: ModelInfo = ModelInfo {
     description: "RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)",
     version: env!("CARGO_PKG_VERSION"),
     variables: VARIABLES,
-    units: &[Unit { name: "s", s: 1 }, Unit { name: "rad/s", s: -1 }],
+    units: &[
+        Unit { name: "s", s: 1 },
+        Unit { name: "rad/s", s: -1 },
+        Unit { name: "deg", s: 0 },
+    ],
     log_categories: &[
         ("logEvents", "Parameter schedules and re-discretizations"),
         ("logStatusWarning", "Warnings"),
@@ -203,6 +237,14 @@ struct Settings {
     u_max: f64,
     bumpless: bool,
     sample_step: f64,
+    #[serde(default)]
+    network: i32,
+    #[serde(default = "yes")]
+    supervisor: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -218,7 +260,7 @@ pub struct ControllerState {
 }
 
 pub struct FopidController {
-    networks: RbfScheduler,
+    scheduler: Scheduler,
     settings: Settings,
     fixed: FopidParams,
     r: f64,
@@ -226,8 +268,10 @@ pub struct FopidController {
     soptd: [f64; 4],
     h: f64,
     controller: Option<Fopid>,
-    /// The SOPTD input and the network's answer for it: the network runs only on a change.
-    scheduled: Option<([f64; 4], FopidParams)>,
+    /// The SOPTD input and the scheduler's decision for it: it runs only on a change.
+    scheduled: Option<([f64; 4], Decision)>,
+    /// The supervisor is in a fallback episode (one warning per episode).
+    in_fallback: bool,
     messages: Vec<LogMessage>,
     /// u for the current inputs and state: a master reads u for the connection and again to
     /// record it. Cleared by every call that changes an input, a parameter or the state.
@@ -235,9 +279,9 @@ pub struct FopidController {
 }
 
 impl FopidController {
-    pub fn new(networks: RbfScheduler) -> Self {
+    pub fn new(scheduler: Scheduler) -> Self {
         FopidController {
-            networks,
+            scheduler,
             settings: Settings {
                 fractional: true,
                 scheduling: true,
@@ -251,6 +295,8 @@ impl FopidController {
                 u_max: 100.0,
                 bumpless: false,
                 sample_step: 0.05,
+                network: 0,
+                supervisor: true,
             },
             fixed: FopidParams {
                 kp: 1.0,
@@ -265,6 +311,7 @@ impl FopidController {
             h: 0.05,
             controller: None,
             scheduled: None,
+            in_fallback: false,
             messages: Vec::new(),
             u_cache: None,
         }
@@ -282,30 +329,70 @@ impl FopidController {
         }
     }
 
+    /// The scheduler's decision for the current SOPTD inputs (run only when they change).
+    fn decision(&mut self) -> &Decision {
+        let fresh = !matches!(&self.scheduled, Some((key, _)) if *key == self.soptd);
+        if fresh {
+            let [k, l, tau1, tau2] = self.soptd;
+            let m = SoptdModel { k, l, tau1, tau2 };
+            let network = if self.settings.network == 1 {
+                Network::Paper
+            } else {
+                Network::Map
+            };
+            let mut d = self.scheduler.schedule(
+                network,
+                self.settings.fractional,
+                self.settings.supervisor,
+                &m,
+                self.settings.sample_step,
+            );
+            if d.source == Source::Kept {
+                // Nothing to schedule from: the parameters in force stay (the fixed ones
+                // before any are in force).
+                d.params = self.controller.as_ref().map_or(self.fixed, |c| c.params());
+            }
+            if d.fallback() && !self.in_fallback {
+                self.messages.push(LogMessage {
+                    category: "logStatusWarning",
+                    warning: true,
+                    text: format!(
+                        "supervisor: {}; using {} Kp = {:.5}, Ki = {:.5}, Kd = {:.5} until the SOPTD inputs are back in the domain (one warning per episode)",
+                        d.reason,
+                        if d.source == Source::Kept { "the parameters in force" } else { "the robust SIMC fallback" },
+                        d.params.kp,
+                        d.params.ki,
+                        d.params.kd
+                    ),
+                });
+            } else if !d.fallback() && self.in_fallback {
+                self.messages.push(LogMessage {
+                    category: "logEvents",
+                    warning: false,
+                    text: "supervisor: the network's parameters are back in force".into(),
+                });
+            }
+            self.in_fallback = d.fallback();
+            if self.scheduled.is_some() {
+                let p = d.params;
+                self.messages.push(LogMessage {
+                    category: "logEvents",
+                    warning: false,
+                    text: format!(
+                        "scheduled Kp = {:.5}, Ki = {:.5}, Kd = {:.5}, lambda = {:.5}, mu = {:.5} for SOPTD {:?}",
+                        p.kp, p.ki, p.kd, p.lambda, p.mu, self.soptd
+                    ),
+                });
+            }
+            self.scheduled = Some((self.soptd, d));
+        }
+        &self.scheduled.as_ref().expect("just scheduled").1
+    }
+
     /// The parameters the inputs call for now.
     fn target_params(&mut self) -> FopidParams {
         let p = if self.settings.scheduling {
-            match self.scheduled {
-                Some((key, p)) if key == self.soptd => p,
-                _ => {
-                    let [k, l, tau1, tau2] = self.soptd;
-                    let m = SoptdModel { k, l, tau1, tau2 };
-                    let p = if self.settings.fractional {
-                        self.networks.fopid_params(&m)
-                    } else {
-                        self.networks.pid_params(&m)
-                    };
-                    if self.scheduled.is_some() {
-                        self.messages.push(LogMessage {
-                            category: "logEvents",
-                            warning: false,
-                            text: format!("scheduled Kp = {:.5}, Ki = {:.5}, Kd = {:.5}, lambda = {:.5}, mu = {:.5} for SOPTD {:?}", p.kp, p.ki, p.kd, p.lambda, p.mu, self.soptd),
-                        });
-                    }
-                    self.scheduled = Some((self.soptd, p));
-                    p
-                }
-            }
+            self.decision().params
         } else {
             self.fixed
         };
@@ -318,6 +405,19 @@ impl FopidController {
                 ..p
             }
         }
+    }
+
+    /// The supervisor's outputs: (inDomain, fallback, Ms, gain margin, phase margin).
+    fn supervision(&mut self) -> (bool, bool, [f64; 3]) {
+        if !self.settings.scheduling {
+            return (false, false, [0.0; 3]);
+        }
+        let d = self.decision();
+        let finite = |v: f64| if v.is_finite() { v } else { 1e300 };
+        let numbers = d
+            .check
+            .map_or([0.0; 3], |c| [finite(c.ms), finite(c.gain_margin), finite(c.phase_margin)]);
+        (d.in_domain, d.fallback(), numbers)
     }
 
     fn build(&self, params: FopidParams, h: f64) -> Result<Fopid, String> {
@@ -381,10 +481,17 @@ impl CoSimulation for FopidController {
             .resources
             .as_ref()
             .ok_or("no resource location: the controller needs resources/rbf.json")?;
-        let path = dir.join("rbf.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let networks = RbfScheduler::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(FopidController::new(networks))
+        let read = |name: &str| {
+            let path = dir.join(name);
+            std::fs::read_to_string(&path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))
+                .map(|text| (path, text))
+        };
+        let (path, text) = read("rbf.json")?;
+        let paper = RbfScheduler::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let (path, text) = read("schedule.json")?;
+        let maps = MapScheduler::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(FopidController::new(Scheduler { maps, paper }))
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -408,6 +515,7 @@ impl CoSimulation for FopidController {
                 }
                 return self.output(vr);
             }
+            vr::MS..=vr::PHASE_MARGIN => self.supervision().2[(vr - vr::MS) as usize],
             vr::FIXED_KP => self.fixed.kp,
             vr::FIXED_KI => self.fixed.ki,
             vr::FIXED_KD => self.fixed.kd,
@@ -460,6 +568,7 @@ impl CoSimulation for FopidController {
             vr::CONTROLLER_TYPE => Ok(self.settings.fractional as i32),
             vr::APPROXIMATION => Ok(self.settings.approximation),
             vr::OUSTALOUP_N => Ok(self.settings.oustaloup_n),
+            vr::NETWORK => Ok(self.settings.network),
             _ => Err(format!("no Integer variable {vr}")),
         }
     }
@@ -470,6 +579,8 @@ impl CoSimulation for FopidController {
             vr::CONTROLLER_TYPE if (0..=1).contains(&value) => self.settings.fractional = value == 1,
             vr::APPROXIMATION if (0..=1).contains(&value) => self.settings.approximation = value,
             vr::OUSTALOUP_N if (1..=20).contains(&value) => self.settings.oustaloup_n = value,
+            vr::NETWORK if (0..=1).contains(&value) => self.settings.network = value,
+            vr::NETWORK => return Err(format!("network must be 0 (map) or 1 (paper), got {value}")),
             vr::CONTROLLER_TYPE => return Err(format!("controllerType must be 0 (PID) or 1 (FOPID), got {value}")),
             vr::APPROXIMATION => {
                 return Err(format!(
@@ -488,6 +599,9 @@ impl CoSimulation for FopidController {
             vr::SCHEDULING => Ok(self.settings.scheduling),
             vr::LIMIT_OUTPUT => Ok(self.settings.limit_output),
             vr::BUMPLESS => Ok(self.settings.bumpless),
+            vr::SUPERVISOR => Ok(self.settings.supervisor),
+            vr::IN_DOMAIN => Ok(self.supervision().0),
+            vr::FALLBACK => Ok(self.supervision().1),
             _ => Err(format!("no Boolean variable {vr}")),
         }
     }
@@ -498,8 +612,10 @@ impl CoSimulation for FopidController {
             vr::SCHEDULING => self.settings.scheduling = value,
             vr::LIMIT_OUTPUT => self.settings.limit_output = value,
             vr::BUMPLESS => self.settings.bumpless = value,
+            vr::SUPERVISOR => self.settings.supervisor = value,
             _ => return Err(format!("Boolean variable {vr} cannot be set")),
         }
+        self.scheduled = None;
         Ok(())
     }
 
@@ -540,8 +656,8 @@ impl CoSimulation for FopidController {
     }
 
     fn reset(&mut self) -> Result<(), String> {
-        let networks = self.networks.clone();
-        *self = FopidController::new(networks);
+        let scheduler = self.scheduler.clone();
+        *self = FopidController::new(scheduler);
         Ok(())
     }
 

@@ -1,9 +1,16 @@
 //! The fractional operator `s^r` for real `r`, discretized for a sample step `h`.
 //!
-//! `s^r = s^floor(r) * s^frac(r)`: the integer part is exact (integrators for r < 0, so
-//! the integral action is real and the steady-state error zero) or a derivative filtered
-//! at the band's top edge (r > 0); the fractional part `0 <= f < 1` is approximated by
+//! `s^r = s^w * s^f` (`split_order`): the integer part `w` is exact (integrators for r < 0,
+//! so the integral action is real and the steady-state error zero) or a derivative filtered
+//! at the band's top edge (r > 0); the fractional part `|f| < 1` is approximated by
 //! Oustaloup's recursive filter (default) or by Grünwald-Letnikov with a short memory.
+//!
+//! An integral `s^-lambda` with lambda in (0, 2) always has exactly one exact integrator:
+//! `s^-1 * s^(1 - lambda)`, a fractional derivative below 1 and a fractional integral above.
+//! So the realization is continuous across lambda = 1 (the fractional factor tends to 1 from
+//! both sides). Splitting at the floor instead (`s^-2 * s^(2 - lambda)` above 1) made J jump
+//! by up to 4 % between lambda = 1 and 1.001: a double integrator times a near-s filter that
+//! is poorly approximated below the band.
 //!
 //! The order may change at run time (the paper's order scheduling). What the operator
 //! remembers across a change:
@@ -129,23 +136,36 @@ impl Oustaloup {
 
 /// The continuous realization of `s^r` under an Oustaloup approximation.
 pub fn oustaloup_realization(r: f64, n: usize, w_low: f64, w_high: f64) -> StateSpace {
-    let whole = r.floor();
-    let frac = r - whole;
+    let (whole, frac) = split_order(r);
     let mut sections = Vec::new();
     let mut gain = 1.0;
-    if frac > 0.0 {
+    if frac != 0.0 {
         let o = Oustaloup::new(frac, n, w_low, w_high);
         gain = o.gain;
         sections.extend(o.sections());
     }
-    for _ in 0..(whole.abs() as usize) {
-        sections.push(if whole < 0.0 {
+    for _ in 0..whole.unsigned_abs() {
+        sections.push(if whole < 0 {
             Section::integrator()
         } else {
             Section::filtered_derivative(w_high)
         });
     }
     StateSpace::cascade(&sections, gain)
+}
+
+/// `r = whole + frac` with `|frac| < 1`: an integer order is itself; a negative order keeps
+/// at least one exact integrator and takes `frac` in (-1, 1) (`-1.3 = -1 - 0.3`,
+/// `-0.7 = -1 + 0.3`, `-2.5 = -2 - 0.5`); a positive one splits at the floor (`1.3 = 1 + 0.3`).
+pub fn split_order(r: f64) -> (i32, f64) {
+    if r == r.round() {
+        (r as i32, 0.0)
+    } else if r < 0.0 {
+        let integrators = ((-r).ceil() - 1.0).max(1.0);
+        (-(integrators as i32), r + integrators)
+    } else {
+        (r.floor() as i32, r - r.floor())
+    }
 }
 
 /// `s^r` for one sample step, ready to be stepped.
@@ -279,7 +299,7 @@ impl FractionalOperator {
     /// Moves the output by `delta` through the last integrator, the only state whose change
     /// needs no other to follow. False (nothing changed) when the order has no integrator.
     pub fn shift_output(&mut self, delta: f64) -> bool {
-        if self.order.floor() >= 0.0 {
+        if split_order(self.order).0 >= 0 {
             return false;
         }
         match &mut self.kind {
@@ -355,6 +375,10 @@ impl FractionalOperator {
     }
 }
 
+/// The Grünwald-Letnikov memory holds at most this many samples (160 kB of weights): below
+/// a step of `memory / MAX_GL_SAMPLES` the memory is shorter than `memory` seconds.
+pub const MAX_GL_SAMPLES: usize = 20_000;
+
 /// Orders closer than this to an integer are implemented as the integer (see the module docs).
 pub const INTEGER_SNAP: f64 = 1e-6;
 
@@ -400,10 +424,12 @@ fn build(order: f64, approximation: &Approximation, h: f64, previous: Option<(f6
             Kind::Oustaloup { discrete, x }
         }
         Approximation::GrunwaldLetnikov { memory } => {
-            let count = (memory / h).round() as usize + 1;
+            // Capped by a sample count, not by memory / h: a tiny step must not allocate
+            // without bound (an allocation failure aborts the host, catch_unwind cannot help).
+            let count = ((memory / h).round().min(MAX_GL_SAMPLES as f64) as usize).max(1) + 1;
             let (r, k) = if order < 0.0 {
-                let whole = order.floor();
-                (order - whole, whole.abs() as usize)
+                let (whole, frac) = split_order(order);
+                (frac, whole.unsigned_abs() as usize)
             } else {
                 (order, 0)
             };
@@ -439,7 +465,7 @@ fn build(order: f64, approximation: &Approximation, h: f64, previous: Option<(f6
 /// when the fractional part is non-zero) and the integer sections after them.
 fn carry_oustaloup_state(old_order: f64, old: &[f64], order: f64, new: &mut [f64], n: usize) {
     let parts = |r: f64, len: usize| {
-        let frac_len = if r - r.floor() > 0.0 { 2 * n + 1 } else { 0 };
+        let frac_len = if split_order(r).1 != 0.0 { 2 * n + 1 } else { 0 };
         (frac_len, len - frac_len)
     };
     let (of, oi) = parts(old_order, old.len());
@@ -447,7 +473,7 @@ fn carry_oustaloup_state(old_order: f64, old: &[f64], order: f64, new: &mut [f64
     if of == nf {
         new[..nf].copy_from_slice(&old[..of]);
     }
-    if old_order.floor().signum() == order.floor().signum() {
+    if split_order(old_order).0.signum() == split_order(order).0.signum() {
         let k = oi.min(ni);
         new[nf..nf + k].copy_from_slice(&old[of..of + k]);
     }
@@ -482,18 +508,18 @@ mod tests {
     #[test]
     fn realization_matches_oustaloup_and_integer_parts() {
         let (wb, wh) = (1e-3, 1e2);
-        for r in [-1.6, -1.0, -0.4, 0.0, 0.6, 1.0, 1.3] {
+        for r in [-2.5, -1.6, -1.0, -0.4, 0.0, 0.6, 1.0, 1.3] {
             let ss = oustaloup_realization(r, 5, wb, wh);
-            let frac = r - r.floor();
+            let (whole, frac) = split_order(r);
             let o = Oustaloup::new(frac, 5, wb, wh);
             let w: f64 = 0.37;
             let s = Complex::new(0.0, w);
-            let mut expected = if frac > 0.0 {
+            let mut expected = if frac != 0.0 {
                 o.frequency_response(w)
             } else {
                 Complex::new(1.0, 0.0)
             };
-            for _ in 0..(r.floor().abs() as usize) {
+            for _ in 0..whole.unsigned_abs() {
                 expected *= if r < 0.0 { 1.0 / s } else { s * wh / (s + wh) };
             }
             let n = ss.order();

@@ -7,6 +7,8 @@ pub mod fmu;
 pub mod fo;
 pub mod fopid;
 pub mod ga;
+pub mod map;
 pub mod rbf;
 pub mod schedule;
+pub mod supervisor;
 pub mod tuning;

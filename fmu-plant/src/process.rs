@@ -71,6 +71,31 @@ impl Family {
             Family::Soptd => &[],
         }
     }
+
+    /// The training grid of the generalizing scheduling map: every family's whole range,
+    /// dense where the optimal controller changes fast (small n, small T, small alpha of
+    /// P2), containing the paper's grid. P1 leaves integers out (9, 11, 13, ...) so that
+    /// off-grid plants of P1 exist to judge the map on.
+    pub fn training_grid(self) -> &'static [f64] {
+        match self {
+            Family::P1 => &[
+                1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0, 17.0, 20.0, 24.0, 29.0, 34.0, 40.0,
+            ],
+            Family::P2 => &[
+                0.01, 0.03, 0.05, 0.075, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75,
+                0.8, 0.85, 0.9, 0.95, 1.0,
+            ],
+            Family::P3 => &[
+                0.001, 0.002, 0.005, 0.01, 0.02, 0.035, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0,
+                3.0, 5.0, 7.5, 10.0, 14.0, 20.0,
+            ],
+            Family::P4 => &[
+                0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85,
+                0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2, 1.25, 1.3, 1.35, 1.4, 1.45, 1.5,
+            ],
+            Family::Soptd => &[],
+        }
+    }
 }
 
 impl fmt::Display for Family {
@@ -197,10 +222,19 @@ impl Plant {
 
     /// Every member of the paper's grid, in family then parameter order (38 plants).
     pub fn paper_bench() -> Vec<Plant> {
+        Self::bench(Family::paper_grid)
+    }
+
+    /// Every member of the training grid (`Family::training_grid`), family then parameter.
+    pub fn training_bench() -> Vec<Plant> {
+        Self::bench(Family::training_grid)
+    }
+
+    fn bench(grid: fn(Family) -> &'static [f64]) -> Vec<Plant> {
         Family::TEST_BENCH
             .iter()
             .flat_map(|&f| {
-                f.paper_grid().iter().map(move |&p| Plant::TestBench {
+                grid(f).iter().map(move |&p| Plant::TestBench {
                     family: f,
                     parameter: p,
                 })
@@ -298,6 +332,8 @@ mod tests {
     #[test]
     fn grid_has_38_plants() {
         assert_eq!(Plant::paper_bench().len(), 38);
+        let training = Plant::training_bench();
+        assert!(Plant::paper_bench().iter().all(|p| training.contains(p)));
     }
 
     #[test]

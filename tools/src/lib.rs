@@ -3,6 +3,7 @@
 #![deny(unsafe_code)]
 
 pub mod figures;
+pub mod mapfit;
 pub mod master;
 pub mod package;
 pub mod pipeline;

@@ -5,6 +5,7 @@ use clap::{Args, Parser, Subcommand};
 use fmu_controller::fopid::FopidParams;
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
+use fmu_controller::schedule::{Network, Source};
 use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -118,11 +119,25 @@ struct PackageArgs {
     data: PathBuf,
 }
 
+/// Which set of test-bench plants a pipeline step works on.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum PlantSet {
+    /// The paper's 38 plants (eqs. 3-6): data/reduced.json, data/tuned.json.
+    Paper,
+    /// The training grid of the generalizing map, every family's whole range:
+    /// data/training-reduced.json, data/training-tuned.json.
+    Training,
+}
+
 #[derive(Args)]
 struct ReduceArgs {
-    /// Where to write the reduced models.
-    #[arg(long, default_value = "data/reduced.json")]
-    out: PathBuf,
+    /// The plants to reduce.
+    #[arg(long, value_enum, default_value_t = PlantSet::Paper)]
+    set: PlantSet,
+    /// Where to write the reduced models [default: data/reduced.json, or
+    /// data/training-reduced.json with --set training].
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Pin K to the process's DC gain instead of fitting it.
     #[arg(long)]
     pin_gain: bool,
@@ -136,15 +151,23 @@ struct ReduceArgs {
 
 #[derive(Args)]
 struct TuneArgs {
-    /// The reduced plants to tune (ignored with --plant).
-    #[arg(long, default_value = "data/reduced.json")]
-    reduced: PathBuf,
-    /// Where to write the tuned set (ignored with --plant).
-    #[arg(long, default_value = "data/tuned.json")]
-    out: PathBuf,
-    /// Tune one plant, any parameter in range, reduced on the fly: FAMILY:PARAMETER, e.g. P2:0.35.
+    /// The set of plants, for the default paths of --reduced and --out.
+    #[arg(long, value_enum, default_value_t = PlantSet::Paper)]
+    set: PlantSet,
+    /// The reduced plants to tune (ignored with --plant) [default: data/reduced.json, or
+    /// data/training-reduced.json with --set training].
     #[arg(long)]
+    reduced: Option<PathBuf>,
+    /// Where to write the tuned set (ignored with --plant) [default: data/tuned.json, or
+    /// data/training-tuned.json with --set training].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Tune one plant, any parameter in range, reduced on the fly: FAMILY:PARAMETER, e.g. P2:0.35.
+    #[arg(long, conflicts_with = "soptd")]
     plant: Option<String>,
+    /// Tune one SOPTD model K,L,tau1,tau2 as it is, e.g. 2.0,0.8,3,0.5.
+    #[arg(long, value_name = "K,L,TAU1,TAU2")]
+    soptd: Option<String>,
     /// Seed of the GA.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -166,10 +189,31 @@ struct TuneArgs {
 
 #[derive(Args)]
 struct TrainArgs {
-    #[arg(long, default_value = "data/tuned.json")]
-    tuned: PathBuf,
-    #[arg(long, default_value = "data/rbf.json")]
-    out: PathBuf,
+    /// map: the generalizing map, fitted to the training grid with spread and ridge chosen
+    /// by leave-one-out cross-validation on J; paper: the paper's exact 38-point RBF network.
+    #[arg(long, value_enum, default_value_t = NetworkArg::Map)]
+    network: NetworkArg,
+    /// The tuned set [default: data/training-tuned.json for map, data/tuned.json for paper].
+    #[arg(long)]
+    tuned: Option<PathBuf>,
+    /// Where to write the networks [default: data/schedule.json for map, data/rbf.json for paper].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Where to write the map's cross-validation and leave-one-out report (map only).
+    #[arg(long, default_value = "data/schedule-report.json")]
+    report: PathBuf,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// The scheduling network, on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum NetworkArg {
+    /// The generalizing map with its validity domain (data/schedule.json).
+    Map,
+    /// The paper's exact RBF network of eqs. 9-10 (data/rbf.json).
+    Paper,
 }
 
 #[derive(Args)]
@@ -187,16 +231,77 @@ struct FiguresArgs {
     quiet: bool,
 }
 
+/// The process of `evaluate` and `tune`: a test-bench member or a SOPTD model.
+#[derive(Args)]
+#[group(required = true, multiple = false)]
+struct ProcessArgs {
+    /// A test-bench member FAMILY:PARAMETER, e.g. P2:0.35 (reduced on the fly by eq. 1).
+    #[arg(long)]
+    plant: Option<String>,
+    /// A SOPTD model K,L,tau1,tau2, e.g. 2.0,0.8,3,0.5 (used as it is, no reduction).
+    #[arg(long, value_name = "K,L,TAU1,TAU2")]
+    soptd: Option<String>,
+}
+
+impl ProcessArgs {
+    /// The process and its SOPTD model (reduced with `seed` for a test-bench member).
+    fn resolve(&self, seed: u64) -> Result<(Plant, ReducedPlant)> {
+        if let Some(text) = &self.plant {
+            let plant = Plant::parse(text)?;
+            let options = ReductionOptions {
+                seed,
+                ..Default::default()
+            };
+            return Ok((plant, pipeline::reduce_one(&plant, &options)));
+        }
+        let text = self.soptd.as_deref().unwrap_or_default();
+        let v: Vec<f64> = text
+            .split(',')
+            .map(|c| c.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .ok()
+            .filter(|v: &Vec<f64>| v.len() == 4)
+            .with_context(|| format!("--soptd '{text}': write four numbers K,L,tau1,tau2, e.g. 2.0,0.8,3,0.5"))?;
+        let model = fmu_plant::SoptdModel {
+            k: v[0],
+            l: v[1],
+            tau1: v[2],
+            tau2: v[3],
+        };
+        let plant = Plant::soptd(model).with_context(|| format!("--soptd '{text}'"))?;
+        let reduced = ReducedPlant {
+            family: 0,
+            parameter: f64::NAN,
+            model,
+            j_nyquist: 0.0,
+            step_error: 0.0,
+        };
+        Ok((plant, reduced))
+    }
+}
+
 #[derive(Args)]
 struct EvaluateArgs {
-    /// FAMILY:PARAMETER, e.g. P2:0.35 (reduced on the fly).
-    #[arg(long)]
-    plant: String,
-    /// rbf-fopid, rbf-pid, or explicit parameters Kp,Ki,Kd[,lambda,mu].
+    #[command(flatten)]
+    process: ProcessArgs,
+    /// rbf-fopid or rbf-pid (scheduled, as the controller FMU does), or explicit
+    /// parameters Kp,Ki,Kd[,lambda,mu].
     #[arg(long, default_value = "rbf-fopid")]
     controller: String,
+    /// The scheduling network for rbf-fopid and rbf-pid.
+    #[arg(long, value_enum, default_value_t = NetworkArg::Map)]
+    network: NetworkArg,
+    /// Take the network's parameters as they are: no domain check, no loop check, no
+    /// fallback (the paper's scheme; the FMU's supervisor = false).
+    #[arg(long)]
+    no_supervisor: bool,
+    /// The generalizing map.
+    #[arg(long, default_value = "data/schedule.json")]
+    schedule: PathBuf,
+    /// The paper's RBF network.
     #[arg(long, default_value = "data/rbf.json")]
     rbf: PathBuf,
+    /// Print the report as JSON.
     #[arg(long)]
     json: bool,
 }
@@ -208,7 +313,10 @@ fn main() -> ExitCode {
         Command::Tune(a) => tune(a),
         Command::Train(a) => train(a),
         Command::Figures(a) => figures(a),
-        Command::Evaluate(a) => evaluate(a),
+        Command::Evaluate(a) => match evaluate(a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Command::Respond(a) => respond(a),
         Command::Simulate(a) => return simulate(a),
         Command::Table(a) => table(a),
@@ -233,10 +341,15 @@ fn reduce(a: ReduceArgs) -> Result<()> {
         seed: a.seed,
         ..Default::default()
     };
-    let reduced = pipeline::reduce_all(&Plant::paper_bench(), &options, a.quiet);
-    pipeline::write_json(&a.out, &reduced)?;
+    let (plants, default_out) = match a.set {
+        PlantSet::Paper => (Plant::paper_bench(), "data/reduced.json"),
+        PlantSet::Training => (Plant::training_bench(), "data/training-reduced.json"),
+    };
+    let out = a.out.unwrap_or_else(|| default_out.into());
+    let reduced = pipeline::reduce_all(&plants, &options, a.quiet);
+    pipeline::write_json(&out, &reduced)?;
     if !a.quiet {
-        eprintln!("wrote {} reduced models to {}", reduced.len(), a.out.display());
+        eprintln!("wrote {} reduced models to {}", reduced.len(), out.display());
     }
     Ok(())
 }
@@ -258,15 +371,12 @@ fn tuning_settings(a: &TuneArgs) -> Result<TuningSettings> {
 
 fn tune(a: TuneArgs) -> Result<()> {
     let settings = tuning_settings(&a)?;
-    if let Some(text) = &a.plant {
-        let plant = Plant::parse(text)?;
-        let reduced = pipeline::reduce_one(
-            &plant,
-            &ReductionOptions {
-                seed: a.seed,
-                ..Default::default()
-            },
-        );
+    if a.plant.is_some() || a.soptd.is_some() {
+        let process = ProcessArgs {
+            plant: a.plant.clone(),
+            soptd: a.soptd.clone(),
+        };
+        let (plant, reduced) = process.resolve(a.seed)?;
         let tuned = pipeline::tune_one(&reduced, Some(&plant), &settings, a.seed);
         if a.json {
             println!("{}", serde_json::to_string_pretty(&tuned)?);
@@ -286,24 +396,58 @@ fn tune(a: TuneArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
+    let (reduced_default, out_default) = match a.set {
+        PlantSet::Paper => ("data/reduced.json", "data/tuned.json"),
+        PlantSet::Training => ("data/training-reduced.json", "data/training-tuned.json"),
+    };
+    let reduced_path = a.reduced.clone().unwrap_or_else(|| reduced_default.into());
+    let out = a.out.clone().unwrap_or_else(|| out_default.into());
+    let reduced: Vec<ReducedPlant> = pipeline::read_json(&reduced_path)?;
     let tuned = pipeline::tune_all(&reduced, &settings, a.seed, a.quiet)?;
-    pipeline::write_json(&a.out, &tuned)?;
+    pipeline::write_json(&out, &tuned)?;
     if !a.quiet {
-        eprintln!("wrote {} tuned plants to {}", tuned.plants.len(), a.out.display());
+        eprintln!("wrote {} tuned plants to {}", tuned.plants.len(), out.display());
     }
     Ok(())
 }
 
 fn train(a: TrainArgs) -> Result<()> {
-    let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
-    let rbf = pipeline::train(&tuned)?;
-    pipeline::write_json(&a.out, &rbf)?;
-    eprintln!(
-        "wrote the PID and FOPID networks ({} centres) to {}",
-        rbf.pid.centers.len(),
-        a.out.display()
-    );
+    let (tuned_default, out_default) = match a.network {
+        NetworkArg::Map => ("data/training-tuned.json", "data/schedule.json"),
+        NetworkArg::Paper => ("data/tuned.json", "data/rbf.json"),
+    };
+    let tuned_path = a.tuned.unwrap_or_else(|| tuned_default.into());
+    let out = a.out.unwrap_or_else(|| out_default.into());
+    let tuned: TunedFile = pipeline::read_json(&tuned_path)?;
+    match a.network {
+        NetworkArg::Paper => {
+            let rbf = pipeline::train(&tuned)?;
+            pipeline::write_json(&out, &rbf)?;
+            eprintln!(
+                "wrote the paper's PID and FOPID networks ({} centres) to {}",
+                rbf.pid.centers.len(),
+                out.display()
+            );
+        }
+        NetworkArg::Map => {
+            let (maps, report) = fopid_tools::mapfit::train_maps(&tuned, a.quiet)?;
+            pipeline::write_json(&out, &maps)?;
+            pipeline::write_json(&a.report, &report)?;
+            for (name, r) in [("PID", &report.pid), ("FOPID", &report.fopid)] {
+                let mut loo: Vec<f64> = r.leave_one_out.iter().map(|l| l.ratio).collect();
+                loo.sort_by(f64::total_cmp);
+                eprintln!(
+                    "{name:>5} map: spread {}, ridge {:e}; leave-one-out J / J_GA median {:.4}, max {:.4} over {} points",
+                    r.chosen.spread,
+                    r.chosen.ridge,
+                    loo[loo.len() / 2],
+                    loo[loo.len() - 1],
+                    loo.len()
+                );
+            }
+            eprintln!("wrote the maps to {} and the report to {}", out.display(), a.report.display());
+        }
+    }
     Ok(())
 }
 
@@ -318,63 +462,79 @@ fn figures(a: FiguresArgs) -> Result<()> {
     Ok(())
 }
 
-fn parse_controller(
-    text: &str,
-    rbf: &dyn Fn() -> Result<RbfScheduler>,
-    model: &fmu_plant::SoptdModel,
-) -> Result<(String, FopidParams)> {
-    match text {
-        "rbf-fopid" => Ok(("rbf-fopid".into(), rbf()?.fopid_params(model))),
-        "rbf-pid" => Ok(("rbf-pid".into(), rbf()?.pid_params(model))),
-        other => {
-            let v: Vec<f64> = other
-                .split(',')
-                .map(|s| s.trim().parse::<f64>())
-                .collect::<Result<_, _>>()
-                .with_context(|| {
-                    format!("--controller '{other}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]")
-                })?;
-            if v.len() != 3 && v.len() != 5 {
-                bail!(
-                    "--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}",
-                    v.len()
-                );
-            }
-            Ok(("explicit".into(), FopidParams::from_slice(&v)))
-        }
+/// Explicit controller parameters Kp,Ki,Kd[,lambda,mu].
+fn parse_params(text: &str) -> Result<FopidParams> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--controller '{text}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]"))?;
+    if v.len() != 3 && v.len() != 5 {
+        bail!(
+            "--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}",
+            v.len()
+        );
     }
+    Ok(FopidParams::from_slice(&v))
 }
 
-fn evaluate(a: EvaluateArgs) -> Result<()> {
-    let plant = Plant::parse(&a.plant)?;
-    let reduced = pipeline::reduce_one(&plant, &ReductionOptions::default());
-    let load = || pipeline::read_json::<RbfScheduler>(&a.rbf);
-    let (kind, params) = parse_controller(&a.controller, &load, &reduced.model)?;
-    let cost_settings = match load() {
-        Ok(r) => r.cost,
-        Err(_) => TuningSettings::default().cost,
+/// Exit status of `evaluate` when a loop diverges.
+const EXIT_DIVERGED: u8 = 1;
+
+fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
+    let (plant, reduced) = a.process.resolve(ReductionOptions::default().seed)?;
+    let model = reduced.model;
+    let scheduled = match a.controller.as_str() {
+        "rbf-fopid" => Some(true),
+        "rbf-pid" => Some(false),
+        _ => None,
     };
-    let horizon = cost_settings.horizon(&reduced.model);
-    let soptd = Plant::Soptd(reduced.model).process();
+    let (params, decision, cost_settings) = match scheduled {
+        Some(fractional) => {
+            let scheduler = pipeline::load_scheduler(&a.schedule, &a.rbf)?;
+            let network = match a.network {
+                NetworkArg::Map => Network::Map,
+                NetworkArg::Paper => Network::Paper,
+            };
+            let cost = scheduler.maps.cost;
+            let d = scheduler.schedule(network, fractional, !a.no_supervisor, &model, cost.h);
+            if d.source == Source::Kept {
+                bail!("{}", d.reason);
+            }
+            (d.params, Some(d), cost)
+        }
+        None => (parse_params(&a.controller)?, None, TuningSettings::default().cost),
+    };
+    let kind = a.controller.clone();
+    let horizon = cost_settings.horizon(&model);
+    let soptd = Plant::Soptd(model).process();
     let on_model = closed_loop(&soptd, &params, &cost_settings, horizon, None);
     let on_full = closed_loop(&plant.process(), &params, &cost_settings, horizon, None);
+    let check = fmu_controller::supervisor::check_loop(&params, &model, cost_settings.h);
+    let diverged = on_model.diverged || on_full.diverged;
     let report = serde_json::json!({
         "plant": plant.to_string(),
         "family": plant.family().number(),
         "parameter": plant.parameter(),
-        "soptd": reduced.model,
+        "soptd": model,
         "j_nyquist": reduced.j_nyquist,
         "controller": kind,
+        "network": scheduled.map(|_| match a.network { NetworkArg::Map => "map", NetworkArg::Paper => "paper" }),
+        "supervisor": scheduled.map(|_| !a.no_supervisor),
+        "decision": decision,
         "params": params,
+        "loop_check": check,
         "h": cost_settings.h,
         "horizon": horizon,
         "J": on_model.j,
         "itae": on_model.itae,
         "isco": on_model.isco,
         "isco_transient": on_model.isco_transient,
+        "diverged": on_model.diverged,
         "J_full": on_full.j,
         "itae_full": on_full.itae,
         "isco_full": on_full.isco,
+        "diverged_full": on_full.diverged,
     });
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -384,26 +544,35 @@ fn evaluate(a: EvaluateArgs) -> Result<()> {
             "{plant} ({kind}): Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}",
             p.kp, p.ki, p.kd, p.lambda, p.mu
         );
+        if let Some(d) = &decision {
+            match d.source {
+                Source::Network => println!("  scheduled by the network, inside its domain: {}", d.in_domain),
+                _ => println!("  supervisor fallback (robust SIMC): {}", d.reason),
+            }
+        }
         println!(
-            "  on the reduced SOPTD: J={:.6} ITAE={:.6} ISCO={:.6}",
-            on_model.j, on_model.itae, on_model.isco
+            "  loop check with the SOPTD model: stable {}, Ms {:.3}, gain margin {:.3}, phase margin {:.1} deg",
+            check.stable, check.ms, check.gain_margin, check.phase_margin
         );
-        println!(
-            "  on the full process:  J={:.6} ITAE={:.6} ISCO={:.6}",
-            on_full.j, on_full.itae, on_full.isco
-        );
+        let line = |name: &str, c: &fmu_controller::tuning::Cost| {
+            if c.diverged {
+                println!("  on {name}: DIVERGED (|e| exceeded 1e3 before the horizon)");
+            } else {
+                println!("  on {name}: J={:.6} ITAE={:.6} ISCO={:.6}", c.j, c.itae, c.isco);
+            }
+        };
+        line("the SOPTD model", &on_model);
+        line("the full process", &on_full);
     }
-    Ok(())
+    if diverged {
+        eprintln!("error: the closed loop diverged (see above); exit status {EXIT_DIVERGED}");
+        return Ok(ExitCode::from(EXIT_DIVERGED));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn respond(a: RespondArgs) -> Result<()> {
-    let model = fmu_plant::SoptdModel {
-        k: 1.0,
-        l: 0.0,
-        tau1: 1.0,
-        tau2: 0.0,
-    };
-    let (_, params) = parse_controller(&a.controller, &|| bail!("respond takes explicit parameters"), &model)?;
+    let params = parse_params(&a.controller)?;
     let text = std::fs::read_to_string(&a.input).with_context(|| format!("cannot read {}", a.input.display()))?;
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {

@@ -21,7 +21,7 @@ pub const FMUS: [FmuSpec; 2] = [
     FmuSpec {
         info: &fmu_controller::fmu::INFO,
         package: "fopid-controller",
-        resources: &[("rbf.json", "rbf.json")],
+        resources: &[("rbf.json", "rbf.json"), ("schedule.json", "schedule.json")],
     },
     FmuSpec {
         info: &fmu_plant::fmu::INFO,

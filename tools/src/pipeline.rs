@@ -4,7 +4,9 @@
 
 use anyhow::{bail, Context, Result};
 use fmu_controller::rbf::{RbfNetwork, DEFAULT_SPACING};
-pub use fmu_controller::schedule::{soptd_input, RbfScheduler, FOPID_OUTPUTS, PID_OUTPUTS};
+pub use fmu_controller::schedule::{
+    soptd_input, MapScheduler, RbfScheduler, Scheduler, FOPID_OUTPUTS, PID_OUTPUTS,
+};
 use fmu_controller::tuning::{self, closed_loop, TunedController, TuningSettings};
 use fmu_plant::{reduce, Family, Plant, ReductionOptions, SoptdModel};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
@@ -71,6 +73,21 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     let mut text = serde_json::to_string_pretty(value)?;
     text.push('\n');
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The scheduler of the controller FMU: the generalizing maps and the paper's networks.
+pub fn load_scheduler(schedule: &Path, rbf: &Path) -> Result<Scheduler> {
+    let text = |p: &Path| {
+        std::fs::read_to_string(p).with_context(|| {
+            format!(
+                "cannot read {} (run `fopid train` to write it, or pass another path)",
+                p.display()
+            )
+        })
+    };
+    let maps = MapScheduler::from_json(&text(schedule)?).map_err(|e| anyhow::anyhow!("{}: {e}", schedule.display()))?;
+    let paper = RbfScheduler::from_json(&text(rbf)?).map_err(|e| anyhow::anyhow!("{}: {e}", rbf.display()))?;
+    Ok(Scheduler { maps, paper })
 }
 
 pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {

@@ -1,0 +1,164 @@
+//! Fitting the generalizing scheduling map (`fmu_controller::map`) to a tuned training set:
+//! the spread and the ridge are chosen by leave-one-out cross-validation on J. For each
+//! candidate, every training point is scheduled by a map trained without it, and the
+//! candidate's score is the mean of `ln(J_scheduled / J_GA)` over the points (a diverged
+//! loop scores ln 1000). The chosen map's leave-one-out penalties are the report's.
+
+use crate::pipeline::{progress, TunedFile, TunedPlant};
+use fmu_controller::fopid::FopidParams;
+use fmu_controller::map::ScheduleMap;
+use fmu_controller::schedule::MapScheduler;
+use fmu_controller::supervisor::Requirements;
+use fmu_controller::tuning::{closed_loop, CostSettings};
+use fmu_plant::{Plant, SoptdModel};
+use indicatif::ParallelProgressIterator;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+pub const SPREADS: [f64; 6] = [0.4, 0.6, 0.9, 1.2, 1.6, 2.2];
+pub const RIDGES: [f64; 7] = [1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2];
+
+/// The score of a diverged loop's ratio.
+const DIVERGED_RATIO: f64 = 1e3;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    pub spread: f64,
+    pub ridge: f64,
+    /// Mean of ln(J ratio) over the leave-one-out points.
+    pub score: f64,
+    pub median_ratio: f64,
+    pub max_ratio: f64,
+    pub diverged: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LeaveOneOut {
+    pub plant: String,
+    /// J of the controller scheduled by the map trained without this point, over the GA's J.
+    pub ratio: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    pub chosen: Candidate,
+    pub candidates: Vec<Candidate>,
+    pub leave_one_out: Vec<LeaveOneOut>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapReport {
+    pub pid: FitReport,
+    pub fopid: FitReport,
+}
+
+/// J of `params` on the reduced model `m` over its horizon, over `j_opt`.
+pub fn j_ratio(params: &FopidParams, m: &SoptdModel, j_opt: f64, cost: &CostSettings) -> f64 {
+    let process = Plant::Soptd(*m).process();
+    let c = closed_loop(&process, params, cost, cost.horizon(m), None);
+    if c.diverged || !c.j.is_finite() {
+        DIVERGED_RATIO
+    } else {
+        c.j / j_opt
+    }
+}
+
+fn controller(p: &TunedPlant, fractional: bool) -> (FopidParams, f64) {
+    let c = if fractional { p.fopid } else { p.pid };
+    (c.params, c.cost.j)
+}
+
+fn plant_name(p: &TunedPlant) -> String {
+    format!("P{}({})", p.family, p.parameter)
+}
+
+/// The leave-one-out J ratios of one candidate.
+fn leave_one_out(tuned: &TunedFile, fractional: bool, spread: f64, ridge: f64) -> Vec<f64> {
+    let models: Vec<SoptdModel> = tuned.plants.iter().map(|p| p.model).collect();
+    let params: Vec<FopidParams> = tuned.plants.iter().map(|p| controller(p, fractional).0).collect();
+    (0..models.len())
+        .map(|i| {
+            let mut m = models.clone();
+            let mut p = params.clone();
+            m.remove(i);
+            p.remove(i);
+            let Ok(map) = ScheduleMap::train(&m, &p, fractional, spread, ridge) else {
+                return DIVERGED_RATIO;
+            };
+            match map.evaluate(&models[i]) {
+                Some(out) => j_ratio(&out.params, &models[i], controller(&tuned.plants[i], fractional).1, &tuned.settings.cost),
+                None => DIVERGED_RATIO,
+            }
+        })
+        .collect()
+}
+
+fn summarize(spread: f64, ridge: f64, ratios: &[f64]) -> Candidate {
+    let mut sorted = ratios.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    Candidate {
+        spread,
+        ridge,
+        score: ratios.iter().map(|r| r.max(1e-12).ln()).sum::<f64>() / ratios.len() as f64,
+        median_ratio: sorted[sorted.len() / 2],
+        max_ratio: *sorted.last().unwrap_or(&f64::NAN),
+        diverged: ratios.iter().filter(|&&r| r >= DIVERGED_RATIO).count(),
+    }
+}
+
+/// Chooses spread and ridge for one controller and fits the map on the whole set.
+pub fn fit(tuned: &TunedFile, fractional: bool, quiet: bool) -> anyhow::Result<(ScheduleMap, FitReport)> {
+    let grid: Vec<(f64, f64)> = SPREADS
+        .iter()
+        .flat_map(|&s| RIDGES.iter().map(move |&r| (s, r)))
+        .collect();
+    let bar = progress(grid.len(), if fractional { "map FOPID" } else { "map PID" }, quiet);
+    let results: Vec<(Candidate, Vec<f64>)> = grid
+        .par_iter()
+        .progress_with(bar.clone())
+        .map(|&(s, r)| {
+            let ratios = leave_one_out(tuned, fractional, s, r);
+            (summarize(s, r, &ratios), ratios)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let best = results
+        .iter()
+        .min_by(|a, b| a.0.score.total_cmp(&b.0.score))
+        .expect("a non-empty grid");
+    let models: Vec<SoptdModel> = tuned.plants.iter().map(|p| p.model).collect();
+    let params: Vec<FopidParams> = tuned.plants.iter().map(|p| controller(p, fractional).0).collect();
+    let map = ScheduleMap::train(&models, &params, fractional, best.0.spread, best.0.ridge)?;
+    let report = FitReport {
+        chosen: best.0.clone(),
+        candidates: results.iter().map(|r| r.0.clone()).collect(),
+        leave_one_out: tuned
+            .plants
+            .iter()
+            .zip(&best.1)
+            .map(|(p, &ratio)| LeaveOneOut {
+                plant: plant_name(p),
+                ratio,
+            })
+            .collect(),
+    };
+    Ok((map, report))
+}
+
+/// Both maps, with the supervisor's default requirements.
+pub fn train_maps(tuned: &TunedFile, quiet: bool) -> anyhow::Result<(MapScheduler, MapReport)> {
+    let (pid, pid_report) = fit(tuned, false, quiet)?;
+    let (fopid, fopid_report) = fit(tuned, true, quiet)?;
+    Ok((
+        MapScheduler {
+            cost: tuned.settings.cost,
+            requirements: Requirements::default(),
+            pid,
+            fopid,
+        },
+        MapReport {
+            pid: pid_report,
+            fopid: fopid_report,
+        },
+    ))
+}
