@@ -8,6 +8,7 @@
     <Unit name="rad/s">
       <BaseUnit s="-1"/>
     </Unit>
+    <Unit name="deg"/>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Parameter schedules and re-discretizations"/>
@@ -69,72 +70,100 @@
       <Real/>
     </ScalarVariable>
     <!-- index 14 -->
+    <ScalarVariable name="inDomain" valueReference="40" causality="output" variability="discrete" initial="calculated" description="The SOPTD inputs lie in the scheduling map's training domain">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="fallback" valueReference="41" causality="output" variability="discrete" initial="calculated" description="The supervisor replaced the network's parameters (outside the domain, or the loop check failed)">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="Ms" valueReference="42" causality="output" variability="discrete" initial="calculated" description="Maximum sensitivity of the parameters in force with the SOPTD model (0 when unknown)">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="gainMargin" valueReference="43" causality="output" variability="discrete" initial="calculated" description="Gain margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="phaseMargin" valueReference="44" causality="output" variability="discrete" initial="calculated" description="Phase margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)">
+      <Real unit="deg"/>
+    </ScalarVariable>
+    <!-- index 19 -->
     <ScalarVariable name="controllerType" valueReference="20" causality="parameter" variability="fixed" description="0 = PID (lambda = mu = 1), 1 = FOPID">
       <Integer min="0" max="1" start="1"/>
     </ScalarVariable>
-    <!-- index 15 -->
+    <!-- index 20 -->
     <ScalarVariable name="scheduling" valueReference="21" causality="parameter" variability="fixed" description="Parameters from the RBF network of the SOPTD inputs (true) or the fixed_* parameters (false)">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- index 16 -->
+    <!-- index 21 -->
     <ScalarVariable name="fixed_Kp" valueReference="22" causality="parameter" variability="tunable" description="Kp when scheduling is off">
       <Real start="1.0"/>
     </ScalarVariable>
-    <!-- index 17 -->
+    <!-- index 22 -->
     <ScalarVariable name="fixed_Ki" valueReference="23" causality="parameter" variability="tunable" description="Ki when scheduling is off">
       <Real start="0.5"/>
     </ScalarVariable>
-    <!-- index 18 -->
+    <!-- index 23 -->
     <ScalarVariable name="fixed_Kd" valueReference="24" causality="parameter" variability="tunable" description="Kd when scheduling is off">
       <Real start="0.1"/>
     </ScalarVariable>
-    <!-- index 19 -->
+    <!-- index 24 -->
     <ScalarVariable name="fixed_lambda" valueReference="25" causality="parameter" variability="tunable" description="lambda when scheduling is off (FOPID)">
       <Real start="1.0"/>
     </ScalarVariable>
-    <!-- index 20 -->
+    <!-- index 25 -->
     <ScalarVariable name="fixed_mu" valueReference="26" causality="parameter" variability="tunable" description="mu when scheduling is off (FOPID)">
       <Real start="1.0"/>
     </ScalarVariable>
-    <!-- index 21 -->
+    <!-- index 26 -->
     <ScalarVariable name="approximation" valueReference="27" causality="parameter" variability="fixed" description="Fractional operators: 0 = Oustaloup, 1 = Grunwald-Letnikov">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <!-- index 22 -->
+    <!-- index 27 -->
     <ScalarVariable name="oustaloupN" valueReference="28" causality="parameter" variability="fixed" description="Oustaloup: 2N+1 zero-pole pairs">
       <Integer min="1" max="20" start="5"/>
     </ScalarVariable>
-    <!-- index 23 -->
+    <!-- index 28 -->
     <ScalarVariable name="wLow" valueReference="29" causality="parameter" variability="fixed" description="Oustaloup: lower band edge">
       <Real unit="rad/s" start="0.001"/>
     </ScalarVariable>
-    <!-- index 24 -->
+    <!-- index 29 -->
     <ScalarVariable name="wHigh" valueReference="30" causality="parameter" variability="fixed" description="Oustaloup: upper band edge; 0 = 2/h">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 25 -->
+    <!-- index 30 -->
     <ScalarVariable name="glMemory" valueReference="31" causality="parameter" variability="fixed" description="Grunwald-Letnikov: memory length">
       <Real unit="s" start="10.0"/>
     </ScalarVariable>
-    <!-- index 26 -->
+    <!-- index 31 -->
     <ScalarVariable name="limitOutput" valueReference="32" causality="parameter" variability="fixed" description="Clamp u to [uMin, uMax] with anti-windup">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- index 27 -->
+    <!-- index 32 -->
     <ScalarVariable name="uMin" valueReference="33" causality="parameter" variability="fixed" description="Lower limit of u">
       <Real start="-100.0"/>
     </ScalarVariable>
-    <!-- index 28 -->
+    <!-- index 33 -->
     <ScalarVariable name="uMax" valueReference="34" causality="parameter" variability="fixed" description="Upper limit of u">
       <Real start="100.0"/>
     </ScalarVariable>
-    <!-- index 29 -->
+    <!-- index 34 -->
     <ScalarVariable name="bumpless" valueReference="35" causality="parameter" variability="fixed" description="Keep u continuous when the parameters change">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- index 30 -->
+    <!-- index 35 -->
     <ScalarVariable name="sampleStep" valueReference="36" causality="parameter" variability="fixed" description="Controller step until the first fmi2DoStep gives the real one">
       <Real unit="s" start="0.05"/>
+    </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="network" valueReference="37" causality="parameter" variability="fixed" description="0 = the generalizing map (schedule.json), 1 = the paper's exact RBF network (rbf.json)">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- index 37 -->
+    <ScalarVariable name="supervisor" valueReference="38" causality="parameter" variability="fixed" description="Check every schedule (domain, stability, margins, Ms) and fall back to a robust SIMC controller when it fails">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -146,15 +175,25 @@
       <Unknown index="11" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
       <Unknown index="12" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
       <Unknown index="13" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="14" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="15" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="16" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="18" dependencies="3 4 5 6" dependenciesKind="dependent dependent dependent dependent"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="7" dependencies="1 2 3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="8" dependencies="1 2 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="9" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="10" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="11" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="12" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="13" dependencies="3 4 5 6 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="1 2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="14" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="15" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="16" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="18" dependencies="3 4 5 6 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

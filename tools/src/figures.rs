@@ -279,3 +279,95 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
     root.present().map_err(plot_err)?;
     Ok(())
 }
+
+/// `fopid offgrid`'s figure: J / J_GA - 1 of the scheduled controllers at the random
+/// plants, against each family's parameter, map and paper network side by side. The legend
+/// has its own strip above the panels, so it hides no point.
+pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Result<()> {
+    use crate::offgrid::Scheduled;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    const FLOOR: f64 = 1e-7;
+    const CEIL: f64 = 1e3;
+    let series: [(&str, RGBColor, fn(&crate::offgrid::OffgridPoint) -> Scheduled, bool); 4] = [
+        ("map, PID", BLUE_DOT, |p| p.map_pid, false),
+        ("map, FOPID", RGBColor(44, 160, 44), |p| p.map_fopid, true),
+        ("paper network, PID", RED_LINE, |p| p.paper_pid, false),
+        ("paper network, FOPID", RGBColor(255, 127, 14), |p| p.paper_fopid, true),
+    ];
+    let root = SVGBackend::new(path, (1100, 860)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let root = root
+        .titled(
+            "Scheduled controller off the training grid: J / J_GA - 1 (log scale; top row = diverged)",
+            ("sans-serif", 20),
+        )
+        .map_err(plot_err)?;
+    let (legend, body) = root.split_vertically(36);
+    for (i, (name, color, _, triangle)) in series.iter().enumerate() {
+        let x = 60 + 250 * i as i32;
+        let style = color.filled();
+        if *triangle {
+            legend
+                .draw(&TriangleMarker::new((x, 18), 6, style))
+                .map_err(plot_err)?;
+        } else {
+            legend.draw(&Circle::new((x, 18), 5, style)).map_err(plot_err)?;
+        }
+        legend
+            .draw(&Text::new(name.to_string(), (x + 12, 10), ("sans-serif", 16)))
+            .map_err(plot_err)?;
+    }
+    for (area, family) in body.split_evenly((2, 2)).iter().zip(Family::TEST_BENCH) {
+        let pts: Vec<&crate::offgrid::OffgridPoint> =
+            report.points.iter().filter(|p| p.family == family.number()).collect();
+        let (lo, hi) = family.parameter_range();
+        let lo = if family == Family::P4 { lo } else { lo * 0.9 };
+        let caption = format!("{family}: {} in [{}, {}]", family.parameter_name(), lo, hi);
+        let mut builder = ChartBuilder::on(area);
+        builder
+            .caption(caption, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(35)
+            .y_label_area_size(70);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(format!("{} (-)", family.parameter_name()))
+                    .y_desc("J / J_GA - 1 (-)")
+                    .y_label_formatter(&|v| format!("{v:.0e}"))
+                    .draw()
+                    .map_err(plot_err)?;
+                for (_, color, pick, triangle) in &series {
+                    let at = |p: &&crate::offgrid::OffgridPoint| {
+                        let r = pick(p).ratio;
+                        (p.parameter, (r - 1.0).clamp(FLOOR, CEIL))
+                    };
+                    if *triangle {
+                        chart
+                            .draw_series(pts.iter().map(|p| TriangleMarker::new(at(p), 5, color.filled())))
+                            .map_err(plot_err)?;
+                    } else {
+                        chart
+                            .draw_series(pts.iter().map(|p| Circle::new(at(p), 4, color.filled())))
+                            .map_err(plot_err)?;
+                    }
+                }
+            }};
+        }
+        if family == Family::P3 {
+            draw!(builder
+                .build_cartesian_2d((lo..hi * 1.1).log_scale(), (FLOOR..CEIL * 3.0).log_scale())
+                .map_err(plot_err)?);
+        } else {
+            draw!(builder
+                .build_cartesian_2d(lo..hi * 1.02, (FLOOR..CEIL * 3.0).log_scale())
+                .map_err(plot_err)?);
+        }
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}

@@ -5,6 +5,7 @@
 pub mod figures;
 pub mod mapfit;
 pub mod master;
+pub mod offgrid;
 pub mod package;
 pub mod pipeline;
 pub mod report;

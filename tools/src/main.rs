@@ -43,6 +43,39 @@ enum Command {
     Simulate(SimulateArgs),
     /// Print the Markdown table of the reduced models and tuned controllers (as in the README).
     Table(TableArgs),
+    /// Judge the scheduling off its training points: random plants over every family's
+    /// whole range (reduced and GA-tuned), gain robustness and smoothness; map against the
+    /// paper's network. Writes a JSON report and a figure.
+    Offgrid(OffgridArgs),
+}
+
+#[derive(Args)]
+struct OffgridArgs {
+    /// Random plants per family (none a training point).
+    #[arg(long, default_value_t = 20)]
+    per_family: usize,
+    /// Seed of the draw, the reductions and the GA.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    #[arg(long, default_value = "data/schedule.json")]
+    schedule: PathBuf,
+    #[arg(long, default_value = "data/rbf.json")]
+    rbf: PathBuf,
+    /// The training set (for the gain-robustness check).
+    #[arg(long, default_value = "data/training-tuned.json")]
+    training: PathBuf,
+    /// The JSON report.
+    #[arg(long, default_value = "results/offgrid.json")]
+    out: PathBuf,
+    /// The figure: J ratio against each family's parameter.
+    #[arg(long, default_value = "figures/offgrid.svg")]
+    figure: PathBuf,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -69,8 +102,13 @@ fmpy's result layout; <system>.svg, the plots; <system>-metrics.json, the metric
 whole run and each segment between switches, the PID/FOPID comparison and, with --runs, its
 distribution over the seeds.
 
+A run diverges when, in some segment, a value is not finite, |e| exceeds 1e3, or the error's
+envelope grows (the peak |e| of the segment's last quarter exceeds 1.2 times the larger of the
+first quarter's peak and the set-point step). Diverged runs are listed in the summary and
+flagged in the JSON (\"diverged\" of each segment and of the whole run).
+
 Exit status: 0 on success, 1 when an FMU stopped a run, 2 on bad input (the message says what
-to fix).";
+to fix), 3 when a loop diverged.";
 
 #[derive(Args)]
 struct SimulateArgs {
@@ -320,6 +358,7 @@ fn main() -> ExitCode {
         Command::Respond(a) => respond(a),
         Command::Simulate(a) => return simulate(a),
         Command::Table(a) => table(a),
+        Command::Offgrid(a) => offgrid(a),
         Command::Package(a) => fopid_tools::package::package(&a.out, &a.data).map(|files| {
             for f in files {
                 println!("{}", f.display());
@@ -635,11 +674,35 @@ fn simulate(a: SimulateArgs) -> ExitCode {
     for s in &stopped {
         eprintln!("error: the run stopped: {s}; the results up to that time are kept");
     }
-    if stopped.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
+    let diverged = report.diverged();
+    if !diverged.is_empty() {
+        eprintln!(
+            "error: {} run(s) diverged (see the summary or the metrics JSON); exit status 3",
+            diverged.len()
+        );
     }
+    if !stopped.is_empty() {
+        ExitCode::from(1)
+    } else if !diverged.is_empty() {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn offgrid(a: OffgridArgs) -> Result<()> {
+    let scheduler = pipeline::load_scheduler(&a.schedule, &a.rbf)?;
+    let training: TunedFile = pipeline::read_json(&a.training)?;
+    let report = fopid_tools::offgrid::run(&scheduler, &training, a.per_family, a.seed, a.quiet);
+    pipeline::write_json(&a.out, &report)?;
+    fopid_tools::figures::offgrid_figure(&a.figure, &report)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", fopid_tools::offgrid::summary(&report));
+        println!("wrote {} and {}", a.out.display(), a.figure.display());
+    }
+    Ok(())
 }
 
 fn table(a: TableArgs) -> Result<()> {

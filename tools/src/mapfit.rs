@@ -8,7 +8,7 @@ use crate::pipeline::{progress, TunedFile, TunedPlant};
 use fmu_controller::fopid::FopidParams;
 use fmu_controller::map::ScheduleMap;
 use fmu_controller::schedule::MapScheduler;
-use fmu_controller::supervisor::Requirements;
+use fmu_controller::supervisor::{check_loop, Requirements};
 use fmu_controller::tuning::{closed_loop, CostSettings};
 use fmu_plant::{Plant, SoptdModel};
 use indicatif::ParallelProgressIterator;
@@ -17,6 +17,10 @@ use serde::{Deserialize, Serialize};
 
 pub const SPREADS: [f64; 6] = [0.4, 0.6, 0.9, 1.2, 1.6, 2.2];
 pub const RIDGES: [f64; 7] = [1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2];
+
+/// Candidates whose mean ln(J ratio) is within this of the best count as equally good
+/// (2e-4: J 0.02 % higher on average).
+pub const SCORE_TOLERANCE: f64 = 2e-4;
 
 /// The score of a diverged loop's ratio.
 const DIVERGED_RATIO: f64 = 1e3;
@@ -122,9 +126,14 @@ pub fn fit(tuned: &TunedFile, fractional: bool, quiet: bool) -> anyhow::Result<(
         })
         .collect();
     bar.finish_and_clear();
+    // The smoothest candidate whose score is within SCORE_TOLERANCE of the best: the
+    // largest ridge, then the largest spread (the one-standard-error rule's idea: among
+    // fits that schedule equally well, the simplest generalizes best).
+    let best_score = results.iter().map(|r| r.0.score).fold(f64::INFINITY, f64::min);
     let best = results
         .iter()
-        .min_by(|a, b| a.0.score.total_cmp(&b.0.score))
+        .filter(|r| r.0.score <= best_score + SCORE_TOLERANCE)
+        .max_by(|a, b| (a.0.ridge, a.0.spread).partial_cmp(&(b.0.ridge, b.0.spread)).expect("finite"))
         .expect("a non-empty grid");
     let models: Vec<SoptdModel> = tuned.plants.iter().map(|p| p.model).collect();
     let params: Vec<FopidParams> = tuned.plants.iter().map(|p| controller(p, fractional).0).collect();
@@ -145,14 +154,32 @@ pub fn fit(tuned: &TunedFile, fractional: bool, quiet: bool) -> anyhow::Result<(
     Ok((map, report))
 }
 
-/// Both maps, with the supervisor's default requirements.
+/// The supervisor's requirements: the textbook ones (`Requirements::default`), relaxed to
+/// what the GA's own optima at the training points need, with 10 % to spare. J of eq. 8
+/// is an aggressive cost: its PID optimum for P1(40) has Ms above 2, and a supervisor that
+/// rejected the optimum would replace the best controller by a worse one.
+pub fn requirements(tuned: &TunedFile) -> Requirements {
+    let h = tuned.settings.cost.h;
+    let mut r = Requirements::default();
+    for p in &tuned.plants {
+        for c in [p.pid.params, p.fopid.params] {
+            let check = check_loop(&c, &p.model, h);
+            r.ms_max = r.ms_max.max(1.1 * check.ms);
+            r.gain_margin_min = r.gain_margin_min.min(0.9 * check.gain_margin);
+            r.phase_margin_min = r.phase_margin_min.min(0.9 * check.phase_margin);
+        }
+    }
+    r
+}
+
+/// Both maps, with the supervisor's requirements (`requirements`).
 pub fn train_maps(tuned: &TunedFile, quiet: bool) -> anyhow::Result<(MapScheduler, MapReport)> {
     let (pid, pid_report) = fit(tuned, false, quiet)?;
     let (fopid, fopid_report) = fit(tuned, true, quiet)?;
     Ok((
         MapScheduler {
             cost: tuned.settings.cost,
-            requirements: Requirements::default(),
+            requirements: requirements(tuned),
             pid,
             fopid,
         },

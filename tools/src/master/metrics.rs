@@ -7,6 +7,12 @@
 //! a set-point step Δr; settling time = time from t_a until |e| stays within 2 % of |Δr|;
 //! u jump = |u_a − u_(a−1)|, the kick the switch gives the actuator; total variation =
 //! Σ |u_k − u_(k−1)| over the segment, the jump included.
+//!
+//! A segment has diverged when a value is not finite, when |e| exceeds `DIVERGED_ERROR`,
+//! or when its error envelope grows: the peak |e| over the segment's last quarter exceeds
+//! twice the larger of the peak over the three quarters before it and the set-point step.
+//! (A switching transient of a slow plant can peak late in a segment, so the comparison is
+//! with everything before the last quarter, not with its start, and the factor is 2.)
 
 use serde::Serialize;
 
@@ -27,7 +33,12 @@ pub struct SegmentMetrics {
     pub u_jump: Option<f64>,
     pub total_variation: f64,
     pub max_abs_u: f64,
+    /// See the module docs; for the whole run, whether any segment diverged.
+    pub diverged: bool,
 }
+
+/// |e| above this is a divergence, whatever the envelope.
+pub const DIVERGED_ERROR: f64 = 1e3;
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct RunMetrics {
@@ -51,6 +62,7 @@ pub fn compute(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, switches: &[u
     whole.u_jump = segments.iter().filter_map(|s| s.u_jump).reduce(f64::max);
     whole.overshoot = segments.iter().filter_map(|s| s.overshoot).reduce(f64::max);
     whole.settling_time = None;
+    whole.diverged = segments.iter().any(|s| s.diverged);
     RunMetrics { whole, segments }
 }
 
@@ -77,6 +89,11 @@ fn segment(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, a: usize, b: usiz
         }
     }
     let moved = step.abs() > 1e-12;
+    let quarter = (b - a) / 4;
+    let peak_e = |from: usize, to: usize| (from..to).map(|k| (r[k] - y[k]).abs()).fold(0.0, f64::max);
+    let finite = (a..b).all(|k| r[k].is_finite() && y[k].is_finite() && u[k].is_finite());
+    let growing = quarter >= 2 && peak_e(b - quarter, b) > 2.0 * peak_e(a, b - quarter).max(step.abs());
+    let diverged = !finite || peak_e(a, b) > DIVERGED_ERROR || growing;
     SegmentMetrics {
         start: ta,
         end: t[b - 1],
@@ -98,6 +115,7 @@ fn segment(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, a: usize, b: usiz
         u_jump: (a > 0).then(|| (u[a] - u[a - 1]).abs()),
         total_variation: tv,
         max_abs_u: max_u,
+        diverged,
     }
 }
 
@@ -199,5 +217,28 @@ mod tests {
         );
         assert!((m.whole.total_variation - 1.0).abs() < 1e-15);
         assert!((s.isco - 4.0 * 10.0).abs() < 1e-9);
+        assert!(!m.whole.diverged);
+    }
+
+    #[test]
+    fn divergence_is_a_growing_envelope_a_huge_error_or_a_non_finite_value() {
+        let h = 0.05;
+        let n = 1200;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * h).collect();
+        let r = vec![1.0; n];
+        let u = vec![0.0; n];
+        // A decaying oscillation settles: not diverged.
+        let decaying: Vec<f64> = t.iter().map(|t| 1.0 - (-0.1 * t).exp() * (2.0 * t).cos()).collect();
+        assert!(!compute(&t, &r, &decaying, &u, h, &[]).whole.diverged);
+        // A slowly growing one (its error stays far below 1e3): diverged.
+        let growing: Vec<f64> = t.iter().map(|t| 1.0 - (0.1 * t).exp() * (2.0 * t).cos()).collect();
+        let m = compute(&t, &r, &growing, &u, h, &[600]);
+        assert!(m.whole.diverged && m.segments[1].diverged, "{:?}", m.segments);
+        let mut huge = decaying.clone();
+        huge[700] = -5e3;
+        assert!(compute(&t, &r, &huge, &u, h, &[]).whole.diverged);
+        let mut nan = decaying;
+        nan[900] = f64::NAN;
+        assert!(compute(&t, &r, &nan, &u, h, &[]).whole.diverged);
     }
 }

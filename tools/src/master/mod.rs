@@ -112,6 +112,21 @@ pub struct SimulateReport {
 }
 
 impl SimulateReport {
+    /// The runs whose loop diverged in some segment: (seed, controller name).
+    pub fn diverged(&self) -> Vec<(Option<u64>, String)> {
+        self.realizations
+            .iter()
+            .flat_map(|r| {
+                r.runs.iter().filter(|x| x.metrics.as_ref().is_some_and(|m| m.whole.diverged)).map(|x| {
+                    (
+                        x.seed,
+                        x.controller.map(|c| c.name().to_string()).unwrap_or_else(|| "run".into()),
+                    )
+                })
+            })
+            .collect()
+    }
+
     pub fn stopped(&self) -> Vec<&StopReason> {
         self.realizations
             .iter()
@@ -450,6 +465,23 @@ pub fn summary(report: &SimulateReport) -> String {
                 "  {:<16} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}/{} runs",
                 d.metric, d.min, d.q25, d.median, d.q75, d.max, d.fopid_smaller_in_runs, d.runs
             );
+        }
+    }
+    let diverged = report.diverged();
+    let runs: usize = report.realizations.iter().map(|r| r.runs.len()).sum();
+    if diverged.is_empty() {
+        let _ = writeln!(s, "no loop diverged ({runs} runs)");
+    } else {
+        let _ = writeln!(
+            s,
+            "DIVERGED: {} of {runs} runs have a segment whose loop diverged (non-finite, |e| > 1e3, or a growing error envelope):",
+            diverged.len()
+        );
+        for (seed, who) in diverged.iter().take(20) {
+            let _ = writeln!(s, "  seed {}, {who}", seed.map_or("-".into(), |v| v.to_string()));
+        }
+        if diverged.len() > 20 {
+            let _ = writeln!(s, "  ... and {} more (see the metrics JSON)", diverged.len() - 20);
         }
     }
     for f in &report.files {
