@@ -306,3 +306,47 @@ mod tests {
         assert_eq!((pid, fopid), again);
     }
 }
+
+#[cfg(test)]
+mod continuity {
+    use super::*;
+
+    /// J as the integral order crosses 1 and the derivative order crosses 1. The old
+    /// realization (s^-2 * s^(2 - lambda) above 1) jumped by 1.3-4 % between lambda = 1 and
+    /// 1.001; now J changes by O(d) and nothing more across lambda = 1. Across mu = 1 a
+    /// small step remains, within the 0.1 % asked (measured 8.6e-5 for P1(3), 7.9e-4 for
+    /// P3(10) with its large Kd): below 1, Oustaloup's s^mu tends to w_h (s + w_l)/(s + w_h),
+    /// at 1 the derivative is s w_h/(s + w_h); they differ by the zero at w_l = 1e-3 rad/s,
+    /// a proportional gain of Kd w_l.
+    #[test]
+    fn j_is_continuous_across_integer_orders() {
+        let s = CostSettings::default();
+        let cases = [
+            // (model, Kp, Ki, Kd, mu): near the optima of P1(3), P2(0.3) and P3(10).
+            (SoptdModel { k: 1.0032, l: 0.455, tau1: 1.3201, tau2: 1.3201 }, 0.797, 0.415, 0.232, 0.455),
+            (SoptdModel { k: 0.9997, l: 0.0944, tau1: 1.0174, tau2: 0.3031 }, 0.759, 0.743, 0.0, 1.0),
+            (SoptdModel { k: 1.0, l: 0.92, tau1: 10.06, tau2: 10.06 }, 1.328, 0.107, 1.86, 0.428),
+        ];
+        for (m, kp, ki, kd, mu) in cases {
+            let process = fmu_plant::Plant::Soptd(m).process();
+            let horizon = s.horizon(&m);
+            let j = |lambda: f64, mu: f64| {
+                closed_loop(&process, &FopidParams { kp, ki, kd, lambda, mu }, &s, horizon, None).j
+            };
+            let (j_lambda, j_mu) = (j(1.0, mu), j(0.99, 1.0));
+            for d in [1e-3, 1e-4, 1e-5] {
+                // A jump would not shrink with d; a continuous J moves by at most its slope times d
+                // (the steepest of these cases, P3(10), moves 0.83 % per 1e-3 of lambda).
+                let bound = 10.0 * d;
+                for lambda in [1.0 - d, 1.0 + d] {
+                    let rel = (j(lambda, mu) / j_lambda - 1.0).abs();
+                    assert!(rel <= bound, "{m:?}: lambda {lambda}: J moved {rel:e}");
+                }
+                for mu in [1.0 - d, 1.0 + d] {
+                    let rel = (j(0.99, mu) / j_mu - 1.0).abs();
+                    assert!(rel <= bound + 1e-3, "{m:?}: mu {mu}: J moved {rel:e}");
+                }
+            }
+        }
+    }
+}
