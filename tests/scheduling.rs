@@ -40,7 +40,10 @@ fn shipped_training_set_and_maps_are_what_the_pipeline_writes() {
     let (maps, report) = mapfit::train_maps(&tuned, true).unwrap();
     assert_eq!(shipped, maps, "data/schedule.json is stale: run `fopid train`");
     let shipped_report: MapReport = pipeline::read_json(&data("schedule-report.json")).unwrap();
-    assert_eq!(shipped_report, report, "data/schedule-report.json is stale: run `fopid train`");
+    assert_eq!(
+        shipped_report, report,
+        "data/schedule-report.json is stale: run `fopid train`"
+    );
 }
 
 #[test]
@@ -51,7 +54,11 @@ fn off_grid_plants_gain_changes_and_small_input_changes() {
     for (name, s) in [("PID", &r.map_pid), ("FOPID", &r.map_fopid)] {
         assert!(s.median <= 1.005, "{name}: median J ratio {}", s.median);
         assert!(s.p95 <= 1.02, "{name}: 95th percentile {}", s.p95);
-        assert!(s.max_in_domain <= 1.05, "{name}: max inside the domain {}", s.max_in_domain);
+        assert!(
+            s.max_in_domain <= 1.05,
+            "{name}: max inside the domain {}",
+            s.max_in_domain
+        );
         assert_eq!(s.unstable, 0, "{name}: unstable loops");
     }
     // K scaled by 0.5 ... 2 at every training point: J at most 5 % above the GA

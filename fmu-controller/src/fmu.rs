@@ -414,9 +414,9 @@ impl FopidController {
         }
         let d = self.decision();
         let finite = |v: f64| if v.is_finite() { v } else { 1e300 };
-        let numbers = d
-            .check
-            .map_or([0.0; 3], |c| [finite(c.ms), finite(c.gain_margin), finite(c.phase_margin)]);
+        let numbers = d.check.map_or([0.0; 3], |c| {
+            [finite(c.ms), finite(c.gain_margin), finite(c.phase_margin)]
+        });
         (d.in_domain, d.fallback(), numbers)
     }
 

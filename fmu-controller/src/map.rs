@@ -331,7 +331,13 @@ mod tests {
         assert!((a.kd / b.kd - 2.5).abs() < 1e-12);
         assert_eq!((a.lambda, a.mu), (b.lambda, b.mu));
         // tau1 and tau2 are interchangeable.
-        let c = map.evaluate(&SoptdModel { tau1: m.tau2, tau2: m.tau1, ..m }).unwrap();
+        let c = map
+            .evaluate(&SoptdModel {
+                tau1: m.tau2,
+                tau2: m.tau1,
+                ..m
+            })
+            .unwrap();
         assert_eq!(c.params, a);
     }
 
@@ -357,7 +363,11 @@ mod tests {
         let far = map.evaluate(&model(5.0, 100.0, 0.001, 0.0)).unwrap();
         assert!(!far.in_domain);
         assert!(far.params.kp.is_finite() && far.params.ki > 0.0);
-        for bad in [model(-1.0, 1.0, 1.0, 1.0), model(1.0, f64::NAN, 1.0, 1.0), model(1.0, 0.0, 0.0, 0.0)] {
+        for bad in [
+            model(-1.0, 1.0, 1.0, 1.0),
+            model(1.0, f64::NAN, 1.0, 1.0),
+            model(1.0, 0.0, 0.0, 0.0),
+        ] {
             assert!(map.evaluate(&bad).is_none(), "{bad:?}");
         }
     }

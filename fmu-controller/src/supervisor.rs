@@ -54,7 +54,10 @@ impl Default for Requirements {
 
 impl LoopCheck {
     pub fn meets(&self, r: &Requirements) -> bool {
-        self.stable && self.ms <= r.ms_max && self.gain_margin >= r.gain_margin_min && self.phase_margin >= r.phase_margin_min
+        self.stable
+            && self.ms <= r.ms_max
+            && self.gain_margin >= r.gain_margin_min
+            && self.phase_margin >= r.phase_margin_min
     }
 
     /// What fails, in words (empty when everything holds).
@@ -70,7 +73,10 @@ impl LoopCheck {
                 out.push(format!("gain margin {:.3} < {}", self.gain_margin, r.gain_margin_min));
             }
             if self.phase_margin < r.phase_margin_min {
-                out.push(format!("phase margin {:.1} deg < {}", self.phase_margin, r.phase_margin_min));
+                out.push(format!(
+                    "phase margin {:.1} deg < {}",
+                    self.phase_margin, r.phase_margin_min
+                ));
             }
         }
         out.join(", ")
@@ -117,9 +123,7 @@ pub fn check_loop(p: &FopidParams, m: &SoptdModel, h: f64) -> LoopCheck {
     let w_hi = std::f64::consts::PI / h;
     let w_lo = (1e-4 / scale).min(w_hi * 1e-6);
     // Coarse log grid: where the bound is negligible from some frequency on, stop there.
-    let coarse: Vec<f64> = (0..=400)
-        .map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / 400.0))
-        .collect();
+    let coarse: Vec<f64> = (0..=400).map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / 400.0)).collect();
     let mut w_end = w_lo;
     for &w in coarse.iter().rev() {
         if loop_bound(p, m, w) >= NEGLIGIBLE {
@@ -181,7 +185,11 @@ pub fn check_loop(p: &FopidParams, m: &SoptdModel, h: f64) -> LoopCheck {
 /// closed-loop time constant, the delay includes the sample-and-hold's `h/2`. The robust
 /// fallback of the supervisor (`tau_c = L` gives Ms about 1.6-1.7).
 pub fn simc(m: &SoptdModel, h: f64, tau_c: f64) -> FopidParams {
-    let (tau1, tau2) = if m.tau1 >= m.tau2 { (m.tau1, m.tau2) } else { (m.tau2, m.tau1) };
+    let (tau1, tau2) = if m.tau1 >= m.tau2 {
+        (m.tau1, m.tau2)
+    } else {
+        (m.tau2, m.tau1)
+    };
     let l = m.l + 0.5 * h;
     let kc = tau1 / (m.k * (tau_c + l));
     let ti = tau1.min(4.0 * (tau_c + l));
@@ -214,11 +222,7 @@ mod tests {
         // PM = 90 - k * 180/pi degrees.
         let k = 0.5;
         let h = 1e-6;
-        let c = check_loop(
-            &FopidParams::pid(0.0, k, 0.0),
-            &model(1.0, 1.0 - 0.5 * h, 1e-9, 0.0),
-            h,
-        );
+        let c = check_loop(&FopidParams::pid(0.0, k, 0.0), &model(1.0, 1.0 - 0.5 * h, 1e-9, 0.0), h);
         assert!(c.stable);
         assert!((c.gain_margin - std::f64::consts::PI / (2.0 * k)).abs() < 1e-3, "{c:?}");
         assert!((c.phase_margin - (90.0 - k.to_degrees())).abs() < 0.05, "{c:?}");

@@ -323,9 +323,42 @@ mod continuity {
         let s = CostSettings::default();
         let cases = [
             // (model, Kp, Ki, Kd, mu): near the optima of P1(3), P2(0.3) and P3(10).
-            (SoptdModel { k: 1.0032, l: 0.455, tau1: 1.3201, tau2: 1.3201 }, 0.797, 0.415, 0.232, 0.455),
-            (SoptdModel { k: 0.9997, l: 0.0944, tau1: 1.0174, tau2: 0.3031 }, 0.759, 0.743, 0.0, 1.0),
-            (SoptdModel { k: 1.0, l: 0.92, tau1: 10.06, tau2: 10.06 }, 1.328, 0.107, 1.86, 0.428),
+            (
+                SoptdModel {
+                    k: 1.0032,
+                    l: 0.455,
+                    tau1: 1.3201,
+                    tau2: 1.3201,
+                },
+                0.797,
+                0.415,
+                0.232,
+                0.455,
+            ),
+            (
+                SoptdModel {
+                    k: 0.9997,
+                    l: 0.0944,
+                    tau1: 1.0174,
+                    tau2: 0.3031,
+                },
+                0.759,
+                0.743,
+                0.0,
+                1.0,
+            ),
+            (
+                SoptdModel {
+                    k: 1.0,
+                    l: 0.92,
+                    tau1: 10.06,
+                    tau2: 10.06,
+                },
+                1.328,
+                0.107,
+                1.86,
+                0.428,
+            ),
         ];
         for (m, kp, ki, kd, mu) in cases {
             let process = fmu_plant::Plant::Soptd(m).process();

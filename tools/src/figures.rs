@@ -290,7 +290,14 @@ pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Re
     }
     const FLOOR: f64 = 1e-7;
     const CEIL: f64 = 1e3;
-    let series: [(&str, RGBColor, fn(&crate::offgrid::OffgridPoint) -> Scheduled, bool); 4] = [
+    /// A series: its name, colour, which result it shows, triangles (else circles).
+    type Series = (
+        &'static str,
+        RGBColor,
+        fn(&crate::offgrid::OffgridPoint) -> Scheduled,
+        bool,
+    );
+    let series: [Series; 4] = [
         ("map, PID", BLUE_DOT, |p| p.map_pid, false),
         ("map, FOPID", RGBColor(44, 160, 44), |p| p.map_fopid, true),
         ("paper network, PID", RED_LINE, |p| p.paper_pid, false),
@@ -309,9 +316,7 @@ pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Re
         let x = 60 + 250 * i as i32;
         let style = color.filled();
         if *triangle {
-            legend
-                .draw(&TriangleMarker::new((x, 18), 6, style))
-                .map_err(plot_err)?;
+            legend.draw(&TriangleMarker::new((x, 18), 6, style)).map_err(plot_err)?;
         } else {
             legend.draw(&Circle::new((x, 18), 5, style)).map_err(plot_err)?;
         }
@@ -323,8 +328,9 @@ pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Re
         let pts: Vec<&crate::offgrid::OffgridPoint> =
             report.points.iter().filter(|p| p.family == family.number()).collect();
         let (lo, hi) = family.parameter_range();
-        let lo = if family == Family::P4 { lo } else { lo * 0.9 };
         let caption = format!("{family}: {} in [{}, {}]", family.parameter_name(), lo, hi);
+        // A margin below the range's start so the first points do not sit on the axis.
+        let lo = if family == Family::P4 { lo } else { lo * 0.9 };
         let mut builder = ChartBuilder::on(area);
         builder
             .caption(caption, ("sans-serif", 16))

@@ -3,9 +3,9 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use fmu_controller::fopid::FopidParams;
+use fmu_controller::schedule::{Network, Source};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
-use fmu_controller::schedule::{Network, Source};
 use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -484,7 +484,11 @@ fn train(a: TrainArgs) -> Result<()> {
                     loo.len()
                 );
             }
-            eprintln!("wrote the maps to {} and the report to {}", out.display(), a.report.display());
+            eprintln!(
+                "wrote the maps to {} and the report to {}",
+                out.display(),
+                a.report.display()
+            );
         }
     }
     Ok(())
@@ -507,7 +511,9 @@ fn parse_params(text: &str) -> Result<FopidParams> {
         .split(',')
         .map(|s| s.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .with_context(|| format!("--controller '{text}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]"))?;
+        .with_context(|| {
+            format!("--controller '{text}': expected rbf-fopid, rbf-pid or numbers Kp,Ki,Kd[,lambda,mu]")
+        })?;
     if v.len() != 3 && v.len() != 5 {
         bail!(
             "--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}",

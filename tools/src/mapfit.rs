@@ -90,7 +90,12 @@ fn leave_one_out(tuned: &TunedFile, fractional: bool, spread: f64, ridge: f64) -
                 return DIVERGED_RATIO;
             };
             match map.evaluate(&models[i]) {
-                Some(out) => j_ratio(&out.params, &models[i], controller(&tuned.plants[i], fractional).1, &tuned.settings.cost),
+                Some(out) => j_ratio(
+                    &out.params,
+                    &models[i],
+                    controller(&tuned.plants[i], fractional).1,
+                    &tuned.settings.cost,
+                ),
                 None => DIVERGED_RATIO,
             }
         })
@@ -133,7 +138,11 @@ pub fn fit(tuned: &TunedFile, fractional: bool, quiet: bool) -> anyhow::Result<(
     let best = results
         .iter()
         .filter(|r| r.0.score <= best_score + SCORE_TOLERANCE)
-        .max_by(|a, b| (a.0.ridge, a.0.spread).partial_cmp(&(b.0.ridge, b.0.spread)).expect("finite"))
+        .max_by(|a, b| {
+            (a.0.ridge, a.0.spread)
+                .partial_cmp(&(b.0.ridge, b.0.spread))
+                .expect("finite")
+        })
         .expect("a non-empty grid");
     let models: Vec<SoptdModel> = tuned.plants.iter().map(|p| p.model).collect();
     let params: Vec<FopidParams> = tuned.plants.iter().map(|p| controller(p, fractional).0).collect();

@@ -206,7 +206,11 @@ fn sensitivity(scheduler: &Scheduler, network: Network, fractional: bool, m: &So
             tau2: v[3],
         });
         for (i, (a, b)) in base.iter().zip(&moved).enumerate() {
-            let change = if i < 3 { (b - a).abs() / a.abs().max(floor) } else { (b - a).abs() };
+            let change = if i < 3 {
+                (b - a).abs() / a.abs().max(floor)
+            } else {
+                (b - a).abs()
+            };
             if change / 1e-3 > worst.0 {
                 worst = (change / 1e-3, i);
             }
@@ -215,13 +219,7 @@ fn sensitivity(scheduler: &Scheduler, network: Network, fractional: bool, m: &So
     worst
 }
 
-pub fn run(
-    scheduler: &Scheduler,
-    training: &TunedFile,
-    per_family: usize,
-    seed: u64,
-    quiet: bool,
-) -> OffgridReport {
+pub fn run(scheduler: &Scheduler, training: &TunedFile, per_family: usize, seed: u64, quiet: bool) -> OffgridReport {
     let plants = draw_plants(per_family, seed);
     let settings = TuningSettings {
         cost: scheduler.maps.cost,
@@ -262,7 +260,10 @@ pub fn run(
         .par_iter()
         .flat_map_iter(|p| {
             GAIN_FACTORS.iter().map(move |&f| {
-                let m = SoptdModel { k: p.model.k * f, ..p.model };
+                let m = SoptdModel {
+                    k: p.model.k * f,
+                    ..p.model
+                };
                 let mut ratios = [0.0; 2];
                 let mut unstable = false;
                 for (r, c, fractional) in [(0, p.pid, false), (1, p.fopid, true)] {

@@ -4,9 +4,7 @@
 
 use anyhow::{bail, Context, Result};
 use fmu_controller::rbf::{RbfNetwork, DEFAULT_SPACING};
-pub use fmu_controller::schedule::{
-    soptd_input, MapScheduler, RbfScheduler, Scheduler, FOPID_OUTPUTS, PID_OUTPUTS,
-};
+pub use fmu_controller::schedule::{soptd_input, MapScheduler, RbfScheduler, Scheduler, FOPID_OUTPUTS, PID_OUTPUTS};
 use fmu_controller::tuning::{self, closed_loop, TunedController, TuningSettings};
 use fmu_plant::{reduce, Family, Plant, ReductionOptions, SoptdModel};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};

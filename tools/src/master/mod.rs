@@ -117,12 +117,17 @@ impl SimulateReport {
         self.realizations
             .iter()
             .flat_map(|r| {
-                r.runs.iter().filter(|x| x.metrics.as_ref().is_some_and(|m| m.whole.diverged)).map(|x| {
-                    (
-                        x.seed,
-                        x.controller.map(|c| c.name().to_string()).unwrap_or_else(|| "run".into()),
-                    )
-                })
+                r.runs
+                    .iter()
+                    .filter(|x| x.metrics.as_ref().is_some_and(|m| m.whole.diverged))
+                    .map(|x| {
+                        (
+                            x.seed,
+                            x.controller
+                                .map(|c| c.name().to_string())
+                                .unwrap_or_else(|| "run".into()),
+                        )
+                    })
             })
             .collect()
     }
