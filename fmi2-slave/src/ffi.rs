@@ -390,6 +390,20 @@ pub unsafe fn instantiate<M: CoSimulation>(
             );
             std::ptr::null_mut()
         };
+        // FMI 2.0 (2.1.5) requires the callbacks struct with a logger and the memory
+        // functions, even where the FMU does not allocate through them; the Reference FMUs
+        // refuse a missing struct too. Without a logger the message reaches no one, but the
+        // NULL return says it.
+        match callbacks {
+            None => return fail("functions (fmi2CallbackFunctions) is NULL; FMI 2.0 requires it".into()),
+            Some(f) if f.logger.is_none() => {
+                return fail("functions->logger is NULL; FMI 2.0 requires a logger".into())
+            }
+            Some(f) if f.allocateMemory.is_none() || f.freeMemory.is_none() => {
+                return fail("functions->allocateMemory or functions->freeMemory is NULL; FMI 2.0 requires both".into())
+            }
+            Some(_) => {}
+        }
         if instance_name.is_null() || name.is_empty() {
             return fail("instanceName must be a non-empty string".into());
         }

@@ -6,7 +6,41 @@ use crate::ffi::Api;
 use crate::fmi2::*;
 use crate::model::{Causality, ModelInfo, VarType};
 use proptest::prelude::*;
-use std::ffi::{c_char, CString};
+use std::ffi::{c_char, c_void, CString};
+
+/// A logger that drops every message. FMI's logger is variadic, which stable Rust cannot
+/// define; this one takes the five fixed arguments and ignores the rest.
+fn quiet_logger() -> fmi2CallbackLogger {
+    unsafe extern "C" fn ignore(_: *mut c_void, _: fmi2String, _: fmi2Status, _: fmi2String, _: fmi2String) {}
+    type Fixed = unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String);
+    // SAFETY: on the C calling conventions of the supported platforms (x86-64 System V,
+    // AArch64) a variadic call passes the fixed arguments exactly as a call of the
+    // non-variadic function with those parameters does, and the callee that reads none of
+    // the variadic ones is unaffected by them; the FMUs under test pass "%s" and one string.
+    Some(unsafe {
+        std::mem::transmute::<
+            Fixed,
+            unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+        >(ignore)
+    })
+}
+
+// The C library's memory functions (std links it), which FMI 2.0 requires an importer to
+// hand over.
+extern "C" {
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+
+unsafe extern "C" fn test_calloc(n: usize, size: usize) -> *mut c_void {
+    // SAFETY: calloc's own contract; any sizes are allowed (it returns NULL when it fails).
+    unsafe { calloc(n, size) }
+}
+
+unsafe extern "C" fn test_free(p: *mut c_void) {
+    // SAFETY: p is NULL or came from test_calloc.
+    unsafe { free(p) }
+}
 
 /// One call of a random sequence.
 #[derive(Clone, Debug)]
@@ -145,9 +179,9 @@ impl Target {
             self.location()
         };
         let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
+            logger: quiet_logger(),
+            allocateMemory: Some(test_calloc),
+            freeMemory: Some(test_free),
             stepFinished: None,
             componentEnvironment: std::ptr::null_mut(),
         };

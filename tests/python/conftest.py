@@ -9,7 +9,7 @@ from ctypes import byref
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DIST = ROOT / "dist"
@@ -51,6 +51,9 @@ class Messages:
         self.callbacks = fmi2CallbackFunctions()
         self._logger = fmi2CallbackLoggerTYPE(self._log)
         self.callbacks.logger = self._logger
+        # FMI 2.0 requires the memory functions too (the FMUs refuse a struct without them).
+        self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self.callbacks.freeMemory = defaultCallbacks.freeMemory
         from fmpy.logging import addLoggerProxy
 
         addLoggerProxy(byref(self.callbacks))

@@ -136,3 +136,27 @@ def test_an_fmu_state_is_not_an_instance(plant_fmu):
     s.fmu.freeFMUstate(state)
     s.fmu.doStep(0.0, 0.1)  # the instance is still usable
     s.close()
+
+
+@pytest.mark.parametrize("missing", ["struct", "logger", "allocateMemory", "freeMemory"])
+def test_instantiate_refuses_missing_callbacks(controller_fmu, missing):
+    """FMI 2.0 requires the callbacks struct with a logger and both memory functions."""
+    import pathlib
+
+    s = Slave(controller_fmu)
+    cb = s.messages.callbacks
+    if missing != "struct":
+        setattr(cb, missing, type(getattr(cb, missing))())  # a NULL function pointer
+    location = pathlib.Path(s.dir, "resources").as_uri().encode()
+    f = s.fmu
+    c = f.fmi2Instantiate(b"x", fmi2CoSimulation, f.guid.encode(), location, None if missing == "struct" else cb, 0, 0)
+    assert c is None, missing
+    if missing in ("allocateMemory", "freeMemory"):
+        assert "requires both" in s.messages.text()
+    # With everything present the same call succeeds.
+    ok = Slave(controller_fmu)
+    c = ok.fmu.fmi2Instantiate(b"y", fmi2CoSimulation, ok.fmu.guid.encode(), location, ok.messages.callbacks, 0, 0)
+    assert c is not None
+    ok.fmu.fmi2FreeInstance(c)
+    shutil.rmtree(s.dir, ignore_errors=True)
+    shutil.rmtree(ok.dir, ignore_errors=True)
