@@ -11,7 +11,7 @@
     <Unit name="deg"/>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logEvents" description="Parameter schedules and re-discretizations"/>
+    <Category name="logEvents" description="Parameter schedules and the supervisor's decisions"/>
     <Category name="logStatusWarning" description="Warnings"/>
     <Category name="logStatusError" description="Errors"/>
   </LogCategories>
@@ -154,7 +154,7 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="sampleStep" valueReference="36" causality="parameter" variability="fixed" description="Controller step until the first fmi2DoStep gives the real one">
+    <ScalarVariable name="sampleStep" valueReference="36" causality="parameter" variability="fixed" description="The controller's sample period: inputs sampled and u held at t0 + k sampleStep, for any communication step">
       <Real unit="s" start="0.05"/>
     </ScalarVariable>
     <!-- index 36 -->

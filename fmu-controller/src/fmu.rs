@@ -7,15 +7,25 @@
 //! map the SOPTD inputs to the parameters (the PID network with `controllerType` 0, the
 //! FOPID network with 1); off, the `fixed_*` parameters apply (a PID uses lambda = mu = 1).
 //!
-//! `u` has direct feedthrough from every input: it is computed from the controller's
-//! memory and the inputs as they are when it is read. fmi2DoStep advances the memory over
-//! the step with the inputs held, exactly as `tuning::closed_loop` does, so the FMU in a
-//! loop gives the J the controller was tuned for. The operators are discretized for the
-//! communication step; `sampleStep` is the step assumed before the first fmi2DoStep, and a
-//! step of another length re-discretizes them (their memory carries over, as at an order
-//! change: see `fo`). With `bumpless` on, a change of the parameters moves the integral so
-//! that u does not jump; off (default), the switching transients of the paper's Figs.
-//! 11-12 appear.
+//! Time: a sampled-data controller at its own fixed rate. It samples its inputs at
+//! `s_j = t0 + j * sampleStep` (t0 the start time, never accumulated) and holds u between
+//! samples, whatever communication steps the importer makes:
+//! - at a communication point that is a sample instant (within `SAMPLE_TOLERANCE` of
+//!   `sampleStep`), u has direct feedthrough: it is computed from the controller's memory
+//!   and the inputs as they are when it is read (so a master that sets y and then reads u
+//!   gets this step's u);
+//! - between sample instants, u is the value of the last sample, held;
+//! - fmi2DoStep(t, H) takes every sample instant in [t, t + H) (less the tolerance) with
+//!   the inputs as they are over the step (held at their values at t, as FMI 2.0 defines
+//!   them) and advances the memory one sample each, exactly as `tuning::closed_loop` does.
+//!
+//! So at a communication step equal to `sampleStep` (0.05 s, the tuning step) the loop
+//! gives the J the controller was tuned for; two step sequences that reach the same time
+//! give the same output; tiny, wobbling, shortened or uneven steps change nothing but when
+//! the importer looks. The operators are discretized once, for `sampleStep`, and the
+//! Oustaloup band's top edge (`wHigh` = 0) is 2 / `sampleStep`, never tied to the current
+//! step. With `bumpless` on, a change of the parameters moves the integral so that u does
+//! not jump; off (default), the switching transients of the paper's Figs. 11-12 appear.
 
 use crate::fo::Approximation;
 use crate::fopid::{Fopid, FopidParams, Limits};
@@ -190,7 +200,7 @@ pub const VARIABLES: &[Variable] = &[
     Variable::new("sampleStep", vr::SAMPLE_STEP, Real, Parameter, Fixed)
         .start(0.05)
         .unit("s")
-        .describe("Controller step until the first fmi2DoStep gives the real one"),
+        .describe("The controller's sample period: inputs sampled and u held at t0 + k sampleStep, for any communication step"),
     Variable::new("network", vr::NETWORK, Integer, Parameter, Fixed)
         .start(0.0)
         .range(0.0, 1.0)
@@ -215,7 +225,7 @@ pub const INFO: ModelInfo = ModelInfo {
         Unit { name: "deg", s: 0 },
     ],
     log_categories: &[
-        ("logEvents", "Parameter schedules and re-discretizations"),
+        ("logEvents", "Parameter schedules and the supervisor's decisions"),
         ("logStatusWarning", "Warnings"),
         ("logStatusError", "Errors"),
     ],
@@ -254,9 +264,54 @@ pub struct ControllerState {
     r: f64,
     y: f64,
     soptd: [f64; 4],
-    h: f64,
+    clock: SampleClock,
     /// The parameters in force and the controller's memory, once initialized.
     running: Option<(FopidParams, Vec<f64>, Vec<f64>)>,
+}
+
+/// Communication points within this fraction of `sampleStep` of a sample instant are that
+/// instant: an importer's accumulated time (t += h lands 7e-14 s short of 30 s) or fmpy's
+/// 1e-17 wobble must not make a sample of their own.
+pub const SAMPLE_TOLERANCE: f64 = 1e-6;
+
+/// At most this many samples in one fmi2DoStep (about 0.6 s of work): a step of 1e4 s at a
+/// sampleStep of 1e-9 s is refused with a message instead of hanging the importer.
+pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
+
+/// Where the controller is in time: the communication time, the start, the next sample
+/// not yet taken and the output held since the last one.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct SampleClock {
+    start: f64,
+    time: f64,
+    next_sample: u64,
+    held_u: f64,
+}
+
+impl SampleClock {
+    fn new(start: f64) -> Self {
+        SampleClock {
+            start,
+            time: start,
+            next_sample: 0,
+            held_u: 0.0,
+        }
+    }
+
+    fn sample_time(&self, j: u64, ts: f64) -> f64 {
+        self.start + j as f64 * ts
+    }
+
+    /// The communication time is the next sample instant.
+    fn at_sample(&self, ts: f64) -> bool {
+        (self.time - self.sample_time(self.next_sample, ts)).abs() <= SAMPLE_TOLERANCE * ts
+    }
+
+    /// The samples to take in a step to `end`: those before `end` less the tolerance.
+    fn samples_before(&self, end: f64, ts: f64) -> f64 {
+        let last = ((end - self.start) / ts - SAMPLE_TOLERANCE).ceil();
+        (last - self.next_sample as f64).max(0.0)
+    }
 }
 
 pub struct FopidController {
@@ -266,7 +321,7 @@ pub struct FopidController {
     r: f64,
     y: f64,
     soptd: [f64; 4],
-    h: f64,
+    clock: SampleClock,
     controller: Option<Fopid>,
     /// The SOPTD input and the scheduler's decision for it: it runs only on a change.
     scheduled: Option<([f64; 4], Decision)>,
@@ -308,7 +363,7 @@ impl FopidController {
             r: 0.0,
             y: 0.0,
             soptd: [1.0, 0.5, 1.0, 0.5],
-            h: 0.05,
+            clock: SampleClock::new(0.0),
             controller: None,
             scheduled: None,
             in_fallback: false,
@@ -451,11 +506,13 @@ impl FopidController {
 
     fn output(&mut self, vr: u32) -> Result<f64, String> {
         let e = self.r - self.y;
+        let at_sample = self.clock.at_sample(self.settings.sample_step);
+        let held = self.clock.held_u;
         let c = self.refresh()?;
         let p = c.params();
         Ok(match vr {
             vr::U => {
-                let u = c.output(e);
+                let u = if at_sample { c.output(e) } else { held };
                 self.u_cache = Some(u);
                 u
             }
@@ -507,7 +564,7 @@ impl CoSimulation for FopidController {
                 if self.controller.is_none() {
                     // Initialization mode: outputs from a controller at rest with the inputs so far.
                     let p = self.target_params();
-                    let c = self.build(p, self.h)?;
+                    let c = self.build(p, self.settings.sample_step)?;
                     self.controller = Some(c);
                     let v = self.output(vr);
                     self.controller = None;
@@ -554,10 +611,7 @@ impl CoSimulation for FopidController {
             vr::GL_MEMORY => self.settings.gl_memory = positive("glMemory")?,
             vr::U_MIN => self.settings.u_min = value,
             vr::U_MAX => self.settings.u_max = value,
-            vr::SAMPLE_STEP => {
-                self.settings.sample_step = positive("sampleStep")?;
-                self.h = value;
-            }
+            vr::SAMPLE_STEP => self.settings.sample_step = positive("sampleStep")?,
             _ => return Err(format!("Real variable {vr} cannot be set")),
         }
         Ok(())
@@ -619,7 +673,8 @@ impl CoSimulation for FopidController {
         Ok(())
     }
 
-    fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
+    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
+        self.clock = SampleClock::new(start_time);
         self.u_cache = None;
         if self.settings.limit_output
             && self.settings.u_min.partial_cmp(&self.settings.u_max) != Some(std::cmp::Ordering::Less)
@@ -630,28 +685,30 @@ impl CoSimulation for FopidController {
             ));
         }
         let p = self.target_params();
-        self.controller = Some(self.build(p, self.h)?);
+        self.controller = Some(self.build(p, self.settings.sample_step)?);
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         self.u_cache = None;
-        if h != self.h {
-            let old = self.controller.take().ok_or("the controller is not initialized")?;
-            let mut c = self.build(old.params(), h)?;
-            let (i, d) = old.memory();
-            // Same structure, other step: the memory carries over (see the module docs).
-            c.set_memory(&i, &d).map_err(|e| e.to_string())?;
-            self.messages.push(LogMessage {
-                category: "logEvents",
-                warning: false,
-                text: format!("re-discretized for step {h} (was {})", self.h),
-            });
-            self.controller = Some(c);
-            self.h = h;
+        let ts = self.settings.sample_step;
+        self.clock.time = t;
+        let samples = self.clock.samples_before(t + h, ts);
+        if samples > MAX_SAMPLES_PER_STEP {
+            return Err(format!(
+                "a step of {h} s spans {samples:e} samples of sampleStep = {ts} s, more than {MAX_SAMPLES_PER_STEP:e}: use shorter communication steps or a longer sampleStep"
+            ));
         }
+        // The inputs are held over the step: every sample in it sees the same error.
         let e = self.r - self.y;
-        self.refresh()?.advance(e);
+        for _ in 0..samples as u64 {
+            let c = self.refresh()?;
+            let u = c.output(e);
+            c.advance(e);
+            self.clock.held_u = u;
+            self.clock.next_sample += 1;
+        }
+        self.clock.time = t + h;
         Ok(())
     }
 
@@ -668,7 +725,7 @@ impl CoSimulation for FopidController {
             r: self.r,
             y: self.y,
             soptd: self.soptd,
-            h: self.h,
+            clock: self.clock,
             running: self.controller.as_ref().map(|c| {
                 let (i, d) = c.memory();
                 (c.params(), i, d)
@@ -683,12 +740,12 @@ impl CoSimulation for FopidController {
         self.r = s.r;
         self.y = s.y;
         self.soptd = s.soptd;
-        self.h = s.h;
+        self.clock = s.clock;
         self.scheduled = None;
         self.controller = match &s.running {
             None => None,
             Some((p, i, d)) => {
-                let mut c = self.build(*p, s.h)?;
+                let mut c = self.build(*p, s.settings.sample_step)?;
                 c.set_memory(i, d).map_err(|e| e.to_string())?;
                 Some(c)
             }

@@ -112,6 +112,10 @@ pub const INFO: ModelInfo = ModelInfo {
     default_experiment: (0.0, 100.0, 0.05),
 };
 
+/// The most input changes the delay may hold (about 1.6 MB): a delay of 100 s at steps of
+/// 1e-3 s still fits.
+pub const MAX_PENDING_INPUTS: usize = 100_000;
+
 /// The shipped reduced models of the grid, as in `data/reduced.json`.
 #[derive(Clone, Debug, Deserialize)]
 struct TableEntry {
@@ -346,6 +350,14 @@ impl CoSimulation for TestBenchPlant {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         self.apply(t)?;
         let sim = self.sim.as_mut().ok_or("the plant was not initialized")?;
+        // The delay keeps every input change it has not delivered yet: memory that grows
+        // with delay / step. Bounded, with a message, rather than left to grow.
+        if sim.pending_inputs() >= MAX_PENDING_INPUTS {
+            return Err(format!(
+                "the delay L = {} s already holds {MAX_PENDING_INPUTS} input changes (steps of about {h} s): use longer communication steps",
+                sim.delay()
+            ));
+        }
         sim.advance(t, self.u, h);
         Ok(())
     }
@@ -407,5 +419,31 @@ impl CoSimulation for TestBenchPlant {
 
     fn take_messages(&mut self) -> Vec<LogMessage> {
         std::mem::take(&mut self.messages)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_delay_holding_too_many_input_changes_is_refused_not_grown() {
+        let mut p = TestBenchPlant::new("[]").unwrap();
+        p.set_integer(vr::FAMILY, 0).unwrap();
+        p.set_real(vr::SOPTD_L, 100.0).unwrap();
+        p.exit_initialization(0.0).unwrap();
+        let h = 1e-4;
+        let mut refused = None;
+        for k in 0..MAX_PENDING_INPUTS + 10 {
+            // An input that changes every step: each change is kept for 100 s.
+            p.set_real(vr::U, (k % 2) as f64).unwrap();
+            if let Err(e) = p.do_step(k as f64 * h, h) {
+                refused = Some((k, e));
+                break;
+            }
+        }
+        let (k, e) = refused.expect("the plant must refuse to hold more input changes");
+        assert_eq!(k, MAX_PENDING_INPUTS);
+        assert!(e.contains("use longer communication steps"), "{e}");
     }
 }

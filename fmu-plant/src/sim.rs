@@ -98,12 +98,15 @@ impl ProcessSimulator {
         // Walk the delayed input's pieces that overlap [t, t + h].
         while from < end {
             let value = self.delayed_value(from, h);
+            // The history's times increase: binary searches keep a step O(log n) in the
+            // number of pending inputs.
+            let first_later = self
+                .history
+                .partition_point(|&(s, _)| s + self.delay <= from + SNAP * h);
             let next_change = self
                 .history
-                .iter()
-                .map(|&(s, _)| s + self.delay)
-                .find(|&b| b > from + SNAP * h)
-                .unwrap_or(f64::INFINITY);
+                .get(first_later)
+                .map_or(f64::INFINITY, |&(s, _)| s + self.delay);
             let to = if next_change >= end - SNAP * h {
                 end
             } else {
@@ -119,11 +122,10 @@ impl ProcessSimulator {
     /// The delayed input `u(s - L)` just after `s`.
     fn delayed_value(&self, s: f64, h: f64) -> f64 {
         let past = s - self.delay + SNAP * h;
-        self.history
-            .iter()
-            .rev()
-            .find(|&&(start, _)| start <= past)
-            .map_or(self.initial_input, |&(_, v)| v)
+        match self.history.partition_point(|&(start, _)| start <= past) {
+            0 => self.initial_input,
+            i => self.history[i - 1].1,
+        }
     }
 
     /// Drops the inputs that can no longer be seen through the delay after `t`.
@@ -136,6 +138,11 @@ impl ProcessSimulator {
         if self.history.len() == 1 && self.history[0].0 <= horizon {
             self.initial_input = self.history[0].1;
         }
+    }
+
+    /// How many input changes the delay holds now (each one a piece of the delayed input).
+    pub fn pending_inputs(&self) -> usize {
+        self.history.len()
     }
 
     /// The input history, for saving and restoring the simulator's whole state.
