@@ -476,6 +476,14 @@ impl FopidController {
     }
 
     fn build(&self, params: FopidParams, h: f64) -> Result<Fopid, String> {
+        if self.settings.limit_output
+            && self.settings.u_min.partial_cmp(&self.settings.u_max) != Some(std::cmp::Ordering::Less)
+        {
+            return Err(format!(
+                "uMin ({}) must be below uMax ({})",
+                self.settings.u_min, self.settings.u_max
+            ));
+        }
         let limits = self.settings.limit_output.then_some(Limits {
             min: self.settings.u_min,
             max: self.settings.u_max,
@@ -676,14 +684,6 @@ impl CoSimulation for FopidController {
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
         self.clock = SampleClock::new(start_time);
         self.u_cache = None;
-        if self.settings.limit_output
-            && self.settings.u_min.partial_cmp(&self.settings.u_max) != Some(std::cmp::Ordering::Less)
-        {
-            return Err(format!(
-                "uMin ({}) must be below uMax ({})",
-                self.settings.u_min, self.settings.u_max
-            ));
-        }
         let p = self.target_params();
         self.controller = Some(self.build(p, self.settings.sample_step)?);
         Ok(())

@@ -382,14 +382,19 @@ pub const MAX_GL_SAMPLES: usize = 20_000;
 /// Orders closer than this to an integer are implemented as the integer (see the module docs).
 pub const INTEGER_SNAP: f64 = 1e-6;
 
+/// `order`, or the integer within `INTEGER_SNAP` of it: the order the operator realizes.
+pub fn snap_order(order: f64) -> f64 {
+    let nearest = order.round();
+    if (order - nearest).abs() <= INTEGER_SNAP {
+        nearest
+    } else {
+        order
+    }
+}
+
 fn check_order(order: f64) -> Result<f64, FoError> {
     if order.is_finite() && (-3.0..=3.0).contains(&order) {
-        let nearest = order.round();
-        Ok(if (order - nearest).abs() <= INTEGER_SNAP {
-            nearest
-        } else {
-            order
-        })
+        Ok(snap_order(order))
     } else {
         Err(FoError::BadOrder(order))
     }

@@ -81,7 +81,8 @@ pub struct Sample {
 
 /// A loop diverged: its error left [-1e3, 1e3].
 const DIVERGED: f64 = 1e3;
-const DIVERGED_COST: f64 = 1e12;
+/// J of a diverged loop is at least this (see `Cost::diverged`).
+pub const DIVERGED_COST: f64 = 1e12;
 
 /// Runs the unit-step loop and returns eq. 8; `record` sees every sample.
 pub fn closed_loop(
@@ -231,7 +232,10 @@ pub fn tune(
             best = m.x;
         }
     }
-    let params = FopidParams::from_slice(&best);
+    let mut params = FopidParams::from_slice(&best);
+    // Report the orders the operators realize (an order within 1e-6 of an integer is it).
+    params.lambda = crate::fo::snap_order(params.lambda);
+    params.mu = crate::fo::snap_order(params.mu);
     TunedController {
         params,
         cost: closed_loop(&process, &params, &settings.cost, horizon, None),

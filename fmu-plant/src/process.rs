@@ -35,7 +35,7 @@ impl Family {
             2 => Ok(Family::P2),
             3 => Ok(Family::P3),
             4 => Ok(Family::P4),
-            _ => Err(PlantError::UnknownFamily(n.to_string())),
+            _ => Err(PlantError::UnknownFamilyNumber(n)),
         }
     }
 
@@ -109,8 +109,10 @@ impl fmt::Display for Family {
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PlantError {
-    #[error("unknown process family '{0}': use P1, P2, P3 or P4 (or 0 = SOPTD, 1-4 in the FMU)")]
+    #[error("unknown process family '{0}': use P1, P2, P3 or P4 (for a SOPTD model give its K,L,tau1,tau2)")]
     UnknownFamily(String),
+    #[error("unknown family number {0}: use 0 (the SOPTD model of the soptd_* parameters) or 1-4 (P1-P4)")]
+    UnknownFamilyNumber(i64),
     #[error("{family} parameter {name} = {value} is outside its valid range [{min}, {max}]")]
     OutOfRange {
         family: Family,

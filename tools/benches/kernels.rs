@@ -3,6 +3,7 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fmu_controller::fo::Approximation;
 use fmu_controller::fopid::{Fopid, FopidParams};
+use fmu_controller::schedule::Network;
 use fmu_plant::{Plant, ProcessSimulator, SoptdModel};
 use fopid_tools::pipeline::{self, RbfScheduler};
 use std::path::Path;
@@ -49,6 +50,23 @@ fn kernels(c: &mut Criterion) {
             nets.fopid.evaluate(black_box(&x), &mut out);
             black_box(out[0])
         })
+    });
+
+    // The default scheduling: the map (94 centres) and the whole supervised decision (map,
+    // domain, loop check), as the controller FMU runs them when its SOPTD inputs change.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data");
+    let scheduler = pipeline::load_scheduler(&root.join("schedule.json"), &root.join("rbf.json")).unwrap();
+    c.bench_function("map evaluation (FOPID map, 94 centres)", |b| {
+        b.iter(|| black_box(scheduler.maps.fopid.evaluate(black_box(&m))))
+    });
+    let model = SoptdModel {
+        k: 1.0032,
+        l: 0.455,
+        tau1: 1.3201,
+        tau2: 1.3201,
+    };
+    c.bench_function("supervised schedule (map + domain + loop check), P1(3)", |b| {
+        b.iter(|| black_box(scheduler.schedule(Network::Map, true, true, black_box(&model), h)))
     });
 
     let mut p1 = ProcessSimulator::new(&Plant::parse("P1:20").unwrap().process());

@@ -6,6 +6,7 @@ pub mod figures;
 pub mod mapfit;
 pub mod master;
 pub mod offgrid;
+pub mod out;
 pub mod package;
 pub mod pipeline;
 pub mod report;

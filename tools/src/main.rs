@@ -7,6 +7,7 @@ use fmu_controller::schedule::{Network, Source};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
 use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
+use fopid_tools::say;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -57,8 +58,10 @@ struct OffgridArgs {
     /// Seed of the draw, the reductions and the GA.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// The generalizing map.
     #[arg(long, default_value = "data/schedule.json")]
     schedule: PathBuf,
+    /// The paper's RBF network (judged side by side).
     #[arg(long, default_value = "data/rbf.json")]
     rbf: PathBuf,
     /// The training set (for the gain-robustness check).
@@ -80,8 +83,10 @@ struct OffgridArgs {
 
 #[derive(Args)]
 struct TableArgs {
+    /// The reduced models.
     #[arg(long, default_value = "data/reduced.json")]
     reduced: PathBuf,
+    /// The tuned controllers.
     #[arg(long, default_value = "data/tuned.json")]
     tuned: PathBuf,
 }
@@ -114,13 +119,13 @@ to fix), 3 when a loop diverged.";
 struct SimulateArgs {
     /// The system file (TOML), e.g. scenarios/paper.toml.
     system: PathBuf,
-    /// Run the same realization with each controller, e.g. pid,fopid (needs a [compare] table).
+    /// Run the same realization with each controller, e.g. pid,fopid (needs a `[compare]` table).
     #[arg(long, value_delimiter = ',')]
     compare: Vec<String>,
     /// Number of random realizations (seeds seed, seed+1, ...), run in parallel.
     #[arg(long, default_value_t = 1)]
     runs: usize,
-    /// Seed of the scenario (overrides [scenario] seed).
+    /// Seed of the scenario (overrides `seed` of `[scenario]`).
     #[arg(long)]
     seed: Option<u64>,
     /// Directory for the CSV, SVG and metrics JSON.
@@ -129,7 +134,7 @@ struct SimulateArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
-    /// No progress bar and no FMU log messages.
+    /// No progress bar and no FMU log messages except errors (Discard, Error, Fatal).
     #[arg(long, short)]
     quiet: bool,
 }
@@ -209,18 +214,19 @@ struct TuneArgs {
     /// Seed of the GA.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Controller sample step h (s), the FMU's communication step.
+    /// Controller sample step h (s), the FMU's sampleStep [default: 0.05].
     #[arg(long)]
     step: Option<f64>,
-    /// GA generations (upper bound; the stall rule may stop earlier).
+    /// GA generations (upper bound; the stall rule may stop earlier) [default: 100].
     #[arg(long)]
     generations: Option<usize>,
     /// Skip the Nelder-Mead polish after the GA (a paper-only run).
     #[arg(long)]
     no_polish: bool,
-    /// Print JSON (with --plant).
+    /// Print JSON (with --plant or --soptd).
     #[arg(long)]
     json: bool,
+    /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
 }
@@ -256,15 +262,19 @@ enum NetworkArg {
 
 #[derive(Args)]
 struct FiguresArgs {
+    /// The reduced models (for the step responses).
     #[arg(long, default_value = "data/reduced.json")]
     reduced: PathBuf,
+    /// The GA optima (the dots of Figs. 3-10).
     #[arg(long, default_value = "data/tuned.json")]
     tuned: PathBuf,
+    /// The paper's RBF networks (the curves of Figs. 3-10).
     #[arg(long, default_value = "data/rbf.json")]
     rbf: PathBuf,
     /// Directory for the SVG files.
     #[arg(long, default_value = "figures")]
     out: PathBuf,
+    /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
 }
@@ -323,7 +333,7 @@ struct EvaluateArgs {
     #[command(flatten)]
     process: ProcessArgs,
     /// rbf-fopid or rbf-pid (scheduled, as the controller FMU does), or explicit
-    /// parameters Kp,Ki,Kd[,lambda,mu].
+    /// parameters `Kp,Ki,Kd[,lambda,mu]`.
     #[arg(long, default_value = "rbf-fopid")]
     controller: String,
     /// The scheduling network for rbf-fopid and rbf-pid.
@@ -348,7 +358,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Reduce(a) => reduce(a),
-        Command::Tune(a) => tune(a),
+        Command::Tune(a) => match tune(a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Command::Train(a) => train(a),
         Command::Figures(a) => figures(a),
         Command::Evaluate(a) => match evaluate(a) {
@@ -361,7 +374,7 @@ fn main() -> ExitCode {
         Command::Offgrid(a) => offgrid(a),
         Command::Package(a) => fopid_tools::package::package(&a.out, &a.data).map(|files| {
             for f in files {
-                println!("{}", f.display());
+                say!("{}", f.display());
             }
         }),
     };
@@ -408,7 +421,7 @@ fn tuning_settings(a: &TuneArgs) -> Result<TuningSettings> {
     Ok(s)
 }
 
-fn tune(a: TuneArgs) -> Result<()> {
+fn tune(a: TuneArgs) -> Result<ExitCode> {
     let settings = tuning_settings(&a)?;
     if a.plant.is_some() || a.soptd.is_some() {
         let process = ProcessArgs {
@@ -417,23 +430,52 @@ fn tune(a: TuneArgs) -> Result<()> {
         };
         let (plant, reduced) = process.resolve(a.seed)?;
         let tuned = pipeline::tune_one(&reduced, Some(&plant), &settings, a.seed);
+        let diverged: Vec<&str> = [("PID", tuned.pid), ("FOPID", tuned.fopid)]
+            .iter()
+            .filter(|(_, c)| tuned_diverged(c))
+            .map(|(n, _)| *n)
+            .collect();
         if a.json {
-            println!("{}", serde_json::to_string_pretty(&tuned)?);
+            let mut v = serde_json::to_value(tuned)?;
+            v["diverged"] = serde_json::json!(diverged);
+            say!("{}", serde_json::to_string_pretty(&v)?);
         } else {
             let m = tuned.model;
-            println!(
+            say!(
                 "{plant}: SOPTD K={:.6} L={:.6} tau1={:.6} tau2={:.6}, horizon {} s, h {} s",
-                m.k, m.l, m.tau1, m.tau2, tuned.horizon, settings.cost.h
+                m.k,
+                m.l,
+                m.tau1,
+                m.tau2,
+                num(tuned.horizon),
+                num(settings.cost.h)
             );
             for (name, c) in [("PID", tuned.pid), ("FOPID", tuned.fopid)] {
                 let p = c.params;
-                println!(
-                    "{name:>5}: Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}  J={:.6} J_full={:.6} ITAE={:.6} ISCO={:.6} ISCO-T/K^2={:.6}",
-                    p.kp, p.ki, p.kd, p.lambda, p.mu, c.cost.j, c.j_full.unwrap_or(f64::NAN), c.cost.itae, c.cost.isco, c.cost.isco_transient
+                let flag = if tuned_diverged(&c) { "  DIVERGED" } else { "" };
+                say!(
+                    "{name:>5}: Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}  J={} J_full={} ITAE={} ISCO={} ISCO-T/K^2={}{flag}",
+                    p.kp,
+                    p.ki,
+                    p.kd,
+                    p.lambda,
+                    p.mu,
+                    num(c.cost.j),
+                    num(c.j_full.unwrap_or(f64::NAN)),
+                    num(c.cost.itae),
+                    num(c.cost.isco),
+                    num(c.cost.isco_transient)
                 );
             }
         }
-        return Ok(());
+        if !diverged.is_empty() {
+            eprintln!(
+                "error: the tuned {} loop diverged (on the reduced model or the full process); exit status {EXIT_DIVERGED}",
+                diverged.join(" and ")
+            );
+            return Ok(ExitCode::from(EXIT_DIVERGED));
+        }
+        return Ok(ExitCode::SUCCESS);
     }
     let (reduced_default, out_default) = match a.set {
         PlantSet::Paper => ("data/reduced.json", "data/tuned.json"),
@@ -447,7 +489,50 @@ fn tune(a: TuneArgs) -> Result<()> {
     if !a.quiet {
         eprintln!("wrote {} tuned plants to {}", tuned.plants.len(), out.display());
     }
-    Ok(())
+    let diverged: Vec<String> = tuned
+        .plants
+        .iter()
+        .flat_map(|p| {
+            [("PID", p.pid), ("FOPID", p.fopid)]
+                .into_iter()
+                .filter(|(_, c)| tuned_diverged(c))
+                .map(move |(n, _)| format!("P{}({}) {n}", p.family, p.parameter))
+        })
+        .collect();
+    if !diverged.is_empty() {
+        eprintln!(
+            "error: {} tuned loops diverged: {}; exit status {EXIT_DIVERGED}",
+            diverged.len(),
+            diverged.join(", ")
+        );
+        return Ok(ExitCode::from(EXIT_DIVERGED));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A tuned controller whose loop diverged on the reduced model or on the full process.
+fn tuned_diverged(c: &fmu_controller::tuning::TunedController) -> bool {
+    c.cost.diverged
+        || c.j_full
+            .is_some_and(|j| !j.is_finite() || j >= fmu_controller::tuning::DIVERGED_COST)
+}
+
+/// A number for people: up to 6 significant decimals without trailing zeros
+/// (`38.300000000000004` is `38.3`), scientific when very large or small.
+fn num(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v != 0.0 && !(1e-4..1e7).contains(&v.abs()) {
+        return format!("{v:.4e}");
+    }
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
 }
 
 fn train(a: TrainArgs) -> Result<()> {
@@ -500,12 +585,12 @@ fn figures(a: FiguresArgs) -> Result<()> {
     let rbf: RbfScheduler = pipeline::read_json(&a.rbf)?;
     let written = fopid_tools::figures::write_all(&reduced, &tuned, &rbf, &a.out, a.quiet)?;
     for f in written {
-        println!("{}", f.display());
+        say!("{}", f.display());
     }
     Ok(())
 }
 
-/// Explicit controller parameters Kp,Ki,Kd[,lambda,mu].
+/// Explicit controller parameters `Kp,Ki,Kd[,lambda,mu]`.
 fn parse_params(text: &str) -> Result<FopidParams> {
     let v: Vec<f64> = text
         .split(',')
@@ -582,28 +667,35 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
         "diverged_full": on_full.diverged,
     });
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        say!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let p = params;
-        println!(
+        say!(
             "{plant} ({kind}): Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}",
-            p.kp, p.ki, p.kd, p.lambda, p.mu
+            p.kp,
+            p.ki,
+            p.kd,
+            p.lambda,
+            p.mu
         );
         if let Some(d) = &decision {
             match d.source {
-                Source::Network => println!("  scheduled by the network, inside its domain: {}", d.in_domain),
-                _ => println!("  supervisor fallback (robust SIMC): {}", d.reason),
+                Source::Network => say!("  scheduled by the network, inside its domain: {}", d.in_domain),
+                _ => say!("  supervisor fallback (robust SIMC): {}", d.reason),
             }
         }
-        println!(
+        say!(
             "  loop check with the SOPTD model: stable {}, Ms {:.3}, gain margin {:.3}, phase margin {:.1} deg",
-            check.stable, check.ms, check.gain_margin, check.phase_margin
+            check.stable,
+            check.ms,
+            check.gain_margin,
+            check.phase_margin
         );
         let line = |name: &str, c: &fmu_controller::tuning::Cost| {
             if c.diverged {
-                println!("  on {name}: DIVERGED (|e| exceeded 1e3 before the horizon)");
+                say!("  on {name}: DIVERGED (|e| exceeded 1e3 before the horizon)");
             } else {
-                println!("  on {name}: J={:.6} ITAE={:.6} ISCO={:.6}", c.j, c.itae, c.isco);
+                say!("  on {name}: J={:.6} ITAE={:.6} ISCO={:.6}", c.j, c.itae, c.isco);
             }
         };
         line("the SOPTD model", &on_model);
@@ -631,9 +723,9 @@ fn respond(a: RespondArgs) -> Result<()> {
         rows.push((parse(0)?, parse(1)?));
     }
     let mut c = fmu_controller::fopid::Fopid::new(params, Default::default(), a.step)?;
-    println!("time,u");
+    say!("time,u");
     for (t, e) in rows {
-        println!("{t:?},{:?}", c.step(e));
+        say!("{t:?},{:?}", c.step(e));
     }
     Ok(())
 }
@@ -648,8 +740,16 @@ fn simulate(a: SimulateArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // --quiet silences the FMUs' chatter, never their errors: a run that stops on an error
+    // points at the messages that say why.
     let sink: master::loader::LogSink = if a.quiet {
-        std::sync::Arc::new(|_: &master::loader::LogRecord| {})
+        let all = master::loader::stderr_sink();
+        std::sync::Arc::new(move |r: &master::loader::LogRecord| {
+            use master::loader::Status;
+            if matches!(r.status, Status::Error | Status::Fatal | Status::Discard) {
+                all(r)
+            }
+        })
     } else {
         master::loader::stderr_sink()
     };
@@ -670,11 +770,11 @@ fn simulate(a: SimulateArgs) -> ExitCode {
     };
     if a.json {
         match serde_json::to_string_pretty(&report) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => say!("{s}"),
             Err(e) => eprintln!("error: {e}"),
         }
     } else {
-        print!("{}", fopid_tools::master::summary(&report));
+        fopid_tools::out::emit(&fopid_tools::master::summary(&report));
     }
     let stopped = report.stopped();
     for s in &stopped {
@@ -703,10 +803,10 @@ fn offgrid(a: OffgridArgs) -> Result<()> {
     pipeline::write_json(&a.out, &report)?;
     fopid_tools::figures::offgrid_figure(&a.figure, &report)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        say!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{}", fopid_tools::offgrid::summary(&report));
-        println!("wrote {} and {}", a.out.display(), a.figure.display());
+        fopid_tools::out::emit(&fopid_tools::offgrid::summary(&report));
+        say!("wrote {} and {}", a.out.display(), a.figure.display());
     }
     Ok(())
 }
@@ -714,6 +814,6 @@ fn offgrid(a: OffgridArgs) -> Result<()> {
 fn table(a: TableArgs) -> Result<()> {
     let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
     let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
-    print!("{}", fopid_tools::report::markdown_table(&reduced, &tuned));
+    fopid_tools::out::emit(&fopid_tools::report::markdown_table(&reduced, &tuned));
     Ok(())
 }

@@ -52,13 +52,48 @@ pub struct TunedFile {
     pub plants: Vec<TunedPlant>,
 }
 
+/// The shipped `data/` files, built into the binary: a default path `data/NAME` that does
+/// not exist where `fopid` runs falls back to them, so the CLI works from any directory (and
+/// installed with `cargo install --path tools`). A path that exists always wins.
+const SHIPPED: [(&str, &str); 7] = [
+    ("data/reduced.json", include_str!("../../data/reduced.json")),
+    ("data/tuned.json", include_str!("../../data/tuned.json")),
+    ("data/rbf.json", include_str!("../../data/rbf.json")),
+    (
+        "data/training-reduced.json",
+        include_str!("../../data/training-reduced.json"),
+    ),
+    (
+        "data/training-tuned.json",
+        include_str!("../../data/training-tuned.json"),
+    ),
+    ("data/schedule.json", include_str!("../../data/schedule.json")),
+    (
+        "data/schedule-report.json",
+        include_str!("../../data/schedule-report.json"),
+    ),
+];
+
+/// The text of `path`, or of the shipped copy for a default `data/` path missing here.
+pub fn read_text(path: &Path) -> Result<String> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok(text),
+        Err(e) => {
+            if let Some((_, text)) = SHIPPED.iter().find(|(name, _)| Path::new(name) == path) {
+                return Ok(text.to_string());
+            }
+            Err(e).with_context(|| {
+                format!(
+                    "cannot read {} (run the pipeline step that writes it, or pass another path)",
+                    path.display()
+                )
+            })
+        }
+    }
+}
+
 pub fn read_json<T: for<'a> Deserialize<'a>>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).with_context(|| {
-        format!(
-            "cannot read {} (run the pipeline step that writes it, or pass another path)",
-            path.display()
-        )
-    })?;
+    let text = read_text(path)?;
     serde_json::from_str(&text).with_context(|| format!("{} is not a valid file of this kind", path.display()))
 }
 
@@ -75,14 +110,7 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
 
 /// The scheduler of the controller FMU: the generalizing maps and the paper's networks.
 pub fn load_scheduler(schedule: &Path, rbf: &Path) -> Result<Scheduler> {
-    let text = |p: &Path| {
-        std::fs::read_to_string(p).with_context(|| {
-            format!(
-                "cannot read {} (run `fopid train` to write it, or pass another path)",
-                p.display()
-            )
-        })
-    };
+    let text = read_text;
     let maps = MapScheduler::from_json(&text(schedule)?).map_err(|e| anyhow::anyhow!("{}: {e}", schedule.display()))?;
     let paper = RbfScheduler::from_json(&text(rbf)?).map_err(|e| anyhow::anyhow!("{}: {e}", rbf.display()))?;
     Ok(Scheduler { maps, paper })

@@ -111,25 +111,6 @@ impl ModelInfo {
     pub fn index(&self, name: &str) -> Option<usize> {
         self.by_name.get(name).copied()
     }
-
-    /// Names that look like `name`, for "did you mean" messages.
-    pub fn similar(&self, name: &str) -> Vec<&str> {
-        let lower = name.to_lowercase();
-        let mut hits: Vec<&str> = self
-            .variables
-            .iter()
-            .map(|v| v.name.as_str())
-            .filter(|n| {
-                let l = n.to_lowercase();
-                l.contains(&lower) || lower.contains(&l)
-            })
-            .collect();
-        if hits.is_empty() {
-            hits = self.variables.iter().map(|v| v.name.as_str()).collect();
-        }
-        hits.truncate(12);
-        hits
-    }
 }
 
 /// One `<Unknown>` of `<Outputs>`: its 1-based index, and its dependencies (None when the

@@ -97,7 +97,11 @@ pub struct RatioDistribution {
     pub max: f64,
     /// Realizations in which the FOPID's sum over the switch segments was smaller.
     pub fopid_smaller_in_runs: usize,
+    /// Realizations with a ratio (those counted above).
     pub runs: usize,
+    /// Realizations without one: the PID's sum over the switch segments is 0 (no overshoot
+    /// at any switch, say) or there was no switch, so FOPID/PID is undefined.
+    pub left_out: usize,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -245,6 +249,7 @@ fn distribution(realizations: &[RealizationReport]) -> Vec<RatioDistribution> {
         .filter_map(|&m| {
             let mut ratios = Vec::new();
             let mut smaller = 0;
+            let mut left_out = 0;
             for r in realizations {
                 if let Some(mc) = r
                     .comparison
@@ -256,6 +261,8 @@ fn distribution(realizations: &[RealizationReport]) -> Vec<RatioDistribution> {
                         if mc.fopid < mc.pid {
                             smaller += 1;
                         }
+                    } else {
+                        left_out += 1;
                     }
                 }
             }
@@ -272,6 +279,7 @@ fn distribution(realizations: &[RealizationReport]) -> Vec<RatioDistribution> {
                 max: ratios[ratios.len() - 1],
                 fopid_smaller_in_runs: smaller,
                 runs: ratios.len(),
+                left_out,
             })
         })
         .collect()
@@ -397,6 +405,22 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
 }
 
 /// The report as text: per realization the comparison table, with --runs the distribution.
+/// A number for a text table: `decimals` places in a readable range, scientific outside it
+/// (a diverged run's ratio is `3.3e171`, not 172 digits), "-" when undefined.
+fn number_text(v: f64, decimals: usize) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.decimals$}")
+    }
+}
+
+fn ratio_text(v: f64) -> String {
+    number_text(v, 3)
+}
+
 pub fn summary(report: &SimulateReport) -> String {
     use std::fmt::Write;
     let mut s = String::new();
@@ -421,13 +445,14 @@ pub fn summary(report: &SimulateReport) -> String {
             if let Some(m) = &run.metrics {
                 let _ = writeln!(
                     s,
-                    "{who:>6}: {} segments, ITAE {:.4}, ISE {:.4}, ISCO {:.4}, TV(u) {:.4}, max u jump {}",
+                    "{who:>6}: {} segments, ITAE {}, ISE {}, ISCO {}, TV(u) {}, max u jump {}{}",
                     m.segments.len(),
-                    m.whole.itae,
-                    m.whole.ise,
-                    m.whole.isco,
-                    m.whole.total_variation,
-                    m.whole.u_jump.map(|v| format!("{v:.4}")).unwrap_or_else(|| "-".into())
+                    number_text(m.whole.itae, 4),
+                    number_text(m.whole.ise, 4),
+                    number_text(m.whole.isco, 4),
+                    number_text(m.whole.total_variation, 4),
+                    number_text(m.whole.u_jump.unwrap_or(f64::NAN), 4),
+                    if m.whole.diverged { "  DIVERGED" } else { "" }
                 );
             } else {
                 let _ = writeln!(s, "{who:>6}: {} rows", run.rows);
@@ -447,8 +472,13 @@ pub fn summary(report: &SimulateReport) -> String {
             for m in &c.metrics {
                 let _ = writeln!(
                     s,
-                    "  {:<16} {:>12.4} {:>12.4} {:>12.3}  {}/{}",
-                    m.metric, m.pid, m.fopid, m.ratio, m.fopid_smaller_in, c.switches
+                    "  {:<16} {:>12} {:>12} {:>12}  {}/{}",
+                    m.metric,
+                    number_text(m.pid, 4),
+                    number_text(m.fopid, 4),
+                    ratio_text(m.ratio),
+                    m.fopid_smaller_in,
+                    c.switches
                 );
             }
         }
@@ -465,10 +495,25 @@ pub fn summary(report: &SimulateReport) -> String {
             "metric", "min", "q25", "median", "q75", "max"
         );
         for d in &report.distribution {
+            let left = if d.left_out > 0 {
+                format!(
+                    " ({} left out: the PID's sum over the switch segments is 0, no ratio)",
+                    d.left_out
+                )
+            } else {
+                String::new()
+            };
             let _ = writeln!(
                 s,
-                "  {:<16} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}/{} runs",
-                d.metric, d.min, d.q25, d.median, d.q75, d.max, d.fopid_smaller_in_runs, d.runs
+                "  {:<16} {:>8} {:>8} {:>8} {:>8} {:>8}  {}/{} runs{left}",
+                d.metric,
+                ratio_text(d.min),
+                ratio_text(d.q25),
+                ratio_text(d.median),
+                ratio_text(d.q75),
+                ratio_text(d.max),
+                d.fopid_smaller_in_runs,
+                d.runs
             );
         }
     }

@@ -74,7 +74,7 @@ pub fn scenario_figure(
     Ok(())
 }
 
-/// Without a [metrics] table: one panel per recorded variable (the first `MAX_PANELS`), a column
+/// Without a `[metrics]` table: one panel per recorded variable (the first `MAX_PANELS`), a column
 /// per run.
 pub fn recorded_figure(path: &Path, columns: &[(&str, &Trajectories)]) -> Result<(), MasterError> {
     const MAX_PANELS: usize = 12;

@@ -412,17 +412,18 @@ fn resolve_name(
         let mut known: Vec<&str> = names.keys().map(|s| s.as_str()).collect();
         known.sort();
         return Err(config(format!(
-            "{what} {full:?}: no instance {inst:?} (instances: {})",
+            "{what} {full:?}: no instance {inst:?}{} (instances: {})",
+            did_you_mean(inst, known.iter().copied()),
             known.join(", ")
         )));
     };
     let info: &ModelInfo = &instances[i].fmu.info;
     let Some(j) = info.index(var) else {
         return Err(config(format!(
-            "{what} {full:?}: {} ({}) has no variable {var:?}; it has e.g. {}",
+            "{what} {full:?}: {} ({}) has no variable {var:?}{}",
             inst,
             info.model_name,
-            info.similar(var).join(", ")
+            did_you_mean(var, info.variables.iter().map(|v| v.name.as_str()))
         )));
     };
     let v = &info.variables[j];
@@ -434,6 +435,20 @@ fn resolve_name(
     })
 }
 
+/// "; did you mean X?" for the candidate closest to `name` (Damerau-Levenshtein, so a
+/// transposition is one edit, ignoring case), when it is within a third of the name's
+/// length (at least one edit); empty otherwise. The one suggestion function of the master.
+pub fn did_you_mean<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String {
+    let lower = name.to_lowercase();
+    let best = candidates
+        .map(|c| (strsim::damerau_levenshtein(&lower, &c.to_lowercase()), c))
+        .min_by_key(|&(d, c)| (d, c.len()));
+    match best {
+        Some((d, c)) if d <= (name.chars().count() / 3).max(1) => format!("; did you mean {c:?}?"),
+        _ => String::new(),
+    }
+}
+
 fn toml_value(value: &toml::Value, ty: VarType) -> Result<Value, String> {
     match (ty, value) {
         (VarType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
@@ -442,7 +457,9 @@ fn toml_value(value: &toml::Value, ty: VarType) -> Result<Value, String> {
             .map(Value::Integer)
             .map_err(|_| format!("{x} does not fit a 32-bit Integer")),
         (VarType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
-        (VarType::Boolean, toml::Value::Integer(x @ (0 | 1))) => Ok(Value::Boolean(*x == 1)),
+        (VarType::Boolean, toml::Value::Integer(x)) => Err(format!(
+            "type mismatch: the variable is Boolean but the value is the integer {x}: write true or false"
+        )),
         (ty, v) => Err(format!(
             "type mismatch: the variable is {} but the value is {} ({v})",
             ty.name(),

@@ -1,0 +1,138 @@
+"""The command line as a new user meets it: a closed pipe ends quietly, a diverged loop is
+never silent, misspelled names get a suggestion, a Boolean must be a Boolean, and `fopid`
+works from any directory."""
+
+import json
+import subprocess
+
+import pytest
+
+from conftest import FOPID, ROOT, fmu_path
+
+
+def run(*args, cwd=None):
+    return subprocess.run([str(FOPID), *map(str, args)], capture_output=True, text=True, cwd=cwd)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["table"],
+        ["evaluate", "--plant", "P4:1.05"],
+        ["evaluate", "--plant", "P4:1.05", "--json"],
+        ["tune", "--plant", "P2:0.5", "--generations", "3", "--json"],
+        ["simulate", ROOT / "scenarios/paper.toml", "--compare", "pid,fopid", "--json", "-q"],
+        ["package", "--help"],
+        ["--help"],
+    ],
+)
+def test_a_closed_pipe_exits_quietly(tmp_path, args):
+    if args[0] == "simulate":
+        fmu_path("FopidController")
+        args = [*args, "--out", tmp_path]
+    for _ in range(5):
+        p = subprocess.Popen([str(FOPID), *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        p.stdout.close()  # the reader is gone before the first line
+        err = p.stderr.read().decode()
+        assert p.wait() == 0, err
+        assert "panicked" not in err and "Broken pipe" not in err, err
+
+
+def test_a_diverged_evaluation_is_flagged_in_text_json_and_status():
+    # The paper's network without the supervisor on P1(12): mu = 2, the loop blows up.
+    args = ["evaluate", "--plant", "P1:12", "--network", "paper", "--no-supervisor"]
+    out = run(*args)
+    assert out.returncode == 1, out
+    assert "DIVERGED" in out.stdout and "diverged" in out.stderr
+    out = run(*args, "--json")
+    assert out.returncode == 1
+    report = json.loads(out.stdout)
+    assert report["diverged"] is True and report["diverged_full"] is True
+    # The default map with its supervisor on the same plant: stable, status 0.
+    out = run("evaluate", "--plant", "P1:12", "--json")
+    assert out.returncode == 0 and json.loads(out.stdout)["diverged"] is False
+
+
+def diverging_system(tmp_path):
+    (tmp_path / "loop.toml").write_text(
+        f"""record = ["plant.y", "controller.u"]
+[experiment]
+stop = 60.0
+step = 0.05
+[[fmu]]
+name = "plant"
+path = "{fmu_path('TestBenchPlant')}"
+start = {{ family = 0, soptd_K = 1.0, soptd_L = 2.0, soptd_tau1 = 1.0, soptd_tau2 = 0.0 }}
+[[fmu]]
+name = "controller"
+path = "{fmu_path('FopidController')}"
+start = {{ r = 1.0, scheduling = false, controllerType = 0, fixed_Kp = 3.0, fixed_Ki = 2.0, fixed_Kd = 0.0 }}
+[[connection]]
+from = "controller.u"
+to = "plant.u"
+[[connection]]
+from = "plant.y"
+to = "controller.y"
+[metrics]
+setpoint = "controller.r"
+output = "plant.y"
+control = "controller.u"
+"""
+    )
+    return tmp_path / "loop.toml"
+
+
+def test_a_diverged_simulation_is_flagged_in_text_json_and_status(tmp_path):
+    system = diverging_system(tmp_path)
+    out = run("simulate", system, "--out", tmp_path / "out", "-q")
+    assert out.returncode == 3, out
+    assert "DIVERGED: 1 of 1 runs" in out.stdout and "diverged" in out.stderr
+    out = run("simulate", system, "--out", tmp_path / "out", "-q", "--json")
+    assert out.returncode == 3
+    report = json.loads(out.stdout)
+    assert report["realizations"][0]["runs"][0]["metrics"]["whole"]["diverged"] is True
+
+
+@pytest.mark.parametrize(
+    "wrong,right",
+    [("controller.tua2", "tau2"), ("controller.lamda", "lambda"), ("controller.TAU2", "tau2"), ("plant.Y", "y"), ("controler.u", "controller")],
+)
+def test_misspelled_names_get_a_suggestion(tmp_path, wrong, right):
+    system = diverging_system(tmp_path)
+    system.write_text(system.read_text().replace('record = ["plant.y", "controller.u"]', f'record = ["{wrong}"]'))
+    out = run("simulate", system, "--out", tmp_path / "out")
+    assert out.returncode == 2
+    assert f'did you mean "{right}"?' in out.stderr, out.stderr
+
+
+def test_a_boolean_given_as_an_integer_is_refused(tmp_path):
+    system = diverging_system(tmp_path)
+    system.write_text(system.read_text().replace("scheduling = false", "scheduling = 0"))
+    out = run("simulate", system, "--out", tmp_path / "out")
+    assert out.returncode == 2
+    assert "is Boolean but the value is the integer 0: write true or false" in out.stderr, out.stderr
+
+
+def test_quiet_still_shows_the_fmus_errors(tmp_path):
+    system = diverging_system(tmp_path)
+    # Output limits the controller refuses at initialization (bad input: status 2): its
+    # error message must show, -q or not.
+    system.write_text(system.read_text().replace("r = 1.0,", "r = 1.0, uMin = 5.0, uMax = 1.0, limitOutput = true,"))
+    out = run("simulate", system, "--out", tmp_path / "out", "-q")
+    assert out.returncode == 2, out
+    assert "[controller] Error logStatusError: fmi2GetReal: uMin (5) must be below uMax (1)" in out.stderr, out.stderr
+    assert "panicked" not in out.stderr
+
+
+def test_fopid_works_from_another_directory(tmp_path):
+    out = run("evaluate", "--plant", "P2:0.35", "--json", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["decision"]["source"] == "network"
+    out = run("evaluate", "--plant", "P2:0.35", "--schedule", tmp_path / "missing.json", cwd=tmp_path)
+    assert out.returncode == 2 and "cannot read" in out.stderr
+
+
+def test_an_unknown_family_says_what_to_write():
+    out = run("evaluate", "--plant", "P9:1")
+    assert out.returncode == 2
+    assert "use P1, P2, P3 or P4" in out.stderr and "0 = SOPTD" not in out.stderr

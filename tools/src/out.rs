@@ -1,0 +1,28 @@
+//! Standard output for the command line: a reader that closes the pipe early
+//! (`fopid evaluate | head -2`) ends the program quietly with status 0, where `println!`
+//! would panic.
+
+use std::io::{ErrorKind, Write};
+
+/// Writes `text` to stdout; on a closed pipe exits with status 0, on another error with 2.
+pub fn emit(text: &str) {
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        if e.kind() == ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to standard output: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// `println!` through `emit`.
+#[macro_export]
+macro_rules! say {
+    () => { $crate::out::emit("\n") };
+    ($($arg:tt)*) => {{
+        let mut line = format!($($arg)*);
+        line.push('\n');
+        $crate::out::emit(&line)
+    }};
+}
