@@ -8,7 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
-cargo build --release -q --bin fopid
+echo "building fopid and the FMUs in release mode (a first build takes about 4 minutes on 2 cores; cargo shows its progress)"
+cargo build --release --bin fopid
 fopid=target/release/fopid
 "$fopid" package --out dist >/dev/null
 "$fopid" simulate scenarios/paper.toml --compare pid,fopid --out results

@@ -18,7 +18,7 @@ if [ ${#need[@]} -gt 0 ]; then
 fi
 
 if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy' >/dev/null 2>&1; then
-  echo "setup: creating .venv with fmpy"
+  echo "setup: creating .venv with fmpy (about a minute)"
   python3 -m venv .venv
   .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
 fi

@@ -49,6 +49,15 @@ impl Family {
         }
     }
 
+    /// The unit of the family's parameter: T of P3 and alpha of P4 are times (they multiply
+    /// s), n of P1 is a count and alpha of P2 a ratio of time constants.
+    pub fn parameter_unit(self) -> &'static str {
+        match self {
+            Family::P3 | Family::P4 => "s",
+            _ => "-",
+        }
+    }
+
     /// The closed range of parameter values this implementation accepts. It contains the
     /// paper's grid; P1 needs an integer n.
     pub fn parameter_range(self) -> (f64, f64) {

@@ -14,24 +14,31 @@ def run(*args, cwd=None):
     return subprocess.run([str(FOPID), *map(str, args)], capture_output=True, text=True, cwd=cwd)
 
 
+E_CSV = "time,e\n0,1\n0.05,0.5\n0.1,0.25\n"
+
+
 @pytest.mark.parametrize(
-    "args",
+    "args,repeat",
     [
-        ["table"],
-        ["evaluate", "--plant", "P4:1.05"],
-        ["evaluate", "--plant", "P4:1.05", "--json"],
-        ["tune", "--plant", "P2:0.5", "--generations", "3", "--json"],
-        ["simulate", ROOT / "scenarios/paper.toml", "--compare", "pid,fopid", "--json", "-q"],
-        ["package", "--help"],
-        ["--help"],
+        (["table"], 5),
+        (["evaluate", "--plant", "P4:1.05"], 5),
+        (["evaluate", "--plant", "P4:1.05", "--json"], 5),
+        (["tune", "--plant", "P2:0.5", "--generations", "3", "--json"], 2),
+        (["respond", "--controller", "0.8,0.4,0.3,0.97,0.6", "--input", "{tmp}/e.csv"], 5),
+        (["simulate", ROOT / "scenarios/paper.toml", "--compare", "pid,fopid", "--json", "-q", "--out", "{tmp}"], 2),
+        (["figures", "-q", "--out", "{tmp}"], 1),
+        (["offgrid", "-q", "--per-family", "1", "--out", "{tmp}/o.json", "--figure", "{tmp}/o.svg"], 1),
+        (["package", "--help"], 5),
+        (["--help"], 5),
     ],
 )
-def test_a_closed_pipe_exits_quietly(tmp_path, args):
+def test_a_closed_pipe_exits_quietly(tmp_path, args, repeat):
     if args[0] == "simulate":
         fmu_path("FopidController")
-        args = [*args, "--out", tmp_path]
-    for _ in range(5):
-        p = subprocess.Popen([str(FOPID), *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    (tmp_path / "e.csv").write_text(E_CSV)
+    args = [str(a).replace("{tmp}", str(tmp_path)) for a in args]
+    for _ in range(repeat):
+        p = subprocess.Popen([str(FOPID), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         p.stdout.close()  # the reader is gone before the first line
         err = p.stderr.read().decode()
         assert p.wait() == 0, err
@@ -95,7 +102,14 @@ def test_a_diverged_simulation_is_flagged_in_text_json_and_status(tmp_path):
 
 @pytest.mark.parametrize(
     "wrong,right",
-    [("controller.tua2", "tau2"), ("controller.lamda", "lambda"), ("controller.TAU2", "tau2"), ("plant.Y", "y"), ("controler.u", "controller")],
+    [
+        ("controller.tua2", "tau2"),  # a transposition
+        ("plant.familx", "family"),  # one wrong letter
+        ("controller.lamda", "lambda"),  # one letter missing
+        ("controller.TAU2", "tau2"),  # the wrong case
+        ("plant.Y", "y"),
+        ("controler.u", "controller"),  # an instance
+    ],
 )
 def test_misspelled_names_get_a_suggestion(tmp_path, wrong, right):
     system = diverging_system(tmp_path)

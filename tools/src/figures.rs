@@ -2,30 +2,34 @@
 //! each family's parameter, the RBF network's curve through them over the continuous
 //! range) and the full-versus-reduced unit step responses.
 
-use crate::pipeline::{plant_seed, progress, reduce_one, RbfScheduler, ReducedPlant, TunedFile};
+use crate::pipeline::{plant_seed, progress, reduce_one, MapScheduler, RbfScheduler, ReducedPlant, TunedFile};
 use anyhow::{Context, Result};
+use fmu_controller::fopid::FopidParams;
 use fmu_plant::{step_response, Family, Plant, ReductionOptions};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
-/// Points of each RBF curve (P1: every integer n in range of the grid).
-const CURVE_POINTS: usize = 41;
+/// Points of each curve between the grid values (P1: every integer n), plus the grid values
+/// themselves, so the curve passes through the x of every dot and between them is smooth.
+const CURVE_POINTS: usize = 241;
 
 const BLUE_DOT: RGBColor = RGBColor(31, 119, 180);
 const RED_LINE: RGBColor = RGBColor(214, 39, 40);
+const GREEN_LINE: RGBColor = RGBColor(44, 160, 44);
 
 pub fn write_all(
     reduced: &[ReducedPlant],
     tuned: &TunedFile,
     rbf: &RbfScheduler,
+    maps: &MapScheduler,
     out: &Path,
     quiet: bool,
 ) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut written = Vec::new();
-    let curves = rbf_curves(rbf, quiet)?;
+    let curves = rbf_curves(rbf, maps, quiet)?;
     for (family, curve) in Family::TEST_BENCH.iter().zip(&curves) {
         for fractional in [true, false] {
             let name = format!(
@@ -44,17 +48,20 @@ pub fn write_all(
     Ok(written)
 }
 
-/// The RBF networks' outputs along each family's continuous parameter range.
+/// The networks' outputs along each family's continuous parameter range: the paper's RBF
+/// networks and the generalizing map.
 struct Curve {
     parameter: Vec<f64>,
     pid: Vec<[f64; 3]>,
     fopid: Vec<[f64; 5]>,
+    map_pid: Vec<[f64; 3]>,
+    map_fopid: Vec<[f64; 5]>,
 }
 
 fn curve_parameters(family: Family) -> Vec<f64> {
     let grid = family.paper_grid();
     let (lo, hi) = (grid[0], grid[grid.len() - 1]);
-    match family {
+    let mut v: Vec<f64> = match family {
         Family::P1 => (lo as usize..=hi as usize).map(|n| n as f64).collect(),
         Family::P3 => (0..CURVE_POINTS)
             .map(|i| (lo.ln() + (hi / lo).ln() * i as f64 / (CURVE_POINTS - 1) as f64).exp())
@@ -62,10 +69,14 @@ fn curve_parameters(family: Family) -> Vec<f64> {
         _ => (0..CURVE_POINTS)
             .map(|i| lo + (hi - lo) * i as f64 / (CURVE_POINTS - 1) as f64)
             .collect(),
-    }
+    };
+    v.extend_from_slice(grid);
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+    v
 }
 
-fn rbf_curves(rbf: &RbfScheduler, quiet: bool) -> Result<Vec<Curve>> {
+fn rbf_curves(rbf: &RbfScheduler, maps: &MapScheduler, quiet: bool) -> Result<Vec<Curve>> {
     let jobs: Vec<(usize, Plant)> = Family::TEST_BENCH
         .iter()
         .enumerate()
@@ -103,6 +114,8 @@ fn rbf_curves(rbf: &RbfScheduler, quiet: bool) -> Result<Vec<Curve>> {
             parameter: vec![],
             pid: vec![],
             fopid: vec![],
+            map_pid: vec![],
+            map_fopid: vec![],
         })
         .collect();
     for (i, p, m) in models {
@@ -112,6 +125,11 @@ fn rbf_curves(rbf: &RbfScheduler, quiet: bool) -> Result<Vec<Curve>> {
         let f = rbf.fopid_params(&m);
         c.pid.push([pid.kp, pid.ki, pid.kd]);
         c.fopid.push([f.kp, f.ki, f.kd, f.lambda, f.mu]);
+        let nan = FopidParams::from_slice(&[f64::NAN; 5]);
+        let mp = maps.pid.evaluate(&m).map_or(nan, |o| o.params);
+        let mf = maps.fopid.evaluate(&m).map_or(nan, |o| o.params);
+        c.map_pid.push([mp.kp, mp.ki, mp.kd]);
+        c.map_fopid.push([mf.kp, mf.ki, mf.kd, mf.lambda, mf.mu]);
     }
     Ok(curves)
 }
@@ -122,12 +140,12 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
 
 fn controller_figure(path: &Path, family: Family, fractional: bool, tuned: &TunedFile, curve: &Curve) -> Result<()> {
     let names: &[&str] = if fractional {
-        &["Kp", "Ki", "Kd", "lambda", "mu"]
+        &["Kp (-)", "Ki (s^-λ)", "Kd (s^μ)", "λ (-)", "μ (-)"]
     } else {
-        &["Kp", "Ki", "Kd"]
+        &["Kp (-)", "Ki (1/s)", "Kd (s)"]
     };
-    let height = 260 * names.len() as u32;
-    let root = SVGBackend::new(path, (720, height)).into_drawing_area();
+    let height = 230 * names.len() as u32 + 40;
+    let root = SVGBackend::new(path, (760, height)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let title = format!(
         "Optimal {} parameters for process {family} against its parameter {}",
@@ -135,7 +153,29 @@ fn controller_figure(path: &Path, family: Family, fractional: bool, tuned: &Tune
         family.parameter_name()
     );
     let root = root.titled(&title, ("sans-serif", 20)).map_err(plot_err)?;
-    let panels = root.split_evenly((names.len(), 1));
+    // The legend has a strip of its own above the panels: it covers no point.
+    let (legend, body) = root.split_vertically(30);
+    let entries: [(&str, RGBColor, bool); 3] = [
+        ("GA optimum (paper's grid)", BLUE_DOT, true),
+        ("paper's RBF network", RED_LINE, false),
+        ("generalizing map", GREEN_LINE, false),
+    ];
+    for (i, (name, color, dot)) in entries.iter().enumerate() {
+        let x = 40 + 240 * i as i32;
+        if *dot {
+            legend
+                .draw(&Circle::new((x + 10, 14), 4, color.filled()))
+                .map_err(plot_err)?;
+        } else {
+            legend
+                .draw(&PathElement::new(vec![(x, 14), (x + 20, 14)], color.stroke_width(2)))
+                .map_err(plot_err)?;
+        }
+        legend
+            .draw(&Text::new(name.to_string(), (x + 26, 7), ("sans-serif", 14)))
+            .map_err(plot_err)?;
+    }
+    let panels = body.split_evenly((names.len(), 1));
     let points: Vec<(f64, Vec<f64>)> = tuned
         .plants
         .iter()
@@ -152,14 +192,24 @@ fn controller_figure(path: &Path, family: Family, fractional: bool, tuned: &Tune
         })
         .collect();
     for (j, (panel, name)) in panels.iter().zip(names).enumerate() {
-        let line: Vec<(f64, f64)> = curve
-            .parameter
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| (p, if fractional { curve.fopid[i][j] } else { curve.pid[i][j] }))
-            .collect();
+        let line = |paper: bool| -> Vec<(f64, f64)> {
+            curve
+                .parameter
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| {
+                    let v = match (fractional, paper) {
+                        (true, true) => curve.fopid[i][j],
+                        (false, true) => curve.pid[i][j],
+                        (true, false) => curve.map_fopid[i][j],
+                        (false, false) => curve.map_pid[i][j],
+                    };
+                    (p, v)
+                })
+                .collect()
+        };
         let dots: Vec<(f64, f64)> = points.iter().map(|(p, v)| (*p, v[j])).collect();
-        panel_plot(panel, family, name, &line, &dots)?;
+        panel_plot(panel, family, name, &line(true), &line(false), &dots)?;
     }
     root.present().map_err(plot_err)?;
     Ok(())
@@ -169,46 +219,50 @@ fn panel_plot(
     area: &DrawingArea<SVGBackend, Shift>,
     family: Family,
     name: &str,
-    line: &[(f64, f64)],
+    paper: &[(f64, f64)],
+    map: &[(f64, f64)],
     dots: &[(f64, f64)],
 ) -> Result<()> {
-    let ys = line.iter().chain(dots).map(|p| p.1);
+    let ys = paper
+        .iter()
+        .chain(map)
+        .chain(dots)
+        .map(|p| p.1)
+        .filter(|v| v.is_finite());
     let (mut lo, mut hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
     let pad = ((hi - lo) * 0.1).max(1e-3);
     lo -= pad;
     hi += pad;
-    let xs = line.iter().chain(dots).map(|p| p.0);
+    let xs = paper.iter().chain(dots).map(|p| p.0);
     let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    let xlabel = family.parameter_name();
+    let xlabel = format!("{} ({})", family.parameter_name(), family.parameter_unit());
+    let finite = |v: &[(f64, f64)]| v.iter().copied().filter(|p| p.1.is_finite()).collect::<Vec<_>>();
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart;
             chart
                 .configure_mesh()
-                .x_desc(xlabel)
+                .x_desc(xlabel.as_str())
                 .y_desc(name)
                 .draw()
                 .map_err(plot_err)?;
             chart
-                .draw_series(LineSeries::new(line.iter().copied(), RED_LINE.stroke_width(2)))
-                .map_err(plot_err)?
-                .label("RBF network")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED_LINE.stroke_width(2)));
+                .draw_series(LineSeries::new(finite(map), GREEN_LINE.stroke_width(2)))
+                .map_err(plot_err)?;
+            chart
+                .draw_series(LineSeries::new(finite(paper), RED_LINE.stroke_width(2)))
+                .map_err(plot_err)?;
             chart
                 .draw_series(dots.iter().map(|&p| Circle::new(p, 4, BLUE_DOT.filled())))
-                .map_err(plot_err)?
-                .label("GA optimum")
-                .legend(|(x, y)| Circle::new((x + 10, y), 4, BLUE_DOT.filled()));
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
                 .map_err(plot_err)?;
         }};
     }
     let mut builder = ChartBuilder::on(area);
-    builder.margin(10).x_label_area_size(35).y_label_area_size(60);
+    builder
+        .margin(10)
+        .margin_right(20)
+        .x_label_area_size(35)
+        .y_label_area_size(60);
     if family == Family::P3 {
         draw!(builder
             .build_cartesian_2d((x0..x1).log_scale(), lo..hi)
@@ -220,32 +274,65 @@ fn panel_plot(
 }
 
 fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
-    let root = SVGBackend::new(path, (1000, 800)).into_drawing_area();
+    let root = SVGBackend::new(path, (1100, 840)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root
         .titled(
-            "Unit step responses: full process (solid) and reduced SOPTD (dashed)",
+            "Unit step responses of the paper's 38 processes and of their reduced SOPTD models (eq. 1)",
             ("sans-serif", 20),
         )
         .map_err(plot_err)?;
-    for (area, family) in root.split_evenly((2, 2)).iter().zip(Family::TEST_BENCH) {
+    let (legend, body) = root.split_vertically(30);
+    for (i, (text, dashed)) in [("full process", false), ("reduced SOPTD model", true)]
+        .iter()
+        .enumerate()
+    {
+        let x = 60 + 260 * i as i32;
+        let style = BLACK.stroke_width(if *dashed { 1 } else { 2 });
+        if *dashed {
+            for k in 0..3 {
+                legend
+                    .draw(&PathElement::new(vec![(x + 8 * k, 14), (x + 8 * k + 5, 14)], style))
+                    .map_err(plot_err)?;
+            }
+        } else {
+            legend
+                .draw(&PathElement::new(vec![(x, 14), (x + 21, 14)], style))
+                .map_err(plot_err)?;
+        }
+        legend
+            .draw(&Text::new(text.to_string(), (x + 28, 7), ("sans-serif", 14)))
+            .map_err(plot_err)?;
+    }
+    legend
+        .draw(&Text::new(
+            "(one colour per process; its parameter in each panel's legend)".to_string(),
+            (600, 7),
+            ("sans-serif", 14),
+        ))
+        .map_err(plot_err)?;
+    for (area, family) in body.split_evenly((2, 2)).iter().zip(Family::TEST_BENCH) {
         let members: Vec<&ReducedPlant> = reduced.iter().filter(|r| r.family == family.number()).collect();
+        // Long enough for the slowest member to settle (2.5 residence times), no longer.
         let horizon = members
             .iter()
-            .map(|r| 6.0 * r.model.residence_time())
-            .fold(0.0, f64::max);
+            .map(|r| 2.5 * r.model.residence_time())
+            .fold(0.0, f64::max)
+            .ceil();
         let h = horizon / 400.0;
-        let mut chart = ChartBuilder::on(area)
+        let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(95));
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(format!("{family}"), ("sans-serif", 16))
             .margin(10)
+            .margin_right(16)
             .x_label_area_size(30)
-            .y_label_area_size(40)
+            .y_label_area_size(45)
             .build_cartesian_2d(0.0..horizon, -0.3..1.2)
             .map_err(plot_err)?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
-            .y_desc("y")
+            .y_desc("y (-)")
             .draw()
             .map_err(plot_err)?;
         for (i, r) in members.iter().enumerate() {
@@ -261,20 +348,22 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
             };
             chart
                 .draw_series(LineSeries::new(pts(&full), color.stroke_width(2)))
-                .map_err(plot_err)?
-                .label(format!("{} = {}", family.parameter_name(), r.parameter))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], color.stroke_width(2)));
+                .map_err(plot_err)?;
             chart
                 .draw_series(DashedLineSeries::new(pts(&soptd), 4, 3, color.stroke_width(1)))
                 .map_err(plot_err)?;
+            let y = 30 + 15 * i as i32;
+            legend_area
+                .draw(&PathElement::new(vec![(2, y), (18, y)], color.stroke_width(2)))
+                .map_err(plot_err)?;
+            legend_area
+                .draw(&Text::new(
+                    format!("{} = {}", family.parameter_name(), r.parameter),
+                    (22, y - 5),
+                    ("sans-serif", 11),
+                ))
+                .map_err(plot_err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 10))
-            .background_style(WHITE.mix(0.8))
-            .draw()
-            .map_err(plot_err)?;
     }
     root.present().map_err(plot_err)?;
     Ok(())
@@ -342,7 +431,11 @@ pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Re
                 let mut chart = $chart;
                 chart
                     .configure_mesh()
-                    .x_desc(format!("{} (-)", family.parameter_name()))
+                    .x_desc(format!(
+                        "{} ({})",
+                        family.parameter_name(),
+                        family.parameter_unit()
+                    ))
                     .y_desc("J / J_GA - 1 (-)")
                     .y_label_formatter(&|v| format!("{v:.0e}"))
                     .draw()

@@ -6,7 +6,7 @@ use fmu_controller::fopid::FopidParams;
 use fmu_controller::schedule::{Network, Source};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
-use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
+use fopid_tools::pipeline::{self, ReducedPlant, TunedFile};
 use fopid_tools::say;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -103,7 +103,8 @@ u from y) gets this step's value; an algebraic loop is refused. A Discard or Err
 stops the run, names the instance, the time and the status, and keeps the results so far.
 
 Writes, in --out: <system>.csv (or <system>-pid.csv and <system>-fopid.csv with --compare),
-fmpy's result layout; <system>.svg, the plots; <system>-metrics.json, the metrics for the
+fmpy's result layout (the row at t_k holds the values after the inputs of t_k were applied
+and the connections exchanged, so an input jump at t_k shows at t_k); <system>.svg, the plots; <system>-metrics.json, the metrics for the
 whole run and each segment between switches, the PID/FOPID comparison and, with --runs, its
 distribution over the seeds.
 
@@ -268,9 +269,12 @@ struct FiguresArgs {
     /// The GA optima (the dots of Figs. 3-10).
     #[arg(long, default_value = "data/tuned.json")]
     tuned: PathBuf,
-    /// The paper's RBF networks (the curves of Figs. 3-10).
+    /// The paper's RBF networks (the red curves of Figs. 3-10).
     #[arg(long, default_value = "data/rbf.json")]
     rbf: PathBuf,
+    /// The generalizing map (the green curves).
+    #[arg(long, default_value = "data/schedule.json")]
+    schedule: PathBuf,
     /// Directory for the SVG files.
     #[arg(long, default_value = "figures")]
     out: PathBuf,
@@ -582,8 +586,9 @@ fn train(a: TrainArgs) -> Result<()> {
 fn figures(a: FiguresArgs) -> Result<()> {
     let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
     let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
-    let rbf: RbfScheduler = pipeline::read_json(&a.rbf)?;
-    let written = fopid_tools::figures::write_all(&reduced, &tuned, &rbf, &a.out, a.quiet)?;
+    let scheduler = pipeline::load_scheduler(&a.schedule, &a.rbf)?;
+    let written =
+        fopid_tools::figures::write_all(&reduced, &tuned, &scheduler.paper, &scheduler.maps, &a.out, a.quiet)?;
     for f in written {
         say!("{}", f.display());
     }

@@ -45,6 +45,7 @@ pub fn build_libraries(root: &Path) -> Result<Vec<(String, PathBuf)>> {
     for f in &FMUS {
         cmd.args(["-p", f.package]);
     }
+    eprintln!("package: building the FMU libraries (cargo build --release; up to a minute the first time)");
     let out = cmd
         .output()
         .context("cannot run cargo to build the FMU libraries (is cargo on PATH?)")?;

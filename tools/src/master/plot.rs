@@ -12,7 +12,11 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> MasterError {
     MasterError::Io(format!("plotting failed: {e:?}"))
 }
 
-const SWITCH: RGBColor = RGBColor(150, 150, 150);
+/// The switch marks: a colour no grid line has (the panels draw no vertical grid lines).
+const SWITCH: RGBColor = RGBColor(148, 103, 189);
+
+/// Width of the legend strip right of each panel: legends never cover the data.
+const LEGEND_WIDTH: u32 = 150;
 
 /// One column of panels per (title, trajectories); `switch_times` are marked in every panel.
 pub fn scenario_figure(
@@ -31,17 +35,22 @@ pub fn scenario_figure(
         .iter()
         .filter(|s| s.ends_with("lambda") || s.ends_with("mu"))
         .collect();
+    // The test bench is normalized (DC gain 1), so r, y and u carry no unit; Ki is per
+    // s^lambda and Kd in s^mu.
     let mut panels: Vec<(String, Vec<&String>)> = vec![
-        ("set-point and output".into(), vec![&signals.setpoint, &signals.output]),
-        ("control signal".into(), vec![&signals.control]),
+        (
+            "set-point r, output y (-)".into(),
+            vec![&signals.setpoint, &signals.output],
+        ),
+        ("control signal u (-)".into(), vec![&signals.control]),
     ];
     if !gains.is_empty() {
-        panels.push(("scheduled gains".into(), gains));
+        panels.push(("Kp (-), Ki (s^-λ), Kd (s^μ)".into(), gains));
     }
     if !orders.is_empty() {
-        panels.push(("scheduled orders".into(), orders));
+        panels.push(("orders λ, μ (-)".into(), orders));
     }
-    let width = 760 * columns.len() as u32;
+    let width = (760 + LEGEND_WIDTH) * columns.len() as u32;
     let height = 230 * panels.len() as u32 + 40;
     let root = SVGBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
@@ -85,7 +94,14 @@ pub fn recorded_figure(path: &Path, columns: &[(&str, &Trajectories)]) -> Result
     if names.is_empty() {
         return Ok(());
     }
-    let root = SVGBackend::new(path, (760 * columns.len() as u32, 200 * names.len() as u32 + 40)).into_drawing_area();
+    let root = SVGBackend::new(
+        path,
+        (
+            (760 + LEGEND_WIDTH) * columns.len() as u32,
+            200 * names.len() as u32 + 40,
+        ),
+    )
+    .into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     for (area, (title, traj)) in root.split_evenly((1, columns.len())).iter().zip(columns) {
         let area = area.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
@@ -121,14 +137,18 @@ fn panel_plot(
     let pad = ((hi - lo) * 0.08).max(1e-3);
     lo -= pad;
     hi += pad;
-    let mut chart = ChartBuilder::on(area)
+    let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_WIDTH));
+    let mut chart = ChartBuilder::on(&plot_area)
         .margin(8)
+        .margin_right(16)
         .x_label_area_size(30)
         .y_label_area_size(55)
         .build_cartesian_2d(t0..t1, lo..hi)
         .map_err(plot_err)?;
+    // Horizontal grid lines only: a vertical line in a panel is a switch.
     chart
         .configure_mesh()
+        .disable_x_mesh()
         .x_desc("t (s)")
         .y_desc(label)
         .draw()
@@ -137,32 +157,46 @@ fn panel_plot(
         chart
             .draw_series(DashedLineSeries::new(
                 vec![(ts, lo), (ts, hi)],
-                3,
-                3,
-                SWITCH.stroke_width(1),
+                6,
+                4,
+                SWITCH.stroke_width(2),
             ))
             .map_err(plot_err)?;
     }
     // Thin the polyline to about two points per pixel column: the SVG stays small and the
     // extremes (switching spikes) are kept by taking each bucket's min and max.
     let buckets = 1500usize;
+    let mut legend: Vec<(String, RGBAColor, bool)> = Vec::new();
     for (i, (name, values)) in series.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
         let points = thin(time, values, buckets);
         chart
             .draw_series(LineSeries::new(points, color.stroke_width(2)))
-            .map_err(plot_err)?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .map_err(plot_err)?;
+        legend.push((name.clone(), color, false));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 12))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_err)?;
+    if !switch_times.is_empty() {
+        legend.push(("switch".into(), SWITCH.to_rgba(), true));
+    }
+    for (i, (name, color, dashed)) in legend.iter().enumerate() {
+        let y = 20 + 18 * i as i32;
+        let line: Vec<(i32, i32)> = vec![(4, y), (26, y)];
+        if *dashed {
+            legend_area
+                .draw(&PathElement::new(vec![(4, y), (10, y)], color.stroke_width(2)))
+                .map_err(plot_err)?;
+            legend_area
+                .draw(&PathElement::new(vec![(16, y), (22, y)], color.stroke_width(2)))
+                .map_err(plot_err)?;
+        } else {
+            legend_area
+                .draw(&PathElement::new(line, color.stroke_width(2)))
+                .map_err(plot_err)?;
+        }
+        legend_area
+            .draw(&Text::new(name.clone(), (32, y - 6), ("sans-serif", 12)))
+            .map_err(plot_err)?;
+    }
     Ok(())
 }
 
