@@ -701,13 +701,27 @@ impl CoSimulation for FopidController {
         }
         // The inputs are held over the step: every sample in it sees the same error.
         let e = self.r - self.y;
-        for _ in 0..samples as u64 {
-            let c = self.refresh()?;
-            let u = c.output(e);
+        let n = samples as u64;
+        // The held u of the last sample is read only when the step ends between samples
+        // (at a sample instant u is computed afresh), so it is computed only then.
+        let ends_between = {
+            let after = SampleClock {
+                time: t + h,
+                next_sample: self.clock.next_sample + n,
+                ..self.clock
+            };
+            !after.at_sample(ts)
+        };
+        let mut held = self.clock.held_u;
+        let c = self.refresh()?;
+        for i in 0..n {
+            if ends_between && i + 1 == n {
+                held = c.output(e);
+            }
             c.advance(e);
-            self.clock.held_u = u;
-            self.clock.next_sample += 1;
         }
+        self.clock.held_u = held;
+        self.clock.next_sample += n;
         self.clock.time = t + h;
         Ok(())
     }
