@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
-echo "building fopid and the FMUs in release mode (a first build takes about 4 minutes on 2 cores; cargo shows its progress)"
+echo "building fopid and the FMUs in release mode (a first build takes about 2 minutes on 2 cores; cargo shows its progress)"
 cargo build --release --bin fopid
 target/release/fopid package --out dist
 cargo test --release --workspace
