@@ -5,20 +5,10 @@
 use fmu_controller::fopid::FopidParams;
 use fmu_controller::tuning::{closed_loop, CostSettings};
 use fmu_plant::{Plant, SoptdModel};
-use fopid_tests::root;
+use fopid_tests::{dist, root};
 use fopid_tools::master::{self, loader, system::System, Controller, SimulateOptions};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-
-fn dist(name: &str) -> PathBuf {
-    let p = root().join("dist").join(name);
-    assert!(
-        p.is_file(),
-        "{} is missing: run `fopid package` first (tools/run-tests.sh does)",
-        p.display()
-    );
-    p
-}
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fopid-master-{}-{name}", std::process::id()));

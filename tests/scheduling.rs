@@ -3,7 +3,7 @@
 //! continuous scenario; and the shipped training data against the code that made it.
 
 use fmu_plant::{Plant, ReductionOptions};
-use fopid_tests::{data, root};
+use fopid_tests::{data, dist, root};
 use fopid_tools::mapfit::{self, MapReport};
 use fopid_tools::master::{self, loader, Controller, SimulateOptions};
 use fopid_tools::offgrid;
@@ -88,10 +88,7 @@ fn leave_one_out_penalty_is_small() {
 #[test]
 fn continuous_scenario_never_diverges() {
     for fmu in ["TestBenchPlant.fmu", "FopidController.fmu"] {
-        assert!(
-            root().join("dist").join(fmu).is_file(),
-            "dist/{fmu} is missing: run `fopid package` first (tools/run-tests.sh does)"
-        );
+        dist(fmu);
     }
     let out = std::env::temp_dir().join(format!("fopid-continuous-{}", std::process::id()));
     let options = SimulateOptions {
