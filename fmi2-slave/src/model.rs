@@ -141,12 +141,6 @@ pub struct ModelInfo {
     pub default_experiment: (f64, f64, f64),
 }
 
-impl ModelInfo {
-    pub fn variable(&self, vr: u32, ty: VarType) -> Option<&'static Variable> {
-        self.variables.iter().find(|v| v.vr == vr && v.ty == ty)
-    }
-}
-
 /// (value reference, type) -> variable in O(1): every get and set checks each value
 /// reference, and a linear search of the table was a visible part of a master's step.
 #[derive(Clone, Debug)]

@@ -165,10 +165,6 @@ impl DiscreteStateSpace {
         dot(&self.c, x) + self.d * u
     }
 
-    pub fn feedthrough(&self) -> f64 {
-        self.d
-    }
-
     pub fn output_row(&self) -> &[f64] {
         &self.c
     }

@@ -40,7 +40,7 @@ impl std::fmt::Display for StopReason {
     }
 }
 
-/// The recorded trajectories: `names[0]` is "time"; `rows` is row-major.
+/// The recorded trajectories: `names[0]` is "time"; `data` is row-major.
 #[derive(Clone, Debug)]
 pub struct Trajectories {
     pub names: Vec<String>,
@@ -70,7 +70,8 @@ impl Trajectories {
             &self
                 .names
                 .iter()
-                .map(|n| format!("\"{n}\""))
+                // RFC 4180: a quote inside a quoted name is doubled.
+                .map(|n| format!("\"{}\"", n.replace('"', "\"\"")))
                 .collect::<Vec<_>>()
                 .join(","),
         );
