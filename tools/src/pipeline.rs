@@ -110,9 +110,9 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
 
 /// The scheduler of the controller FMU: the generalizing maps and the paper's networks.
 pub fn load_scheduler(schedule: &Path, rbf: &Path) -> Result<Scheduler> {
-    let text = read_text;
-    let maps = MapScheduler::from_json(&text(schedule)?).map_err(|e| anyhow::anyhow!("{}: {e}", schedule.display()))?;
-    let paper = RbfScheduler::from_json(&text(rbf)?).map_err(|e| anyhow::anyhow!("{}: {e}", rbf.display()))?;
+    let maps =
+        MapScheduler::from_json(&read_text(schedule)?).map_err(|e| anyhow::anyhow!("{}: {e}", schedule.display()))?;
+    let paper = RbfScheduler::from_json(&read_text(rbf)?).map_err(|e| anyhow::anyhow!("{}: {e}", rbf.display()))?;
     Ok(Scheduler { maps, paper })
 }
 
