@@ -109,8 +109,8 @@ whole run and each segment between switches, the PID/FOPID comparison and, with 
 distribution over the seeds.
 
 A run diverges when, in some segment, a value is not finite, |e| exceeds 1e3, or the error's
-envelope grows (the peak |e| of the segment's last quarter exceeds 1.2 times the larger of the
-first quarter's peak and the set-point step). Diverged runs are listed in the summary and
+envelope grows (the peak |e| of the segment's last quarter exceeds twice the larger of the
+peak before it and the set-point step). Diverged runs are listed in the summary and
 flagged in the JSON (\"diverged\" of each segment and of the whole run).
 
 Exit status: 0 on success, 1 when an FMU stopped a run, 2 on bad input (the message says what
@@ -171,6 +171,20 @@ enum PlantSet {
     /// The training grid of the generalizing map, every family's whole range:
     /// data/training-reduced.json, data/training-tuned.json.
     Training,
+}
+
+impl PlantSet {
+    /// The plants and the default paths of their reduced and tuned files.
+    fn files(self) -> (Vec<Plant>, &'static str, &'static str) {
+        match self {
+            PlantSet::Paper => (Plant::paper_bench(), "data/reduced.json", "data/tuned.json"),
+            PlantSet::Training => (
+                Plant::training_bench(),
+                "data/training-reduced.json",
+                "data/training-tuned.json",
+            ),
+        }
+    }
 }
 
 #[derive(Args)]
@@ -259,6 +273,15 @@ enum NetworkArg {
     Map,
     /// The paper's exact RBF network of eqs. 9-10 (data/rbf.json).
     Paper,
+}
+
+impl From<NetworkArg> for Network {
+    fn from(a: NetworkArg) -> Network {
+        match a {
+            NetworkArg::Map => Network::Map,
+            NetworkArg::Paper => Network::Paper,
+        }
+    }
 }
 
 #[derive(Args)]
@@ -397,10 +420,7 @@ fn reduce(a: ReduceArgs) -> Result<()> {
         seed: a.seed,
         ..Default::default()
     };
-    let (plants, default_out) = match a.set {
-        PlantSet::Paper => (Plant::paper_bench(), "data/reduced.json"),
-        PlantSet::Training => (Plant::training_bench(), "data/training-reduced.json"),
-    };
+    let (plants, default_out, _) = a.set.files();
     let out = a.out.unwrap_or_else(|| default_out.into());
     let reduced = pipeline::reduce_all(&plants, &options, a.quiet);
     pipeline::write_json(&out, &reduced)?;
@@ -481,10 +501,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let (reduced_default, out_default) = match a.set {
-        PlantSet::Paper => ("data/reduced.json", "data/tuned.json"),
-        PlantSet::Training => ("data/training-reduced.json", "data/training-tuned.json"),
-    };
+    let (_, reduced_default, out_default) = a.set.files();
     let reduced_path = a.reduced.clone().unwrap_or_else(|| reduced_default.into());
     let out = a.out.clone().unwrap_or_else(|| out_default.into());
     let reduced: Vec<ReducedPlant> = pipeline::read_json(&reduced_path)?;
@@ -627,12 +644,8 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
     let (params, decision, cost_settings) = match scheduled {
         Some(fractional) => {
             let scheduler = pipeline::load_scheduler(&a.schedule, &a.rbf)?;
-            let network = match a.network {
-                NetworkArg::Map => Network::Map,
-                NetworkArg::Paper => Network::Paper,
-            };
             let cost = scheduler.maps.cost;
-            let d = scheduler.schedule(network, fractional, !a.no_supervisor, &model, cost.h);
+            let d = scheduler.schedule(a.network.into(), fractional, !a.no_supervisor, &model, cost.h);
             if d.source == Source::Kept {
                 bail!("{}", d.reason);
             }
@@ -645,7 +658,11 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
     let soptd = Plant::Soptd(model).process();
     let on_model = closed_loop(&soptd, &params, &cost_settings, horizon, None);
     let on_full = closed_loop(&plant.process(), &params, &cost_settings, horizon, None);
-    let check = fmu_controller::supervisor::check_loop(&params, &model, cost_settings.h);
+    // The scheduler checked the parameters it chose; explicit ones are checked here.
+    let check = decision
+        .as_ref()
+        .and_then(|d| d.check)
+        .unwrap_or_else(|| fmu_controller::supervisor::check_loop(&params, &model, cost_settings.h));
     let diverged = on_model.diverged || on_full.diverged;
     let report = serde_json::json!({
         "plant": plant.to_string(),
@@ -654,7 +671,7 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
         "soptd": model,
         "j_nyquist": reduced.j_nyquist,
         "controller": kind,
-        "network": scheduled.map(|_| match a.network { NetworkArg::Map => "map", NetworkArg::Paper => "paper" }),
+        "network": scheduled.map(|_| Network::from(a.network)),
         "supervisor": scheduled.map(|_| !a.no_supervisor),
         "decision": decision,
         "params": params,

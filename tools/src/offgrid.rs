@@ -157,27 +157,19 @@ pub struct OffgridReport {
     pub smoothness: Smoothness,
 }
 
-fn scheduled(
-    scheduler: &Scheduler,
-    network: Network,
-    fractional: bool,
-    m: &SoptdModel,
-    j_opt: f64,
-) -> (Scheduled, FopidParams) {
+fn scheduled(scheduler: &Scheduler, network: Network, fractional: bool, m: &SoptdModel, j_opt: f64) -> Scheduled {
     let h = scheduler.maps.cost.h;
     let supervise = network == Network::Map;
     let d = scheduler.schedule(network, fractional, supervise, m, h);
     let ratio = j_ratio(&d.params, m, j_opt, &scheduler.maps.cost);
-    let stable = check_loop(&d.params, m, h).stable;
-    (
-        Scheduled {
-            ratio,
-            unstable: ratio >= DIVERGED || !stable,
-            in_domain: d.in_domain,
-            fallback: d.fallback(),
-        },
-        d.params,
-    )
+    // The scheduler checked the parameters it chose (all but a kept set).
+    let stable = d.check.unwrap_or_else(|| check_loop(&d.params, m, h)).stable;
+    Scheduled {
+        ratio,
+        unstable: ratio >= DIVERGED || !stable,
+        in_domain: d.in_domain,
+        fallback: d.fallback(),
+    }
 }
 
 /// The largest relative change of the scheduled parameters for a 0.1 % change of any input
@@ -246,10 +238,10 @@ pub fn run(scheduler: &Scheduler, training: &TunedFile, per_family: usize, seed:
                 model: m,
                 j_ga_pid: j_pid,
                 j_ga_fopid: j_fopid,
-                map_pid: scheduled(scheduler, Network::Map, false, &m, j_pid).0,
-                map_fopid: scheduled(scheduler, Network::Map, true, &m, j_fopid).0,
-                paper_pid: scheduled(scheduler, Network::Paper, false, &m, j_pid).0,
-                paper_fopid: scheduled(scheduler, Network::Paper, true, &m, j_fopid).0,
+                map_pid: scheduled(scheduler, Network::Map, false, &m, j_pid),
+                map_fopid: scheduled(scheduler, Network::Map, true, &m, j_fopid),
+                paper_pid: scheduled(scheduler, Network::Paper, false, &m, j_pid),
+                paper_fopid: scheduled(scheduler, Network::Paper, true, &m, j_fopid),
             }
         })
         .collect();
@@ -274,7 +266,7 @@ pub fn run(scheduler: &Scheduler, training: &TunedFile, per_family: usize, seed:
                         ..c.params
                     };
                     let j_ref = j_ratio(&reference, &m, 1.0, &scheduler.maps.cost);
-                    let (s, _) = scheduled(scheduler, Network::Map, fractional, &m, j_ref);
+                    let s = scheduled(scheduler, Network::Map, fractional, &m, j_ref);
                     ratios[r] = s.ratio;
                     unstable |= s.unstable;
                 }
@@ -381,15 +373,11 @@ pub fn summary(r: &OffgridReport) -> String {
     s
 }
 
-/// A ratio for people: 4 decimals near 1, scientific when large, "diverged" at the cap.
+/// A ratio for people: 4 decimals (`out::number`), "diverged" at the cap.
 pub fn fmt_ratio(v: f64) -> String {
-    if v.is_nan() {
-        "-".into()
-    } else if v >= DIVERGED {
+    if v >= DIVERGED {
         "diverged".into()
-    } else if v.abs() < 100.0 {
-        format!("{v:.4}")
     } else {
-        format!("{v:.2e}")
+        crate::out::number(v, 4)
     }
 }

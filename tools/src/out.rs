@@ -26,3 +26,15 @@ macro_rules! say {
         $crate::out::emit(&line)
     }};
 }
+
+/// A number for a text table: `decimals` places in a readable range, scientific outside it
+/// (a diverged run's ratio is `3.3e171`, not 172 digits), "-" when undefined.
+pub fn number(v: f64, decimals: usize) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.decimals$}")
+    }
+}

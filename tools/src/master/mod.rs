@@ -10,6 +10,7 @@ pub mod scenario;
 pub mod signals;
 pub mod system;
 
+use crate::out::number;
 use loader::LogSink;
 use metrics::{Comparison, RunMetrics};
 use rayon::prelude::*;
@@ -405,20 +406,8 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
 }
 
 /// The report as text: per realization the comparison table, with --runs the distribution.
-/// A number for a text table: `decimals` places in a readable range, scientific outside it
-/// (a diverged run's ratio is `3.3e171`, not 172 digits), "-" when undefined.
-fn number_text(v: f64, decimals: usize) -> String {
-    if v.is_nan() {
-        "-".into()
-    } else if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
-        format!("{v:.2e}")
-    } else {
-        format!("{v:.decimals$}")
-    }
-}
-
 fn ratio_text(v: f64) -> String {
-    number_text(v, 3)
+    number(v, 3)
 }
 
 pub fn summary(report: &SimulateReport) -> String {
@@ -447,11 +436,11 @@ pub fn summary(report: &SimulateReport) -> String {
                     s,
                     "{who:>6}: {} segments, ITAE {}, ISE {}, ISCO {}, TV(u) {}, max u jump {}{}",
                     m.segments.len(),
-                    number_text(m.whole.itae, 4),
-                    number_text(m.whole.ise, 4),
-                    number_text(m.whole.isco, 4),
-                    number_text(m.whole.total_variation, 4),
-                    number_text(m.whole.u_jump.unwrap_or(f64::NAN), 4),
+                    number(m.whole.itae, 4),
+                    number(m.whole.ise, 4),
+                    number(m.whole.isco, 4),
+                    number(m.whole.total_variation, 4),
+                    number(m.whole.u_jump.unwrap_or(f64::NAN), 4),
                     if m.whole.diverged { "  DIVERGED" } else { "" }
                 );
             } else {
@@ -474,8 +463,8 @@ pub fn summary(report: &SimulateReport) -> String {
                     s,
                     "  {:<16} {:>12} {:>12} {:>12}  {}/{}",
                     m.metric,
-                    number_text(m.pid, 4),
-                    number_text(m.fopid, 4),
+                    number(m.pid, 4),
+                    number(m.fopid, 4),
                     ratio_text(m.ratio),
                     m.fopid_smaller_in,
                     c.switches
