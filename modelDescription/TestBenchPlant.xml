@@ -18,11 +18,11 @@
       <Real start="0.0"/>
     </ScalarVariable>
     <!-- index 2 -->
-    <ScalarVariable name="family" valueReference="1" causality="input" variability="discrete" description="Process: 0 = SOPTD from the soptd_* parameters, 1-4 = P1-P4 (eqs. 3-6)">
-      <Integer min="0" max="4" start="1"/>
+    <ScalarVariable name="family" valueReference="1" causality="input" variability="discrete" description="Process: 0 = SOPTD from the soptd_* parameters, 1-4 = P1-P4 (eqs. 3-6), 5 = operating point plantParameter of resources/processes.json">
+      <Integer min="0" max="5" start="1"/>
     </ScalarVariable>
     <!-- index 3 -->
-    <ScalarVariable name="plantParameter" valueReference="2" causality="input" variability="discrete" description="n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20)">
+    <ScalarVariable name="plantParameter" valueReference="2" causality="input" variability="discrete" description="n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20), the operating point's number (1-N) for family 5">
       <Real start="3.0"/>
     </ScalarVariable>
     <!-- index 4 -->

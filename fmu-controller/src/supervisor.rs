@@ -11,7 +11,7 @@
 //! of -1 is zero (Nyquist). The margins are the classical ones; `Ms = max |1/(1 + L)|`.
 
 use crate::fopid::FopidParams;
-use fmu_plant::SoptdModel;
+use fmu_plant::{Process, SoptdModel};
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
 
@@ -109,44 +109,80 @@ const NEGLIGIBLE: f64 = 0.05;
 /// Checks the loop of `p` with the model `m` at the sample step `h`. An invalid model or
 /// non-finite parameters give an unstable result.
 pub fn check_loop(p: &FopidParams, m: &SoptdModel, h: f64) -> LoopCheck {
-    let unstable = LoopCheck {
-        stable: false,
-        gain_margin: 0.0,
-        phase_margin: f64::NEG_INFINITY,
-        ms: f64::INFINITY,
-    };
     let values = [p.kp, p.ki, p.kd, p.lambda, p.mu, m.k, m.l, m.tau1, m.tau2, h];
     if values.iter().any(|v| !v.is_finite()) || m.k <= 0.0 || m.l < 0.0 || m.tau1 < 0.0 || m.tau2 < 0.0 || h <= 0.0 {
-        return unstable;
+        return UNSTABLE;
     }
-    let scale = m.residence_time().max(h);
+    check_response(
+        h,
+        m.residence_time().max(h),
+        m.l + 0.5 * h,
+        |w| loop_response(p, m, h, w),
+        |w| loop_bound(p, m, w),
+    )
+}
+
+/// Checks the loop of `p` with a whole (stable) process, not its SOPTD model: the margins
+/// and Ms a user's tool sees with the real plant.
+pub fn check_loop_on(p: &FopidParams, process: &Process, h: f64) -> LoopCheck {
+    let values = [p.kp, p.ki, p.kd, p.lambda, p.mu, process.gain, process.delay, h];
+    if values.iter().any(|v| !v.is_finite()) || h <= 0.0 {
+        return UNSTABLE;
+    }
+    let controller = |w: f64| Complex::new(p.kp, 0.0) + jw_pow(w, -p.lambda) * p.ki + jw_pow(w, p.mu) * p.kd;
+    let bound = |w: f64| p.kp.abs() + p.ki.abs() * w.powf(-p.lambda) + p.kd.abs() * w.powf(p.mu);
+    check_response(
+        h,
+        (process.lag_time() + process.delay).max(h),
+        process.delay + 0.5 * h,
+        |w| controller(w) * process.frequency_response(w) * Complex::from_polar(1.0, -0.5 * w * h),
+        |w| bound(w) * process.frequency_response(w).norm(),
+    )
+}
+
+const UNSTABLE: LoopCheck = LoopCheck {
+    stable: false,
+    gain_margin: 0.0,
+    phase_margin: f64::NEG_INFINITY,
+    ms: f64::INFINITY,
+};
+
+/// The Nyquist count, margins and Ms of a loop response `response(w)` over
+/// `0 < w <= pi/h`; `bound(w) >= |L(jw)|`, `scale` the plant's time scale and `delay` its
+/// delay including the hold's (both set the grid).
+fn check_response(
+    h: f64,
+    scale: f64,
+    delay: f64,
+    response: impl Fn(f64) -> Complex<f64>,
+    bound: impl Fn(f64) -> f64,
+) -> LoopCheck {
     let w_hi = std::f64::consts::PI / h;
     let w_lo = (1e-4 / scale).min(w_hi * 1e-6);
     // Coarse log grid: where the bound is negligible from some frequency on, stop there.
     let coarse: Vec<f64> = (0..=400).map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / 400.0)).collect();
     let mut w_end = w_lo;
     for &w in coarse.iter().rev() {
-        if loop_bound(p, m, w) >= NEGLIGIBLE {
+        if bound(w) >= NEGLIGIBLE {
             w_end = w;
             break;
         }
     }
     let w_end = (w_end * 1.1).min(w_hi);
     // Fine grid: log spacing of 0.5 %, and steps short enough for the delay's rotation.
-    let delay = m.l + 0.5 * h;
     let max_rotation = 0.02;
     let mut crossings = 0i32;
     let mut gain_margin = f64::INFINITY;
     let mut phase_margin = f64::INFINITY;
     let mut ms: f64 = 1.0;
     let mut w = w_lo;
-    let mut prev = loop_response(p, m, h, w);
+    let mut prev = response(w);
     let mut points = 0usize;
     while w < w_end && points < 200_000 {
         points += 1;
         let dw = (w * 0.005).min(max_rotation / delay).max(w * 1e-6);
         let w_next = (w + dw).min(w_end);
-        let next = loop_response(p, m, h, w_next);
+        let next = response(w_next);
         ms = ms.max(1.0 / (Complex::new(1.0, 0.0) + next).norm());
         // A crossing of the real axis on the negative side.
         if (prev.im > 0.0) != (next.im > 0.0) {
@@ -171,7 +207,7 @@ pub fn check_loop(p: &FopidParams, m: &SoptdModel, h: f64) -> LoopCheck {
         w = w_next;
     }
     if crossings != 0 || !ms.is_finite() {
-        return unstable;
+        return UNSTABLE;
     }
     LoopCheck {
         stable: true,
@@ -203,6 +239,24 @@ mod tests {
 
     fn model(k: f64, l: f64, tau1: f64, tau2: f64) -> SoptdModel {
         SoptdModel { k, l, tau1, tau2 }
+    }
+
+    #[test]
+    fn the_whole_process_check_agrees_with_the_soptd_check_on_a_soptd_process() {
+        let m = model(1.8, 0.7, 2.5, 0.4);
+        let p = FopidParams {
+            kp: 1.1,
+            ki: 0.45,
+            kd: 0.3,
+            lambda: 0.95,
+            mu: 0.8,
+        };
+        let a = check_loop(&p, &m, 0.05);
+        let b = check_loop_on(&p, &fmu_plant::Plant::Soptd(m).process(), 0.05);
+        assert!(a.stable && b.stable);
+        for (x, y) in [(a.ms, b.ms), (a.gain_margin, b.gain_margin), (a.phase_margin, b.phase_margin)] {
+            assert!((x - y).abs() < 1e-9 * x.abs(), "{a:?} vs {b:?}");
+        }
     }
 
     #[test]

@@ -1,8 +1,11 @@
 //! The `TestBenchPlant` co-simulation model behind the FMI layer (`fmi2-slave`): safe Rust,
 //! exported as a C ABI by the `test-bench-plant` cdylib.
 //!
-//! Inputs `u`, `family` (0 = the SOPTD model of the `soptd_*` parameters, 1-4 = P1-P4) and
-//! `plantParameter` (n, alpha or T). Outputs `y` and the current process's reduced SOPTD
+//! Inputs `u`, `family` (0 = the SOPTD model of the `soptd_*` parameters, 1-4 = P1-P4,
+//! 5 = a user's operating point) and `plantParameter` (n, alpha or T; the point's number
+//! 1-N for family 5). The operating points are `resources/processes.json`, which
+//! `fopid design` writes: the user's processes and their reductions (the FMU shipped for
+//! the test bench has none). Outputs `y` and the current process's reduced SOPTD
 //! model `K`, `L`, `tau1`, `tau2` (the supervisor of the paper's Fig. 2): the shipped table
 //! for grid values, an on-line reduction (eq. 1, default options) for any other value.
 //!
@@ -13,7 +16,7 @@
 //! 1 (default) at rest under the current input u (so y stays continuous when the loop is at
 //! rest and the DC gains agree, as they do on the test bench), 0 from zero state.
 
-use crate::process::{Family, Plant, SoptdModel};
+use crate::process::{Family, Plant, Process, SoptdModel, OPERATING_POINT_FAMILY};
 use crate::reduction::{reduce, ReductionOptions};
 use crate::sim::ProcessSimulator;
 use fmi2_slave::{
@@ -49,11 +52,11 @@ pub const VARIABLES: &[Variable] = &[
         .describe("Process input (the controller's output), held over each step"),
     Variable::new("family", vr::FAMILY, Integer, Input, Discrete)
         .start(1.0)
-        .range(0.0, 4.0)
-        .describe("Process: 0 = SOPTD from the soptd_* parameters, 1-4 = P1-P4 (eqs. 3-6)"),
+        .range(0.0, 5.0)
+        .describe("Process: 0 = SOPTD from the soptd_* parameters, 1-4 = P1-P4 (eqs. 3-6), 5 = operating point plantParameter of resources/processes.json"),
     Variable::new("plantParameter", vr::PARAMETER, Real, Input, Discrete)
         .start(3.0)
-        .describe("n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20)"),
+        .describe("n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20), the operating point's number (1-N) for family 5"),
     Variable::new("soptd_K", vr::SOPTD_K, Real, Parameter, Tunable)
         .start(1.0)
         .describe("Gain K of the SOPTD process (family 0)"),
@@ -129,6 +132,22 @@ struct TableEntry {
     tau2: f64,
 }
 
+/// One of a user's operating points, an entry of `resources/processes.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OperatingPointEntry {
+    pub name: String,
+    pub process: Process,
+    /// The point's reduced SOPTD model, the supervisor outputs while it is selected.
+    pub reduced: SoptdModel,
+}
+
+/// `resources/processes.json`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct OperatingPoints {
+    pub name: String,
+    pub points: Vec<OperatingPointEntry>,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantState {
     family: i32,
@@ -146,6 +165,7 @@ pub struct PlantState {
 
 pub struct TestBenchPlant {
     table: Vec<TableEntry>,
+    points: OperatingPoints,
     family: i32,
     parameter: f64,
     soptd: [f64; 4],
@@ -161,11 +181,18 @@ pub struct TestBenchPlant {
 }
 
 impl TestBenchPlant {
-    pub fn new(table_json: &str) -> Result<Self, String> {
+    /// The plant with the test bench's table (`reduced.json`) and, when given, a user's
+    /// operating points (`processes.json`).
+    pub fn new(table_json: &str, points_json: Option<&str>) -> Result<Self, String> {
         let table: Vec<TableEntry> =
             serde_json::from_str(table_json).map_err(|e| format!("reduced.json is corrupt: {e}"))?;
+        let points = match points_json {
+            Some(text) => serde_json::from_str(text).map_err(|e| format!("processes.json is corrupt: {e}"))?,
+            None => OperatingPoints::default(),
+        };
         Ok(TestBenchPlant {
             table,
+            points,
             family: 1,
             parameter: 3.0,
             soptd: [1.0, 0.5, 1.0, 0.5],
@@ -182,6 +209,32 @@ impl TestBenchPlant {
             sim: None,
             messages: Vec::new(),
         })
+    }
+
+    /// The selected operating point (family 5), by its number 1-N.
+    fn selected_point(&self) -> Result<&OperatingPointEntry, String> {
+        let n = self.points.points.len();
+        if n == 0 {
+            return Err("family 5 plays a user's operating points, and this FMU has none (resources/processes.json \
+                        is missing): use an FMU packaged by `fopid design`"
+                .into());
+        }
+        let p = self.parameter;
+        if !(p.fract() == 0.0 && p >= 1.0 && p <= n as f64) {
+            return Err(format!(
+                "plantParameter = {p}: with family 5 it is the operating point's number, an integer 1-{n}"
+            ));
+        }
+        Ok(&self.points.points[p as usize - 1])
+    }
+
+    /// The selected process: an operating point's, or the test bench's or SOPTD plant's.
+    fn selected_process(&self) -> Result<Process, String> {
+        if self.family as i64 == OPERATING_POINT_FAMILY {
+            Ok(self.selected_point()?.process.clone())
+        } else {
+            Ok(self.selected_plant()?.process())
+        }
     }
 
     fn selected_plant(&self) -> Result<Plant, String> {
@@ -231,25 +284,35 @@ impl TestBenchPlant {
         if !self.pending {
             return Ok(());
         }
-        let plant = self.selected_plant()?;
+        let (name, reduced) = if self.family as i64 == OPERATING_POINT_FAMILY {
+            let p = self.selected_point()?;
+            (format!("operating point {} ('{}')", self.parameter, p.name), None)
+        } else {
+            let plant = self.selected_plant()?;
+            (plant.to_string(), Some(plant))
+        };
+        let process = self.selected_process()?;
         let key = (self.family, self.parameter, self.soptd);
         if self.active == Some(key) {
             self.pending = false;
             return Ok(());
         }
-        let mut sim = ProcessSimulator::new(&plant.process());
+        let mut sim = ProcessSimulator::new(&process);
         // The first process starts from zero state; a switch follows switchMode.
         if self.active.is_some() && self.switch_mode == 1 {
             sim.set_rest(self.u);
         }
-        self.reduced = self.reduced_model(&plant);
+        self.reduced = match reduced {
+            Some(plant) => self.reduced_model(&plant),
+            None => self.selected_point()?.reduced,
+        };
         if self.active.is_some() {
             let m = self.reduced;
             self.messages.push(LogMessage {
                 category: "logEvents",
                 warning: false,
                 text: format!(
-                    "t = {t}: switched to {plant} (SOPTD K = {:.4}, L = {:.4}, tau1 = {:.4}, tau2 = {:.4})",
+                    "t = {t}: switched to {name} (SOPTD K = {:.4}, L = {:.4}, tau1 = {:.4}, tau2 = {:.4})",
                     m.k, m.l, m.tau1, m.tau2
                 ),
             });
@@ -275,7 +338,13 @@ impl CoSimulation for TestBenchPlant {
             .ok_or("no resource location: the plant needs resources/reduced.json")?;
         let path = dir.join("reduced.json");
         let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        TestBenchPlant::new(&text)
+        let points_path = dir.join("processes.json");
+        let points = match std::fs::read_to_string(&points_path) {
+            Ok(text) => Some(text),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(format!("cannot read {}: {e}", points_path.display())),
+        };
+        TestBenchPlant::new(&text, points.as_deref())
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -326,8 +395,10 @@ impl CoSimulation for TestBenchPlant {
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
         match vr {
             vr::FAMILY => {
-                if !(0..=4).contains(&value) {
-                    return Err(format!("family must be 0 (SOPTD) or 1-4 (P1-P4), got {value}"));
+                if !(0..=OPERATING_POINT_FAMILY as i32).contains(&value) {
+                    return Err(format!(
+                        "family must be 0 (SOPTD), 1-4 (P1-P4) or 5 (an operating point), got {value}"
+                    ));
                 }
                 self.pending |= value != self.family;
                 self.family = value;
@@ -364,9 +435,11 @@ impl CoSimulation for TestBenchPlant {
 
     fn reset(&mut self) -> Result<(), String> {
         let table = std::mem::take(&mut self.table);
+        let points = std::mem::take(&mut self.points);
         *self = TestBenchPlant {
             table,
-            ..TestBenchPlant::new("[]")?
+            points,
+            ..TestBenchPlant::new("[]", None)?
         };
         Ok(())
     }
@@ -394,9 +467,9 @@ impl CoSimulation for TestBenchPlant {
             Some((family, parameter, soptd)) => {
                 let saved = (self.family, self.parameter, self.soptd);
                 (self.family, self.parameter, self.soptd) = (family, parameter, soptd);
-                let plant = self.selected_plant();
+                let process = self.selected_process();
                 (self.family, self.parameter, self.soptd) = saved;
-                let mut sim = ProcessSimulator::new(&plant?.process());
+                let mut sim = ProcessSimulator::new(&process?);
                 if sim.order() != s.x.len() {
                     return Err("the saved state does not fit its process".into());
                 }
@@ -428,7 +501,7 @@ mod tests {
 
     #[test]
     fn a_delay_holding_too_many_input_changes_is_refused_not_grown() {
-        let mut p = TestBenchPlant::new("[]").unwrap();
+        let mut p = TestBenchPlant::new("[]", None).unwrap();
         p.set_integer(vr::FAMILY, 0).unwrap();
         p.set_real(vr::SOPTD_L, 100.0).unwrap();
         p.exit_initialization(0.0).unwrap();

@@ -9,7 +9,9 @@ pub mod optim;
 pub mod process;
 pub mod reduction;
 pub mod sim;
+pub mod transfer;
 
 pub use process::{Family, Plant, PlantError, Process, SoptdModel};
 pub use reduction::{reduce, FrequencyGrid, Reduction, ReductionOptions};
 pub use sim::{step_response, ProcessSimulator};
+pub use transfer::Factor;

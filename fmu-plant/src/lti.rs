@@ -106,6 +106,42 @@ impl StateSpace {
         }
     }
 
+    /// Realizes `gain * G_n(s) ... G_1(s)` for state-space blocks, the input entering
+    /// `blocks[0]`: the general form of `cascade` (block lower triangular).
+    pub fn series(blocks: &[StateSpace], gain: f64) -> Self {
+        let n: usize = blocks.iter().map(StateSpace::order).sum();
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = vec![0.0; n];
+        // The current block's input as a combination of the states (row) and of u (q).
+        let mut row = vec![0.0; n];
+        let mut q = 1.0;
+        let mut at = 0;
+        for block in blocks {
+            let m = block.order();
+            for i in 0..m {
+                for j in 0..at {
+                    a[(at + i, j)] = block.b[i] * row[j];
+                }
+                for j in 0..m {
+                    a[(at + i, at + j)] = block.a[(i, j)];
+                }
+                b[at + i] = block.b[i] * q;
+            }
+            for r in row.iter_mut().take(at) {
+                *r *= block.d;
+            }
+            row[at..at + m].copy_from_slice(&block.c);
+            q *= block.d;
+            at += m;
+        }
+        StateSpace {
+            a,
+            b,
+            c: row.iter().map(|r| r * gain).collect(),
+            d: q * gain,
+        }
+    }
+
     pub fn order(&self) -> usize {
         self.b.len()
     }

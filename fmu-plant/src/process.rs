@@ -1,9 +1,13 @@
 //! The test bench of higher-order processes (eqs. 3-6) and the SOPTD template (eq. 2).
 
 use crate::lti::{Section, StateSpace};
+use crate::transfer::{self, Factor};
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+
+/// The plant FMU's `family` value that selects one of a user's operating points.
+pub const OPERATING_POINT_FAMILY: i64 = 5;
 
 /// A process family: 0 is a SOPTD model given by its parameters, 1-4 are P1-P4.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
@@ -175,12 +179,15 @@ impl SoptdModel {
     }
 }
 
-/// A process: `gain (1 + zero s) e^{-delay s} / prod (tau_i s + 1)`.
-#[derive(Clone, Debug, PartialEq)]
+/// A stable, strictly proper process with a delay:
+/// `gain e^{-delay s} prod N_i(s) / prod D_j(s)`, every factor with constant term 1, so
+/// `gain` is the DC gain. The test bench has lags only and at most one numerator factor.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Process {
     pub gain: f64,
-    pub zero: f64,
-    pub time_constants: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub numerator: Vec<Factor>,
+    pub denominator: Vec<Factor>,
     pub delay: f64,
 }
 
@@ -270,24 +277,28 @@ impl Plant {
     pub fn process(&self) -> Process {
         match *self {
             Plant::TestBench { family, parameter: p } => {
-                let (zero, time_constants) = match family {
-                    Family::P1 => (0.0, vec![1.0; p as usize]),
-                    Family::P2 => (0.0, vec![1.0, p, p * p, p * p * p]),
-                    Family::P3 => (0.0, vec![1.0, p, p]),
-                    Family::P4 => (-p, vec![1.0; 3]),
+                let (numerator, lags) = match family {
+                    Family::P1 => (vec![], vec![1.0; p as usize]),
+                    Family::P2 => (vec![], vec![1.0, p, p * p, p * p * p]),
+                    Family::P3 => (vec![], vec![1.0, p, p]),
+                    Family::P4 => (vec![Factor::Lag(-p)], vec![1.0; 3]),
                     Family::Soptd => unreachable!("test_bench() rejects SOPTD"),
                 };
                 Process {
                     gain: 1.0,
-                    zero,
-                    time_constants,
+                    numerator,
+                    denominator: lags.into_iter().map(Factor::Lag).collect(),
                     delay: 0.0,
                 }
             }
             Plant::Soptd(m) => Process {
                 gain: m.k,
-                zero: 0.0,
-                time_constants: [m.tau1, m.tau2].into_iter().filter(|&t| t > 0.0).collect(),
+                numerator: vec![],
+                denominator: [m.tau1, m.tau2]
+                    .into_iter()
+                    .filter(|&t| t > 0.0)
+                    .map(Factor::Lag)
+                    .collect(),
                 delay: m.l,
             },
         }
@@ -310,20 +321,53 @@ impl Process {
 
     pub fn frequency_response(&self, w: f64) -> Complex<f64> {
         let jw = Complex::new(0.0, w);
-        let den: Complex<f64> = self.time_constants.iter().map(|&t| jw * t + 1.0).product();
+        let den: Complex<f64> = self.denominator.iter().map(|f| f.response(jw)).product();
+        // Folded from the first factor, not from 1, so a single zero is evaluated as itself.
+        let num = self
+            .numerator
+            .iter()
+            .map(|f| f.response(jw))
+            .reduce(|a, b| a * b)
+            .unwrap_or(Complex::new(1.0, 0.0));
         let delay = Complex::from_polar(1.0, -w * self.delay);
-        (jw * self.zero + 1.0) / den * delay * self.gain
+        num / den * delay * self.gain
     }
 
-    /// The delay-free part as a chain of lags, the numerator merged into the last one.
-    pub fn sections(&self) -> Vec<Section> {
-        let n = self.time_constants.len();
-        self.time_constants
+    /// The mean residence time of the delay-free part, `sum a1(D_j) - sum a1(N_i)`.
+    pub fn lag_time(&self) -> f64 {
+        let den: f64 = self.denominator.iter().map(Factor::first_moment).sum();
+        let num: f64 = self.numerator.iter().map(Factor::first_moment).sum();
+        den - num
+    }
+
+    /// Lags only, and at most one numerator lead: the test bench's shape, realized as a
+    /// chain of first-order sections.
+    fn is_chain_of_lags(&self) -> bool {
+        self.numerator.len() <= 1
+            && self
+                .numerator
+                .iter()
+                .chain(&self.denominator)
+                .all(|f| matches!(f, Factor::Lag(_)))
+    }
+
+    /// The delay-free part as a chain of lags, the numerator merged into the last one (for
+    /// a chain of lags, see `is_chain_of_lags`).
+    fn sections(&self) -> Vec<Section> {
+        let zero = match self.numerator.first() {
+            Some(Factor::Lag(z)) => *z,
+            _ => 0.0,
+        };
+        let n = self.denominator.len();
+        self.denominator
             .iter()
             .enumerate()
-            .map(|(i, &t)| {
+            .map(|(i, f)| {
+                let Factor::Lag(t) = *f else {
+                    unreachable!("sections() is called for chains of lags")
+                };
                 if i + 1 == n {
-                    Section::lead_lag(self.zero, 1.0, t)
+                    Section::lead_lag(zero, 1.0, t)
                 } else {
                     Section::lag(t)
                 }
@@ -332,7 +376,11 @@ impl Process {
     }
 
     pub fn state_space(&self) -> StateSpace {
-        StateSpace::cascade(&self.sections(), self.gain)
+        if self.is_chain_of_lags() {
+            StateSpace::cascade(&self.sections(), self.gain)
+        } else {
+            transfer::realize(&self.numerator, &self.denominator, self.gain)
+        }
     }
 }
 

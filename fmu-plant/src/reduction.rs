@@ -97,15 +97,15 @@ impl NyquistCost {
     }
 }
 
-/// The box searched, from the process's DC gain K0 and its mean residence time T:
-/// K in [0.5, 1.5] K0, tau1 in [1e-3, 2] T (searched in log), tau2 = r tau1 with
-/// r in [0, 1] (so tau1 >= tau2 >= 0), L in [0, 1.5] T.
+/// The box searched, from the process's DC gain K0, the mean residence time T of its
+/// delay-free part and its delay D: K in [0.5, 1.5] K0, tau1 in [1e-3, 2] T (searched in
+/// log), tau2 = r tau1 with r in [0, 1] (so tau1 >= tau2 >= 0), L in [0, 1.5 T + D].
 fn search_box(process: &Process) -> (Bounds, f64, f64) {
     let k0 = process.dc_gain();
-    let t = (process.time_constants.iter().sum::<f64>() - process.zero).max(1e-3);
+    let t = process.lag_time().max(1e-3);
     let bounds = Bounds::new(
         vec![0.5 * k0, (1e-3 * t).ln(), 0.0, 0.0],
-        vec![1.5 * k0, (2.0 * t).ln(), 1.0, 1.5 * t],
+        vec![1.5 * k0, (2.0 * t).ln(), 1.0, 1.5 * t + process.delay],
     );
     (bounds, k0, t)
 }
@@ -159,7 +159,7 @@ pub fn reduce(process: &Process, options: &ReductionOptions) -> Reduction {
 
     let model = decode(&best.x, pinned);
     let h = t / 1000.0;
-    let horizon = 10.0 * t;
+    let horizon = 10.0 * t + process.delay;
     let full = step_response(process, h, horizon);
     let reduced_process = crate::process::Plant::Soptd(model).process();
     let reduced = step_response(&reduced_process, h, horizon);

@@ -2,6 +2,7 @@
 // The only unsafe code is the master's FMU loading (master/loader.rs), which allows it.
 #![deny(unsafe_code)]
 
+pub mod design;
 pub mod figures;
 pub mod mapfit;
 pub mod master;

@@ -7,6 +7,7 @@ use fmu_controller::schedule::{Network, Source};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
 use fopid_tools::pipeline::{self, ReducedPlant, TunedFile};
+use fopid_tools::out::trimmed as num;
 use fopid_tools::say;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -44,6 +45,10 @@ enum Command {
     Simulate(SimulateArgs),
     /// Print the Markdown table of the reduced models and tuned controllers (as in the README).
     Table(TableArgs),
+    /// Design for your own process: from a TOML file of operating points to a scheduled
+    /// FOPID controller FMU, a plant FMU playing the points, a scenario, figures and a report.
+    #[command(long_about = DESIGN_HELP)]
+    Design(DesignArgs),
     /// Judge the scheduling off its training points: random plants over every family's
     /// whole range (reduced and GA-tuned), gain robustness and smoothness; map against the
     /// paper's network. Writes a JSON report and a figure.
@@ -77,6 +82,43 @@ struct OffgridArgs {
     #[arg(long)]
     json: bool,
     /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+const DESIGN_HELP: &str = "\
+Design for your own process: reduce each operating point of PROCESS.toml to a SOPTD model (eq. 1),
+tune a PID and a FOPID on each (the GA on eq. 8), fit the scheduling map and the paper's network to
+them, judge the scheduled controller at the file's [[check]] points with the full process in the
+loop, and package FopidController.fmu (carrying the map and its validity domain) and
+TestBenchPlant.fmu (family 5 plays the points, the test bench stays available), with a scenario of
+the paper's random switching among the points. See examples/water-heater.toml for the file format.
+
+Writes into --out: reduced.json, tuned.json, rbf.json, schedule.json, schedule-report.json (the
+formats of data/), processes.json (the plant FMU's points), scenario.toml, figures/*.svg,
+report.md and report.json, and with packaging the two FMUs and scenario/ (the scenario's CSV,
+plots and metrics). Nothing is written when the file has an error.
+
+Exit status: 0 on success, 2 on a bad file or option (the message says what to fix), 3 when a
+tuned, checked or simulated loop diverged.";
+
+#[derive(Args)]
+struct DesignArgs {
+    /// The process file (TOML), e.g. examples/water-heater.toml.
+    process: PathBuf,
+    /// The output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Seed of the reductions, the GA and the scenario (overrides `[design] seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Write the data, figures and report only: no FMUs, no scenario run (no cargo needed).
+    #[arg(long)]
+    no_package: bool,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress bars.
     #[arg(long, short)]
     quiet: bool,
 }
@@ -399,6 +441,10 @@ fn main() -> ExitCode {
         Command::Simulate(a) => return simulate(a),
         Command::Table(a) => table(a),
         Command::Offgrid(a) => offgrid(a),
+        Command::Design(a) => match design(a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Command::Package(a) => fopid_tools::package::package(&a.out, &a.data).map(|files| {
             for f in files {
                 say!("{}", f.display());
@@ -453,7 +499,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
             soptd: a.soptd.clone(),
         };
         let (plant, reduced) = process.resolve(a.seed)?;
-        let tuned = pipeline::tune_one(&reduced, Some(&plant), &settings, a.seed);
+        let tuned = pipeline::tune_one(&reduced, Some(&plant.process()), &settings, a.seed);
         let diverged: Vec<&str> = [("PID", tuned.pid), ("FOPID", tuned.fopid)]
             .iter()
             .filter(|(_, c)| tuned_diverged(c))
@@ -536,24 +582,6 @@ fn tuned_diverged(c: &fmu_controller::tuning::TunedController) -> bool {
     c.cost.diverged
         || c.j_full
             .is_some_and(|j| !j.is_finite() || j >= fmu_controller::tuning::DIVERGED_COST)
-}
-
-/// A number for people: up to 6 significant decimals without trailing zeros
-/// (`38.300000000000004` is `38.3`), scientific when very large or small.
-fn num(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v != 0.0 && !(1e-4..1e7).contains(&v.abs()) {
-        return format!("{v:.4e}");
-    }
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
 }
 
 fn train(a: TrainArgs) -> Result<()> {
@@ -831,6 +859,71 @@ fn offgrid(a: OffgridArgs) -> Result<()> {
         say!("wrote {} and {}", a.out.display(), a.figure.display());
     }
     Ok(())
+}
+
+fn design(a: DesignArgs) -> Result<ExitCode> {
+    use fopid_tools::design::{self, report};
+    let started = std::time::Instant::now();
+    let options = design::DesignOptions {
+        out: a.out.clone(),
+        seed: a.seed,
+        package: !a.no_package,
+        quiet: a.quiet,
+    };
+    let (d, written) = design::run(&a.process, &options)?;
+    let scenario_diverged = std::fs::read_to_string(a.out.join("report.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["scenario"]["diverged"].as_u64())
+        .unwrap_or(0);
+    if a.json {
+        say!("{}", std::fs::read_to_string(a.out.join("report.json"))?);
+    } else {
+        for f in &written {
+            say!("{}", f.display());
+        }
+        for (name, q) in [("PID", report::quality(&d.checks, false)), ("FOPID", report::quality(&d.checks, true))] {
+            if let Some(q) = q {
+                say!(
+                    "{name:>5} at the {} check points: J / J_GA median {}, p95 {}, max {}, {} unstable: {}",
+                    q.checks,
+                    num(q.median),
+                    num(q.p95),
+                    num(q.max),
+                    q.unstable,
+                    if q.meets_targets { "meets the targets" } else { "MISSES the targets (see report.md)" }
+                );
+            }
+        }
+        say!("design took {:.1} s; the report is {}", started.elapsed().as_secs_f64(), a.out.join("report.md").display());
+    }
+    let mut diverged: Vec<String> = Vec::new();
+    for p in &d.points {
+        for (name, c, full) in [("PID", p.tuned.pid, p.pid), ("FOPID", p.tuned.fopid, p.fopid)] {
+            if tuned_diverged(&c) || !full.check.stable {
+                diverged.push(format!("{} {name}", p.point.name));
+            }
+        }
+    }
+    for c in &d.checks {
+        for (name, k) in [("PID", &c.pid), ("FOPID", &c.fopid)] {
+            if k.diverged {
+                diverged.push(format!("check {} {name}", c.point.name));
+            }
+        }
+    }
+    if scenario_diverged > 0 {
+        diverged.push(format!("{scenario_diverged} scenario run(s)"));
+    }
+    if !diverged.is_empty() {
+        eprintln!(
+            "error: {} loop(s) diverged or are unstable on the full process: {}; exit status 3",
+            diverged.len(),
+            diverged.join(", ")
+        );
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn table(a: TableArgs) -> Result<()> {

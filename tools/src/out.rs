@@ -38,3 +38,21 @@ pub fn number(v: f64, decimals: usize) -> String {
         format!("{v:.decimals$}")
     }
 }
+
+/// A number for people: up to 6 significant decimals without trailing zeros
+/// (`38.300000000000004` is `38.3`), scientific when very large or small.
+pub fn trimmed(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v != 0.0 && !(1e-4..1e7).contains(&v.abs()) {
+        return format!("{v:.4e}");
+    }
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}

@@ -9,24 +9,41 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// Where a resource file comes from.
+pub enum Resource {
+    /// This file of the data directory (`--data`).
+    Data(&'static str),
+    /// This file of the data directory when it has one (a design's `processes.json`).
+    OptionalData(&'static str),
+    /// The test bench's shipped file, whatever the data directory: a design's folder has
+    /// its own `reduced.json`, of the user's points, and the plant still needs the bench's.
+    Bench(&'static str),
+}
+
 /// One FMU: its model, the cargo package of its library, its resources.
 pub struct FmuSpec {
     pub info: &'static ModelInfo,
     pub package: &'static str,
-    /// (name in resources/, file in the data directory)
-    pub resources: &'static [(&'static str, &'static str)],
+    /// (name in resources/, where it comes from)
+    pub resources: &'static [(&'static str, Resource)],
 }
 
 pub const FMUS: [FmuSpec; 2] = [
     FmuSpec {
         info: &fmu_controller::fmu::INFO,
         package: "fopid-controller",
-        resources: &[("rbf.json", "rbf.json"), ("schedule.json", "schedule.json")],
+        resources: &[
+            ("rbf.json", Resource::Data("rbf.json")),
+            ("schedule.json", Resource::Data("schedule.json")),
+        ],
     },
     FmuSpec {
         info: &fmu_plant::fmu::INFO,
         package: "test-bench-plant",
-        resources: &[("reduced.json", "reduced.json")],
+        resources: &[
+            ("reduced.json", Resource::Bench("data/reduced.json")),
+            ("processes.json", Resource::OptionalData("processes.json")),
+        ],
     },
 ];
 
@@ -100,14 +117,24 @@ pub fn write_fmu(path: &Path, spec: &FmuSpec, library: &Path, data: &Path) -> Re
             std::fs::read(library).with_context(|| format!("cannot read {}", library.display()))?,
         ),
     ];
-    for (name, file) in spec.resources {
-        let src = data.join(file);
-        let bytes = std::fs::read(&src).with_context(|| {
-            format!(
-                "cannot read {} (run the pipeline first: fopid reduce, tune, train)",
-                src.display()
-            )
-        })?;
+    for (name, source) in spec.resources {
+        let bytes = match source {
+            Resource::Data(file) => {
+                let src = data.join(file);
+                std::fs::read(&src).with_context(|| {
+                    format!(
+                        "cannot read {} (run the pipeline first: fopid reduce, tune, train; or fopid design)",
+                        src.display()
+                    )
+                })?
+            }
+            Resource::OptionalData(file) => match std::fs::read(data.join(file)) {
+                Ok(bytes) => bytes,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => return Err(e).with_context(|| format!("cannot read {}", data.join(file).display())),
+            },
+            Resource::Bench(file) => crate::pipeline::read_text(&workspace_root().join(file))?.into_bytes(),
+        };
         entries.push((format!("resources/{name}"), bytes));
     }
     entries.sort();

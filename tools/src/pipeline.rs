@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use fmu_controller::rbf::{RbfNetwork, DEFAULT_SPACING};
 pub use fmu_controller::schedule::{soptd_input, MapScheduler, RbfScheduler, Scheduler, FOPID_OUTPUTS, PID_OUTPUTS};
 use fmu_controller::tuning::{self, closed_loop, TunedController, TuningSettings};
-use fmu_plant::{reduce, Family, Plant, ReductionOptions, SoptdModel};
+use fmu_plant::{reduce, Family, Plant, Process, ReductionOptions, SoptdModel};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -168,13 +168,12 @@ pub fn reduce_all(plants: &[Plant], options: &ReductionOptions, quiet: bool) -> 
 }
 
 /// Tunes both controllers on one reduced plant and evaluates them on the full process.
-pub fn tune_one(reduced: &ReducedPlant, full: Option<&Plant>, settings: &TuningSettings, seed: u64) -> TunedPlant {
+pub fn tune_one(reduced: &ReducedPlant, full: Option<&Process>, settings: &TuningSettings, seed: u64) -> TunedPlant {
     let (mut pid, mut fopid) = tuning::tune_both(&reduced.model, settings, seed);
     let horizon = settings.cost.horizon(&reduced.model);
-    if let Some(plant) = full {
-        let process = plant.process();
-        pid.j_full = Some(closed_loop(&process, &pid.params, &settings.cost, horizon, None).j);
-        fopid.j_full = Some(closed_loop(&process, &fopid.params, &settings.cost, horizon, None).j);
+    if let Some(process) = full {
+        pid.j_full = Some(closed_loop(process, &pid.params, &settings.cost, horizon, None).j);
+        fopid.j_full = Some(closed_loop(process, &fopid.params, &settings.cost, horizon, None).j);
     }
     TunedPlant {
         family: reduced.family,
@@ -194,7 +193,7 @@ pub fn tune_all(reduced: &[ReducedPlant], settings: &TuningSettings, seed: u64, 
         .zip(plants.par_iter())
         .enumerate()
         .progress_with(bar.clone())
-        .map(|(i, (r, p))| tune_one(r, Some(p), settings, plant_seed(seed, i)))
+        .map(|(i, (r, p))| tune_one(r, Some(&p.process()), settings, plant_seed(seed, i)))
         .collect();
     bar.finish_and_clear();
     Ok(TunedFile {

@@ -1,6 +1,7 @@
 //! The paper's random scenario (Section IV.B): a random set-point and random switching between
 //! the test-bench processes, by default at the moments the set-point changes.
 
+use fmu_plant::process::OPERATING_POINT_FAMILY;
 use fmu_plant::Family;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -23,6 +24,9 @@ pub enum PlantChoice {
     Grid,
     /// Uniform over the family's whole valid range (P1: every integer n).
     Continuous,
+    /// A user's operating points (family 5 of a plant FMU made by `fopid design`): one of
+    /// the `points` numbers 1-N, `families` ignored.
+    Points,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -69,6 +73,9 @@ pub struct ScenarioConfig {
     pub plants: PlantChoice,
     #[serde(default = "default_families")]
     pub families: Vec<u8>,
+    /// How many operating points the plant plays (with `plants = "points"`).
+    #[serde(default)]
+    pub points: usize,
     #[serde(default = "default_switch")]
     pub switch: SwitchTiming,
     /// Hold times of the plant when `switch = "independent"`.
@@ -142,6 +149,12 @@ impl ScenarioConfig {
             return Err(format!(
                 "[scenario] setpoint_range = {:?}: need min <= max",
                 self.setpoint_range
+            ));
+        }
+        if self.plants == PlantChoice::Points && self.points < 2 {
+            return Err(format!(
+                "[scenario] plants = \"points\" needs points = N (the number of operating points, at least 2), got {}",
+                self.points
             ));
         }
         if self.families.is_empty() {
@@ -225,6 +238,13 @@ impl ScenarioConfig {
     /// A plant different from `current` when the choice allows it.
     fn draw_plant(&self, rng: &mut ChaCha8Rng, current: Option<(u8, f64)>) -> (u8, f64) {
         for _ in 0..64 {
+            if self.plants == PlantChoice::Points {
+                let candidate = (OPERATING_POINT_FAMILY as u8, rng.random_range(1..=self.points) as f64);
+                if Some(candidate) != current {
+                    return candidate;
+                }
+                continue;
+            }
             let family = Family::from_number(self.families[rng.random_range(0..self.families.len())] as i64)
                 .expect("validated families");
             let parameter = match self.plants {
@@ -232,6 +252,7 @@ impl ScenarioConfig {
                     let grid = family.paper_grid();
                     grid[rng.random_range(0..grid.len())]
                 }
+                PlantChoice::Points => unreachable!("drawn above"),
                 PlantChoice::Continuous => {
                     let (lo, hi) = family.parameter_range();
                     if family == Family::P1 {
@@ -300,6 +321,24 @@ mod tests {
         // Skewed towards the minimum, unlike the uniform draw (mean 90 s).
         let mean = holds.iter().sum::<f64>() / holds.len() as f64;
         assert!(mean < 85.0, "{mean}");
+    }
+
+    #[test]
+    fn operating_points_are_numbers_one_to_n() {
+        let mut c = config();
+        c.plants = PlantChoice::Points;
+        assert!(c.validate().unwrap_err().contains("needs points = N"));
+        c.points = 6;
+        c.validate().unwrap();
+        let a = c.realize(5, 0.05, 40_000);
+        assert!(a.plant.len() > 3);
+        let mut seen = std::collections::BTreeSet::new();
+        for (_, f, p) in &a.plant {
+            assert_eq!(*f, 5);
+            assert!(p.fract() == 0.0 && (1.0..=6.0).contains(p), "{p}");
+            seen.insert(*p as usize);
+        }
+        assert!(seen.len() > 2, "{seen:?}");
     }
 
     #[test]

@@ -1,0 +1,225 @@
+//! The design's figures: the controller parameters against the user's scheduling variable
+//! (GA optima as dots, the map's schedule between them as a line) and the step responses
+//! of the full processes and their SOPTD models.
+
+use super::Design;
+use anyhow::{Context, Result};
+use fmu_plant::{step_response, Plant, SoptdModel};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+const PID_COLOR: RGBColor = RGBColor(214, 39, 40);
+const FOPID_COLOR: RGBColor = RGBColor(31, 119, 180);
+/// Map evaluations between two neighbouring points.
+const BETWEEN: usize = 40;
+
+fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("plotting failed: {e:?}")
+}
+
+pub fn write_all(design: &Design, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let schedule = dir.join("schedule.svg");
+    schedule_figure(&schedule, design)?;
+    let steps = dir.join("steps.svg");
+    step_figure(&steps, design)?;
+    Ok(vec![schedule, steps])
+}
+
+/// The x of each design point (the scheduling variable, or the point's number) and its
+/// axis label.
+fn abscissa(design: &Design) -> (Vec<f64>, String) {
+    let xs = design
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| p.point.at.unwrap_or((i + 1) as f64))
+        .collect();
+    let label = match &design.scheduling {
+        Some(v) if v.unit.is_empty() => v.name.clone(),
+        Some(v) => format!("{} ({})", v.name, v.unit),
+        None if design.points.iter().all(|p| p.point.at.is_some()) => "at".into(),
+        None => "operating point".into(),
+    };
+    (xs, label)
+}
+
+fn lerp(a: &SoptdModel, b: &SoptdModel, f: f64) -> SoptdModel {
+    let mix = |x: f64, y: f64| x + (y - x) * f;
+    SoptdModel {
+        k: mix(a.k, b.k),
+        l: mix(a.l, b.l),
+        tau1: mix(a.tau1, b.tau1),
+        tau2: mix(a.tau2, b.tau2),
+    }
+}
+
+fn schedule_figure(path: &Path, design: &Design) -> Result<()> {
+    let (xs, xlabel) = abscissa(design);
+    let mut order: Vec<usize> = (0..xs.len()).collect();
+    order.sort_by(|&a, &b| xs[a].total_cmp(&xs[b]));
+    // The map along the line between neighbouring points' SOPTD models: what the FMU
+    // schedules as the process moves from one point to the next.
+    let mut curve_x = Vec::new();
+    let mut curve_pid = Vec::new();
+    let mut curve_fopid = Vec::new();
+    let maps = &design.scheduler.maps;
+    for w in order.windows(2) {
+        let (a, b) = (&design.points[w[0]].reduced.model, &design.points[w[1]].reduced.model);
+        for k in 0..=BETWEEN {
+            let f = k as f64 / BETWEEN as f64;
+            let m = lerp(a, b, f);
+            let (Some(p), Some(q)) = (maps.pid.evaluate(&m), maps.fopid.evaluate(&m)) else {
+                continue;
+            };
+            curve_x.push(xs[w[0]] + (xs[w[1]] - xs[w[0]]) * f);
+            curve_pid.push(p.params.to_vec());
+            curve_fopid.push(q.params.to_vec());
+        }
+    }
+    let names = ["Kp", "Ki", "Kd", "λ", "μ"];
+    let root = SVGBackend::new(path, (760, 40 + 30 + 200 * names.len() as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let root = root
+        .titled(
+            &format!("{}: optimal controller parameters against {xlabel}", design.name),
+            ("sans-serif", 20),
+        )
+        .map_err(plot_err)?;
+    let (legend, body) = root.split_vertically(30);
+    let entries = [
+        ("PID: GA optimum", PID_COLOR, true),
+        ("PID: map", PID_COLOR, false),
+        ("FOPID: GA optimum", FOPID_COLOR, true),
+        ("FOPID: map", FOPID_COLOR, false),
+    ];
+    for (i, (name, color, dot)) in entries.iter().enumerate() {
+        let x = 30 + 175 * i as i32;
+        if *dot {
+            legend.draw(&Circle::new((x + 10, 14), 4, color.filled())).map_err(plot_err)?;
+        } else {
+            legend
+                .draw(&PathElement::new(vec![(x, 14), (x + 20, 14)], color.stroke_width(2)))
+                .map_err(plot_err)?;
+        }
+        legend
+            .draw(&Text::new(name.to_string(), (x + 26, 7), ("sans-serif", 14)))
+            .map_err(plot_err)?;
+    }
+    let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let pad = ((x1 - x0) * 0.04).max(1e-9);
+    for (j, panel) in body.split_evenly((names.len(), 1)).iter().enumerate() {
+        let mut series: Vec<(RGBColor, Vec<(f64, f64)>, Vec<(f64, f64)>)> = Vec::new();
+        for (fractional, color, curve) in [(false, PID_COLOR, &curve_pid), (true, FOPID_COLOR, &curve_fopid)] {
+            if !fractional && j >= 3 {
+                continue;
+            }
+            let dots = design
+                .points
+                .iter()
+                .zip(&xs)
+                .map(|(p, &x)| {
+                    let c = if fractional { p.tuned.fopid } else { p.tuned.pid };
+                    (x, c.params.to_vec()[j])
+                })
+                .collect();
+            let line = curve_x.iter().zip(curve.iter()).map(|(&x, v)| (x, v[j])).collect();
+            series.push((color, dots, line));
+        }
+        let ys = series.iter().flat_map(|s| s.1.iter().chain(&s.2).map(|p| p.1));
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        let ypad = ((hi - lo) * 0.1).max(1e-3);
+        let mut chart = ChartBuilder::on(panel)
+            .margin(10)
+            .margin_right(20)
+            .x_label_area_size(35)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0 - pad..x1 + pad, lo - ypad..hi + ypad)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_desc(xlabel.as_str())
+            .y_desc(names[j])
+            .draw()
+            .map_err(plot_err)?;
+        for (color, dots, line) in series {
+            chart
+                .draw_series(LineSeries::new(line, color.stroke_width(2)))
+                .map_err(plot_err)?;
+            chart
+                .draw_series(dots.into_iter().map(|p| Circle::new(p, 4, color.filled())))
+                .map_err(plot_err)?;
+        }
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+fn step_figure(path: &Path, design: &Design) -> Result<()> {
+    let horizon = design
+        .points
+        .iter()
+        .map(|p| 2.5 * p.reduced.model.residence_time())
+        .fold(0.0, f64::max)
+        .ceil();
+    let h = horizon / 500.0;
+    let curves: Vec<(Vec<f64>, Vec<f64>)> = design
+        .points
+        .iter()
+        .map(|p| {
+            (
+                step_response(&p.point.process, h, horizon),
+                step_response(&Plant::Soptd(p.reduced.model).process(), h, horizon),
+            )
+        })
+        .collect();
+    let y_max = curves
+        .iter()
+        .flat_map(|c| c.0.iter().chain(&c.1))
+        .fold(0.0f64, |a, &b| a.max(b));
+    let y_min = curves
+        .iter()
+        .flat_map(|c| c.0.iter().chain(&c.1))
+        .fold(0.0f64, |a, &b| a.min(b));
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let root = root
+        .titled(
+            &format!("{}: unit step responses, full process (solid) and SOPTD model (dashed)", design.name),
+            ("sans-serif", 18),
+        )
+        .map_err(plot_err)?;
+    let (plot_area, legend_area) = root.split_horizontally(900 - 170);
+    let mut chart = ChartBuilder::on(&plot_area)
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..horizon, (y_min - 0.05 * y_max)..(1.08 * y_max))
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("y (process units per unit input)")
+        .draw()
+        .map_err(plot_err)?;
+    for (i, ((full, soptd), p)) in curves.iter().zip(&design.points).enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let pts = |v: &[f64]| v.iter().enumerate().map(|(k, y)| (k as f64 * h, *y)).collect::<Vec<_>>();
+        chart
+            .draw_series(LineSeries::new(pts(full), color.stroke_width(2)))
+            .map_err(plot_err)?;
+        chart
+            .draw_series(DashedLineSeries::new(pts(soptd), 5, 4, color.stroke_width(1)))
+            .map_err(plot_err)?;
+        let y = 40 + 18 * i as i32;
+        legend_area
+            .draw(&PathElement::new(vec![(4, y), (22, y)], color.stroke_width(2)))
+            .map_err(plot_err)?;
+        legend_area
+            .draw(&Text::new(p.point.name.clone(), (28, y - 6), ("sans-serif", 12)))
+            .map_err(plot_err)?;
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
