@@ -96,10 +96,10 @@ pub struct Design {
 }
 
 /// The tuning settings of a design: the paper's, with the gains' upper bound raised for a
-/// process gain below 1 (Kp K is what the optimum fixes, so Kp grows as 1/K).
-pub fn settings_for(reduced: &[ReducedPlant]) -> TuningSettings {
+/// DC gain below 1 (Kp K is what the optimum fixes, so Kp grows as 1/K).
+pub fn settings_for(points: &[OperatingPoint]) -> TuningSettings {
     let mut s = TuningSettings::default();
-    let k_min = reduced.iter().map(|r| r.model.k).fold(1.0, f64::min);
+    let k_min = points.iter().map(|p| p.process.gain).fold(1.0, f64::min);
     s.gain_bounds.1 /= k_min;
     s
 }
@@ -189,7 +189,7 @@ fn full_loop(point: &OperatingPoint, tuned: &TunedPlant, fractional: bool, h: f6
 /// Runs the design of a checked process file (no file is written here).
 pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
     let reduced = reduce_points(&file.points, seed, 0, "reduce", quiet);
-    let settings = settings_for(&reduced);
+    let settings = settings_for(&file.points);
     let tuned_plants = tune_points(&file.points, &reduced, &settings, seed, 0, "tune", quiet);
     let tuned = TunedFile {
         settings: settings.clone(),

@@ -1,0 +1,123 @@
+"""`fopid design` from outside: the shipped example's FMUs pass fmpy's validation, its scenario
+runs in the Rust master and in a Python master on fmpy with the same trajectories, the output
+is deterministic, and every kind of bad process file is refused with its message, exit status
+2 and nothing written."""
+
+import csv
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+import master_loop
+from conftest import FOPID, ROOT
+
+EXAMPLE = ROOT / "examples" / "water-heater.toml"
+
+
+def run(*args):
+    return subprocess.run([str(FOPID), *map(str, args)], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def design(tmp_path_factory):
+    out = tmp_path_factory.mktemp("design") / "water-heater"
+    p = run("design", EXAMPLE, "--out", out, "-q")
+    assert p.returncode == 0, p.stderr
+    return out
+
+
+@pytest.mark.parametrize("name", ["FopidController", "TestBenchPlant"])
+def test_designed_fmus_pass_fmpy_validation(design, name):
+    problems = validate_fmu(str(design / f"{name}.fmu"))
+    assert problems == [], problems
+
+
+def read_csv(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return rows[0], np.array([[float(x) for x in r] for r in rows[1:]])
+
+
+@pytest.mark.parametrize("controller,code", [("pid", 0), ("fopid", 1)])
+def test_designed_scenario_matches_the_fmpy_loop(design, controller, code):
+    system = design / "scenario.toml"
+    report = json.loads((design / "scenario" / "scenario-metrics.json").read_text())
+    realization = report["realizations"][0]["realization"]
+    names, rust = read_csv(design / "scenario" / f"scenario-{controller}.csv")
+    py_names, py_rows = master_loop.run(
+        system,
+        overrides={"controller.controllerType": code},
+        events=master_loop.scenario_events(system, realization),
+    )
+    assert names == py_names
+    py = np.array(py_rows)
+    assert rust.shape == py.shape
+    diff = np.abs(rust - py).max(axis=0)
+    worst = {n: d for n, d in zip(names, diff) if d > 1e-9}
+    assert not worst, f"columns differ by more than 1e-9: {worst}"
+    # The plant plays the user's points (family 5), several of them.
+    assert set(rust[:, names.index("plant.family")]) == {5.0}
+    assert len(set(rust[:, names.index("plant.plantParameter")])) >= 3
+    # The controller was scheduled by the design's map, inside its domain, with no fallback.
+    assert rust[:, names.index("controller.inDomain")].min() == 1.0
+    assert rust[:, names.index("controller.fallback")].max() == 0.0
+
+
+def test_the_report_shows_the_check_points_and_the_margins(design):
+    report = json.loads((design / "report.json").read_text())
+    assert report["fopid_quality"]["meets_targets"] is True
+    assert report["fopid_quality"]["unstable"] == 0 and report["pid_quality"]["unstable"] == 0
+    for p in report["design"]["points"]:
+        for c in ("pid", "fopid"):
+            check = p[c]["check"]
+            assert check["stable"] and check["Ms"] > 1.0 and check["gain_margin"] > 1.0
+    md = (design / "report.md").read_text()
+    assert "## Off the design points: the check points" in md and "GM | PM | Ms" in md
+    assert report["scenario"]["diverged"] == 0
+
+
+def test_same_seed_same_bytes(design, tmp_path):
+    p = run("design", EXAMPLE, "--out", tmp_path, "-q", "--no-package")
+    assert p.returncode == 0, p.stderr
+    for name in ["reduced.json", "tuned.json", "rbf.json", "schedule.json", "processes.json", "scenario.toml",
+                 "figures/schedule.svg", "figures/steps.svg"]:
+        assert (tmp_path / name).read_bytes() == (design / name).read_bytes(), name
+
+
+GOOD = "gain = 2\nlags = [3, 1]\ndelay = 0.5\n"
+
+
+def six(last):
+    text = 'name = "t"\n'
+    for i in range(1, 6):
+        text += f"[[point]]\ngain = 2\nlags = [{2 + i}, 1]\ndelay = 0.5\n"
+    return text + "[[point]]\n" + last
+
+
+BAD = [
+    (six("num = [1, 0, 0]\nden = [1, 1]\n"), "improper"),
+    (six("num = [1]\nden = [1, -0.5]\n"), "pole at s = 0.5 is unstable"),
+    (six("num = [1]\nden = [1, 2, 0]\n"), "pole at s = 0: the process is integrating"),
+    (six("gain = 1\nlags = [2]\ndelay = -1\n"), "delay = -1: a delay cannot be negative"),
+    (six("gain = 0\nlags = [2]\n"), "the DC gain is 0"),
+    (six("gain = nan\nlags = [2]\n"), "gain = NaN: every number must be finite"),
+    (six(GOOD), "the same process as 'point 1'"),
+    ('name = "t"\n[[point]]\n' + GOOD, "a design needs at least 6"),
+    (six(GOOD.replace("gain", "gian")), "unknown field `gian`"),
+    (six(GOOD) + "colour = 1\n", "unknown field `colour`"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD, ids=[m for _, m in BAD])
+def test_bad_process_files_say_what_to_fix_and_write_nothing(tmp_path, text, message):
+    path = tmp_path / "process.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    p = run("design", path, "--out", out, "-q")
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert message in p.stderr, p.stderr
+    assert str(path) in p.stderr, "the message names the file"
+    assert not out.exists(), "nothing is written when the file has an error"
