@@ -87,13 +87,13 @@ def test_same_seed_same_bytes(design, tmp_path):
         assert (tmp_path / name).read_bytes() == (design / name).read_bytes(), name
 
 
-GOOD = "gain = 2\nlags = [3, 1]\ndelay = 0.5\n"
+GOOD = "gain = 3\nlags = [3, 1]\ndelay = 0.5\n"
 
 
 def six(last):
     text = 'name = "t"\n'
     for i in range(1, 6):
-        text += f"[[point]]\ngain = 2\nlags = [{2 + i}, 1]\ndelay = 0.5\n"
+        text += f"[[point]]\ngain = 3\nlags = [{2 + i}, 1]\ndelay = 0.5\n"
     return text + "[[point]]\n" + last
 
 

@@ -156,7 +156,7 @@ pub fn parse(text: &str) -> Result<ProcessFile> {
     }
     let checks = check_set(&spec.check, "check")?;
     for c in &checks {
-        if let Some(p) = points.iter().find(|p| p.process == c.process) {
+        if let Some(p) = points.iter().find(|p| same_process(&p.process, &c.process)) {
             bail!(
                 "[[check]] '{}' is the same process as [[point]] '{}': a check point judges the map off its \
                  training points",
@@ -187,7 +187,7 @@ fn check_set(specs: &[PointSpec], table: &str) -> Result<Vec<OperatingPoint>> {
         if let Some(prev) = out.iter().find(|p| p.name == point.name) {
             bail!("{label}: the name '{}' is used twice; give each point its own name", prev.name);
         }
-        if let Some(prev) = out.iter().find(|p| p.process == point.process) {
+        if let Some(prev) = out.iter().find(|p| same_process(&p.process, &point.process)) {
             bail!("{label}: the same process as '{}'; each point must be a different process", prev.name);
         }
         out.push(point);
@@ -197,6 +197,17 @@ fn check_set(specs: &[PointSpec], table: &str) -> Result<Vec<OperatingPoint>> {
         bail!("[[{table}]]: {with_at} of {} points give `at`; give the scheduling variable for every point or for none", out.len());
     }
     Ok(out)
+}
+
+/// The same process written twice (perhaps in two forms): equal delays and frequency
+/// responses to rounding.
+fn same_process(a: &Process, b: &Process) -> bool {
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-12);
+    close(a.delay, b.delay)
+        && [0.0, 0.03, 0.3, 3.0, 30.0].iter().all(|&w| {
+            let (p, q) = (a.frequency_response(w), b.frequency_response(w));
+            (p - q).norm() <= 1e-9 * p.norm().max(q.norm())
+        })
 }
 
 fn finite(name: &str, values: &[f64]) -> Result<()> {
@@ -449,7 +460,7 @@ mod tests {
     fn six(extra: &str) -> String {
         let mut s = String::from("name = \"t\"\n");
         for i in 1..=5 {
-            s.push_str(&format!("[[point]]\ngain = 2\nlags = [{}, 1]\ndelay = 0.5\n", 2 + i));
+            s.push_str(&format!("[[point]]\ngain = 3\nlags = [{}, 1]\ndelay = 0.5\n", 2 + i));
         }
         s.push_str("[[point]]\n");
         s.push_str(extra);
@@ -507,7 +518,8 @@ mod tests {
             ("bench = 'P9:1'", "unknown process family"),
             ("gain = -2\nlags = [2]", "positive gain"),
             ("gain = 1\nlags = [200]", "outside the 0.5-60 s"),
-            ("gain = 2\nlags = [3, 1]\ndelay = 0.5", "the same process as 'point 1'"),
+            ("gain = 3\nlags = [3, 1]\ndelay = 0.5", "the same process as 'point 1'"),
+            ("num = [3]\nden = [3, 4, 1]\ndelay = 0.5", "the same process as 'point 1'"),
         ];
         for (extra, message) in cases {
             let e = error(&six(extra));
