@@ -30,7 +30,9 @@ fn bench_as_transfer_functions() -> String {
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let mut text = String::from("name = \"test bench as transfer functions\"\n");
     for plant in Plant::paper_bench() {
-        let Plant::TestBench { family, parameter: p } = plant else { unreachable!() };
+        let Plant::TestBench { family, parameter: p } = plant else {
+            unreachable!()
+        };
         let (num, lags): (Vec<f64>, Vec<f64>) = match family {
             Family::P1 => (vec![1.0], vec![1.0; p as usize]),
             Family::P2 => (vec![1.0], vec![1.0, p, p * p, p * p * p]),
@@ -58,7 +60,7 @@ impl Worst {
     fn see(&mut self, kind: &'static str, a: f64, b: f64, what: &str) {
         let d = (a - b).abs() / b.abs().max(1e-3);
         let e = self.0.entry(kind).or_insert((0.0, String::new()));
-        if !(d <= e.0) {
+        if d.is_nan() || d > e.0 {
             *e = (d, format!("{what}: {a} vs {b}"));
         }
     }
@@ -85,10 +87,20 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
     for ((got, want), t) in d.points.iter().zip(&reduced).zip(&tuned.plants) {
         let name = &got.point.name;
         let (g, r) = (got.reduced.model, want.model);
-        for (a, b, what) in [(g.k, r.k, "K"), (g.l, r.l, "L"), (g.tau1, r.tau1, "tau1"), (g.tau2, r.tau2, "tau2")] {
+        for (a, b, what) in [
+            (g.k, r.k, "K"),
+            (g.l, r.l, "L"),
+            (g.tau1, r.tau1, "tau1"),
+            (g.tau2, r.tau2, "tau2"),
+        ] {
             w.see("reduction", a, b, &format!("{name} {what}"));
         }
-        w.see("J_nyquist", got.reduced.j_nyquist, want.j_nyquist, &format!("{name} J_nyquist"));
+        w.see(
+            "J_nyquist",
+            got.reduced.j_nyquist,
+            want.j_nyquist,
+            &format!("{name} J_nyquist"),
+        );
         for (c, e, what) in [(got.tuned.pid, t.pid, "PID"), (got.tuned.fopid, t.fopid, "FOPID")] {
             let (a, b) = (c.params.to_vec(), e.params.to_vec());
             // mu of a loop whose Kd K / T is below the map's MU_WEIGHT_SCALE does not matter
@@ -101,7 +113,12 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
                 w.see(PARAMETERS[k], *x, *y, &format!("{name} {what} {}", PARAMETERS[k]));
             }
             w.see("J", c.cost.j, e.cost.j, &format!("{name} {what} J"));
-            w.see("J_full", c.j_full.unwrap(), e.j_full.unwrap(), &format!("{name} {what} J_full"));
+            w.see(
+                "J_full",
+                c.j_full.unwrap(),
+                e.j_full.unwrap(),
+                &format!("{name} {what} J_full"),
+            );
         }
     }
     // Measured: reductions 5.8e-8 (the Nelder-Mead tolerance on a target that differs by
@@ -132,8 +149,14 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
         }
     }
     let (maps, _) = mapfit::train_maps(&tuned, true).unwrap();
-    assert_eq!((d.scheduler.maps.pid.spread, d.scheduler.maps.pid.ridge), (maps.pid.spread, maps.pid.ridge));
-    assert_eq!((d.scheduler.maps.fopid.spread, d.scheduler.maps.fopid.ridge), (maps.fopid.spread, maps.fopid.ridge));
+    assert_eq!(
+        (d.scheduler.maps.pid.spread, d.scheduler.maps.pid.ridge),
+        (maps.pid.spread, maps.pid.ridge)
+    );
+    assert_eq!(
+        (d.scheduler.maps.fopid.spread, d.scheduler.maps.fopid.ridge),
+        (maps.fopid.spread, maps.fopid.ridge)
+    );
     let cost = &tuned.settings.cost;
     let j = |p: &fmu_controller::fopid::FopidParams, m: &fmu_plant::SoptdModel| {
         fmu_controller::tuning::closed_loop(&Plant::Soptd(*m).process(), p, cost, cost.horizon(m), None).j
@@ -142,10 +165,26 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
         let m = r.model;
         let name = format!("P{}({})", r.family, r.parameter);
         for (kind, a, b) in [
-            ("paper network J", d.scheduler.paper.pid_params(&m), shipped.pid_params(&m)),
-            ("paper network J", d.scheduler.paper.fopid_params(&m), shipped.fopid_params(&m)),
-            ("map J", d.scheduler.maps.pid.evaluate(&m).unwrap().params, maps.pid.evaluate(&m).unwrap().params),
-            ("map J", d.scheduler.maps.fopid.evaluate(&m).unwrap().params, maps.fopid.evaluate(&m).unwrap().params),
+            (
+                "paper network J",
+                d.scheduler.paper.pid_params(&m),
+                shipped.pid_params(&m),
+            ),
+            (
+                "paper network J",
+                d.scheduler.paper.fopid_params(&m),
+                shipped.fopid_params(&m),
+            ),
+            (
+                "map J",
+                d.scheduler.maps.pid.evaluate(&m).unwrap().params,
+                maps.pid.evaluate(&m).unwrap().params,
+            ),
+            (
+                "map J",
+                d.scheduler.maps.fopid.evaluate(&m).unwrap().params,
+                maps.fopid.evaluate(&m).unwrap().params,
+            ),
         ] {
             w.see(kind, j(&a, &m), j(&b, &m), &name);
         }
@@ -162,11 +201,19 @@ fn the_example_schedules_well_between_its_points() {
     assert_eq!(file.points.len(), 6);
     assert!(file.checks.len() >= 5);
     let gains: Vec<f64> = file.points.iter().map(|p| p.process.gain).collect();
-    assert!(gains.iter().any(|&k| k > 2.0) && gains.iter().any(|&k| k < 1.0), "{gains:?}");
+    assert!(
+        gains.iter().any(|&k| k > 2.0) && gains.iter().any(|&k| k < 1.0),
+        "{gains:?}"
+    );
     let d = design::compute(&file, file.design.seed, true).unwrap();
     for p in &d.points {
         assert!(p.pid.check.stable && p.fopid.check.stable, "{}", p.point.name);
-        assert!(p.reduced.step_error < 0.05, "{}: {}", p.point.name, p.reduced.step_error);
+        assert!(
+            p.reduced.step_error < 0.05,
+            "{}: {}",
+            p.point.name,
+            p.reduced.step_error
+        );
     }
     for c in &d.checks {
         for k in [&c.pid, &c.fopid] {

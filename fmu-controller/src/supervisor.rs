@@ -254,7 +254,11 @@ mod tests {
         let a = check_loop(&p, &m, 0.05);
         let b = check_loop_on(&p, &fmu_plant::Plant::Soptd(m).process(), 0.05);
         assert!(a.stable && b.stable);
-        for (x, y) in [(a.ms, b.ms), (a.gain_margin, b.gain_margin), (a.phase_margin, b.phase_margin)] {
+        for (x, y) in [
+            (a.ms, b.ms),
+            (a.gain_margin, b.gain_margin),
+            (a.phase_margin, b.phase_margin),
+        ] {
             assert!((x - y).abs() < 1e-9 * x.abs(), "{a:?} vs {b:?}");
         }
     }

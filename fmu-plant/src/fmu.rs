@@ -215,9 +215,11 @@ impl TestBenchPlant {
     fn selected_point(&self) -> Result<&OperatingPointEntry, String> {
         let n = self.points.points.len();
         if n == 0 {
-            return Err("family 5 plays a user's operating points, and this FMU has none (resources/processes.json \
+            return Err(
+                "family 5 plays a user's operating points, and this FMU has none (resources/processes.json \
                         is missing): use an FMU packaged by `fopid design`"
-                .into());
+                    .into(),
+            );
         }
         let p = self.parameter;
         if !(p.fract() == 0.0 && p >= 1.0 && p <= n as f64) {

@@ -65,7 +65,10 @@ impl Factor {
                 if disc >= 0.0 {
                     vec![Complex::new(re, disc.sqrt())]
                 } else {
-                    vec![Complex::new(re + (-disc).sqrt(), 0.0), Complex::new(re - (-disc).sqrt(), 0.0)]
+                    vec![
+                        Complex::new(re + (-disc).sqrt(), 0.0),
+                        Complex::new(re - (-disc).sqrt(), 0.0),
+                    ]
                 }
             }
         }
@@ -214,7 +217,12 @@ fn canonical(n: &[f64], d: &[f64]) -> StateSpace {
     let mut b = vec![0.0; order];
     b[order - 1] = 1.0;
     let c = (0..order).map(|j| b_coef[j] - feedthrough * a_coef[j]).collect();
-    StateSpace { a, b, c, d: feedthrough }
+    StateSpace {
+        a,
+        b,
+        c,
+        d: feedthrough,
+    }
 }
 
 #[cfg(test)]
@@ -279,7 +287,10 @@ mod tests {
         for w in [0.0, 0.01, 0.3, 1.0, 5.0, 40.0] {
             let exact = response(&num, &den, 1.7, w);
             let got = state_space_response(&ss, w);
-            assert!((got - exact).norm() < 1e-10 * exact.norm().max(1.0), "w={w}: {got} vs {exact}");
+            assert!(
+                (got - exact).norm() < 1e-10 * exact.norm().max(1.0),
+                "w={w}: {got} vs {exact}"
+            );
         }
     }
 

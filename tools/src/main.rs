@@ -6,8 +6,8 @@ use fmu_controller::fopid::FopidParams;
 use fmu_controller::schedule::{Network, Source};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
-use fopid_tools::pipeline::{self, ReducedPlant, TunedFile};
 use fopid_tools::out::trimmed as num;
+use fopid_tools::pipeline::{self, ReducedPlant, TunedFile};
 use fopid_tools::say;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -200,7 +200,8 @@ struct PackageArgs {
     /// Directory for the .fmu files.
     #[arg(long, default_value = "dist")]
     out: PathBuf,
-    /// Directory with rbf.json and reduced.json (the FMUs' resources).
+    /// Directory with the controller's rbf.json and schedule.json and, from `fopid design`,
+    /// the plant's processes.json (the plant's test-bench table is always the shipped one).
     #[arg(long, default_value = "data")]
     data: PathBuf,
 }
@@ -882,7 +883,10 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
         for f in &written {
             say!("{}", f.display());
         }
-        for (name, q) in [("PID", report::quality(&d.checks, false)), ("FOPID", report::quality(&d.checks, true))] {
+        for (name, q) in [
+            ("PID", report::quality(&d.checks, false)),
+            ("FOPID", report::quality(&d.checks, true)),
+        ] {
             if let Some(q) = q {
                 say!(
                     "{name:>5} at the {} check points: J / J_GA median {}, p95 {}, max {}, {} unstable: {}",
@@ -891,11 +895,19 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
                     num(q.p95),
                     num(q.max),
                     q.unstable,
-                    if q.meets_targets { "meets the targets" } else { "MISSES the targets (see report.md)" }
+                    if q.meets_targets {
+                        "meets the targets"
+                    } else {
+                        "MISSES the targets (see report.md)"
+                    }
                 );
             }
         }
-        say!("design took {:.1} s; the report is {}", started.elapsed().as_secs_f64(), a.out.join("report.md").display());
+        say!(
+            "design took {:.1} s; the report is {}",
+            started.elapsed().as_secs_f64(),
+            a.out.join("report.md").display()
+        );
     }
     let mut diverged: Vec<String> = Vec::new();
     for p in &d.points {

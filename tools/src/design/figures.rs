@@ -13,6 +13,9 @@ const FOPID_COLOR: RGBColor = RGBColor(31, 119, 180);
 /// Map evaluations between two neighbouring points.
 const BETWEEN: usize = 40;
 
+/// One controller's dots (GA optima) and line (the map) in one panel.
+type Series = (RGBColor, Vec<(f64, f64)>, Vec<(f64, f64)>);
+
 fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("plotting failed: {e:?}")
 }
@@ -96,7 +99,9 @@ fn schedule_figure(path: &Path, design: &Design) -> Result<()> {
     for (i, (name, color, dot)) in entries.iter().enumerate() {
         let x = 30 + 175 * i as i32;
         if *dot {
-            legend.draw(&Circle::new((x + 10, 14), 4, color.filled())).map_err(plot_err)?;
+            legend
+                .draw(&Circle::new((x + 10, 14), 4, color.filled()))
+                .map_err(plot_err)?;
         } else {
             legend
                 .draw(&PathElement::new(vec![(x, 14), (x + 20, 14)], color.stroke_width(2)))
@@ -106,10 +111,12 @@ fn schedule_figure(path: &Path, design: &Design) -> Result<()> {
             .draw(&Text::new(name.to_string(), (x + 26, 7), ("sans-serif", 14)))
             .map_err(plot_err)?;
     }
-    let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let (x0, x1) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let pad = ((x1 - x0) * 0.04).max(1e-9);
     for (j, panel) in body.split_evenly((names.len(), 1)).iter().enumerate() {
-        let mut series: Vec<(RGBColor, Vec<(f64, f64)>, Vec<(f64, f64)>)> = Vec::new();
+        let mut series: Vec<Series> = Vec::new();
         for (fractional, color, curve) in [(false, PID_COLOR, &curve_pid), (true, FOPID_COLOR, &curve_fopid)] {
             if !fractional && j >= 3 {
                 continue;
@@ -186,7 +193,10 @@ fn step_figure(path: &Path, design: &Design) -> Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root
         .titled(
-            &format!("{}: unit step responses, full process (solid) and SOPTD model (dashed)", design.name),
+            &format!(
+                "{}: unit step responses, full process (solid) and SOPTD model (dashed)",
+                design.name
+            ),
             ("sans-serif", 18),
         )
         .map_err(plot_err)?;
@@ -205,7 +215,12 @@ fn step_figure(path: &Path, design: &Design) -> Result<()> {
         .map_err(plot_err)?;
     for (i, ((full, soptd), p)) in curves.iter().zip(&design.points).enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let pts = |v: &[f64]| v.iter().enumerate().map(|(k, y)| (k as f64 * h, *y)).collect::<Vec<_>>();
+        let pts = |v: &[f64]| {
+            v.iter()
+                .enumerate()
+                .map(|(k, y)| (k as f64 * h, *y))
+                .collect::<Vec<_>>()
+        };
         chart
             .draw_series(LineSeries::new(pts(full), color.stroke_width(2)))
             .map_err(plot_err)?;

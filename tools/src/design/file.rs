@@ -185,16 +185,25 @@ fn check_set(specs: &[PointSpec], table: &str) -> Result<Vec<OperatingPoint>> {
         };
         let point = check_point(spec, i).map_err(|e| anyhow::anyhow!("{label}: {e:#}"))?;
         if let Some(prev) = out.iter().find(|p| p.name == point.name) {
-            bail!("{label}: the name '{}' is used twice; give each point its own name", prev.name);
+            bail!(
+                "{label}: the name '{}' is used twice; give each point its own name",
+                prev.name
+            );
         }
         if let Some(prev) = out.iter().find(|p| same_process(&p.process, &point.process)) {
-            bail!("{label}: the same process as '{}'; each point must be a different process", prev.name);
+            bail!(
+                "{label}: the same process as '{}'; each point must be a different process",
+                prev.name
+            );
         }
         out.push(point);
     }
     let with_at = out.iter().filter(|p| p.at.is_some()).count();
     if with_at != 0 && with_at != out.len() {
-        bail!("[[{table}]]: {with_at} of {} points give `at`; give the scheduling variable for every point or for none", out.len());
+        bail!(
+            "[[{table}]]: {with_at} of {} points give `at`; give the scheduling variable for every point or for none",
+            out.len()
+        );
     }
     Ok(out)
 }
@@ -213,7 +222,11 @@ fn same_process(a: &Process, b: &Process) -> bool {
 fn finite(name: &str, values: &[f64]) -> Result<()> {
     for (i, v) in values.iter().enumerate() {
         if !v.is_finite() {
-            let at = if values.len() > 1 { format!("{name}[{i}]") } else { name.to_string() };
+            let at = if values.len() > 1 {
+                format!("{name}[{i}]")
+            } else {
+                name.to_string()
+            };
             bail!("{at} = {v}: every number must be finite");
         }
     }
@@ -223,8 +236,14 @@ fn finite(name: &str, values: &[f64]) -> Result<()> {
 fn check_point(spec: &PointSpec, index: usize) -> Result<OperatingPoint> {
     let forms: Vec<&str> = [
         ("num/den", spec.num.is_some() || spec.den.is_some()),
-        ("zeros/poles/k", spec.zeros.is_some() || spec.poles.is_some() || spec.k.is_some()),
-        ("gain/lags/leads", spec.gain.is_some() || spec.lags.is_some() || spec.leads.is_some()),
+        (
+            "zeros/poles/k",
+            spec.zeros.is_some() || spec.poles.is_some() || spec.k.is_some(),
+        ),
+        (
+            "gain/lags/leads",
+            spec.gain.is_some() || spec.lags.is_some() || spec.leads.is_some(),
+        ),
         ("fopdt", spec.fopdt.is_some()),
         ("soptd", spec.soptd.is_some()),
         ("bench", spec.bench.is_some()),
@@ -244,7 +263,10 @@ fn check_point(spec: &PointSpec, index: usize) -> Result<OperatingPoint> {
         bail!("delay = {delay}: a delay cannot be negative");
     }
     if spec.delay.is_some() && matches!(forms[0], "fopdt" | "soptd" | "bench") {
-        bail!("delay goes with num/den, zeros/poles/k or gain/lags; {} carries its own", forms[0]);
+        bail!(
+            "delay goes with num/den, zeros/poles/k or gain/lags; {} carries its own",
+            forms[0]
+        );
     }
     if let Some(at) = spec.at {
         finite("at", &[at])?;
@@ -504,10 +526,16 @@ mod tests {
             ("num = [1, 0, 0]\nden = [1, 1]", "improper"),
             ("num = [1, 1]\nden = [1, 1]", "not strictly proper"),
             ("num = [1]\nden = [1, -1]", "pole at s = 1 is unstable"),
-            ("num = [1]\nden = [1, 2, 0]", "pole at s = 0: the process is integrating"),
+            (
+                "num = [1]\nden = [1, 2, 0]",
+                "pole at s = 0: the process is integrating",
+            ),
             ("poles = [[0.5, 2]]\nk = 1", "pole at s = 0.5 ± 2i is unstable"),
             ("gain = 1\nlags = [-2]", "pole at s = 0.5 is unstable"),
-            ("gain = 1\nlags = [2]\ndelay = -1", "delay = -1: a delay cannot be negative"),
+            (
+                "gain = 1\nlags = [2]\ndelay = -1",
+                "delay = -1: a delay cannot be negative",
+            ),
             ("gain = 0\nlags = [2]", "the DC gain is 0"),
             ("num = [1, 0]\nden = [1, 2, 1]", "the DC gain is 0"),
             ("gain = nan\nlags = [2]", "gain = NaN: every number must be finite"),
@@ -519,7 +547,10 @@ mod tests {
             ("gain = -2\nlags = [2]", "positive gain"),
             ("gain = 1\nlags = [200]", "outside the 0.5-60 s"),
             ("gain = 3\nlags = [3, 1]\ndelay = 0.5", "the same process as 'point 1'"),
-            ("num = [3]\nden = [3, 4, 1]\ndelay = 0.5", "the same process as 'point 1'"),
+            (
+                "num = [3]\nden = [3, 4, 1]\ndelay = 0.5",
+                "the same process as 'point 1'",
+            ),
         ];
         for (extra, message) in cases {
             let e = error(&six(extra));

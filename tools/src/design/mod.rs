@@ -392,7 +392,8 @@ pub fn run(path: &Path, options: &DesignOptions) -> Result<(Design, Vec<PathBuf>
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut written = write_data(&design, out)?;
     let scenario = out.join("scenario.toml");
-    std::fs::write(&scenario, scenario_text(&design)).with_context(|| format!("cannot write {}", scenario.display()))?;
+    std::fs::write(&scenario, scenario_text(&design))
+        .with_context(|| format!("cannot write {}", scenario.display()))?;
     written.push(scenario.clone());
     written.extend(figures::write_all(&design, &out.join("figures"))?);
     let mut simulation = None;
@@ -431,7 +432,9 @@ fn run_scenario(scenario: &Path, out: &Path, quiet: bool) -> Result<ScenarioOutc
         sink,
     };
     let report = master::simulate(scenario, &options).map_err(|e| anyhow::anyhow!("{}: {e}", scenario.display()))?;
-    let mut files: Vec<PathBuf> = std::fs::read_dir(out)?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(out)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
     files.sort();
     Ok(ScenarioOutcome {
         summary: master::summary(&report),

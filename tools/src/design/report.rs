@@ -67,12 +67,15 @@ pub fn quality(checks: &[CheckResult], fractional: bool) -> Option<Quality> {
         max: ratios[ratios.len() - 1],
         max_in_domain,
         in_domain: all.iter().filter(|c| c.in_domain).count(),
-        fallbacks: all.iter().filter(|c| c.source != fmu_controller::schedule::Source::Network).count(),
+        fallbacks: all
+            .iter()
+            .filter(|c| c.source != fmu_controller::schedule::Source::Network)
+            .count(),
         unstable,
         meets_targets: unstable == 0
             && median <= TARGETS.median
             && p95 <= TARGETS.p95
-            && !(max_in_domain > TARGETS.max_in_domain),
+            && (max_in_domain.is_nan() || max_in_domain <= TARGETS.max_in_domain),
     })
 }
 
@@ -99,10 +102,13 @@ fn at(v: Option<f64>) -> String {
 /// The Markdown report.
 pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
     let mut s = String::new();
-    let var = design
-        .scheduling
-        .as_ref()
-        .map_or("at".to_string(), |v| if v.unit.is_empty() { v.name.clone() } else { format!("{} ({})", v.name, v.unit) });
+    let var = design.scheduling.as_ref().map_or("at".to_string(), |v| {
+        if v.unit.is_empty() {
+            v.name.clone()
+        } else {
+            format!("{} ({})", v.name, v.unit)
+        }
+    });
     let _ = writeln!(s, "# Design report: {}\n", design.name);
     if !design.description.is_empty() {
         let _ = writeln!(s, "{}\n", design.description.trim());
@@ -118,7 +124,10 @@ pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
         num(design.h)
     );
     let _ = writeln!(s, "## Operating points and their SOPTD models (eq. 1)\n");
-    let _ = writeln!(s, "| # | name | {var} | model | K | L | tau1 | tau2 | J_nyquist | step error |");
+    let _ = writeln!(
+        s,
+        "| # | name | {var} | model | K | L | tau1 | tau2 | J_nyquist | step error |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for (i, p) in design.points.iter().enumerate() {
         let m = p.reduced.model;
@@ -199,7 +208,10 @@ pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
              optimum for that point, both on the full process, and the scheduled loop's margins on the full \
              process.\n"
         );
-        let _ = writeln!(s, "| name | {var} | controller | in domain | source | J / J_GA | GM | PM | Ms |");
+        let _ = writeln!(
+            s,
+            "| name | {var} | controller | in domain | source | J / J_GA | GM | PM | Ms |"
+        );
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
         for c in &design.checks {
             for (name, k) in [("PID", &c.pid), ("FOPID", &c.fopid)] {
@@ -222,7 +234,10 @@ pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
              domain <= {}, no unstable loop.\n",
             TARGETS.median, TARGETS.p95, TARGETS.max_in_domain
         );
-        for (name, q) in [("PID", quality(&design.checks, false)), ("FOPID", quality(&design.checks, true))] {
+        for (name, q) in [
+            ("PID", quality(&design.checks, false)),
+            ("FOPID", quality(&design.checks, true)),
+        ] {
             if let Some(q) = q {
                 let _ = writeln!(
                     s,
@@ -235,7 +250,11 @@ pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
                     q.checks,
                     q.fallbacks,
                     q.unstable,
-                    if q.meets_targets { "meets the targets" } else { "MISSES the targets" }
+                    if q.meets_targets {
+                        "meets the targets"
+                    } else {
+                        "MISSES the targets"
+                    }
                 );
             }
         }
@@ -248,10 +267,7 @@ pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
                 s,
                 "`scenario.toml` run by the master with the packaged FMUs (PID against FOPID, seed {}): {} \
                  diverged, {} stopped.\n\n```\n{}```\n",
-                design.seed,
-                sc.diverged,
-                sc.stopped,
-                sc.summary
+                design.seed, sc.diverged, sc.stopped, sc.summary
             );
         }
         None => {
