@@ -160,3 +160,30 @@ def scenario_events(system_path, realization):
         s["family"]: [(k, f) for k, f, _ in realization["plant"]],
         s["parameter"]: [(k, p) for k, _, p in realization["plant"]],
     }
+
+
+def assert_matches_rust(system_path, metrics_json, csv_path, code, tolerance=1e-9):
+    """Runs the realization that the Rust master recorded in `metrics_json` (its first run)
+    through this master with `controller.controllerType = code` and checks every column of
+    the Rust master's CSV within `tolerance`. Returns the names and the Rust rows."""
+    import csv
+    import json
+
+    import numpy as np
+
+    realization = json.loads(pathlib.Path(metrics_json).read_text())["realizations"][0]["realization"]
+    with open(csv_path) as f:
+        rows = list(csv.reader(f))
+    names, rust = rows[0], np.array([[float(x) for x in r] for r in rows[1:]])
+    py_names, py_rows = run(
+        system_path,
+        overrides={"controller.controllerType": code},
+        events=scenario_events(system_path, realization),
+    )
+    assert names == py_names
+    py = np.array(py_rows)
+    assert rust.shape == py.shape
+    diff = np.abs(rust - py).max(axis=0)
+    worst = {n: d for n, d in zip(names, diff) if d > tolerance}
+    assert not worst, f"columns differ by more than {tolerance}: {worst}"
+    return names, rust

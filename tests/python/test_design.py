@@ -3,11 +3,9 @@ runs in the Rust master and in a Python master on fmpy with the same trajectorie
 is deterministic, and every kind of bad process file is refused with its message, exit status
 2 and nothing written."""
 
-import csv
 import json
 import subprocess
 
-import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
@@ -35,29 +33,14 @@ def test_designed_fmus_pass_fmpy_validation(design, name):
     assert problems == [], problems
 
 
-def read_csv(path):
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    return rows[0], np.array([[float(x) for x in r] for r in rows[1:]])
-
-
 @pytest.mark.parametrize("controller,code", [("pid", 0), ("fopid", 1)])
 def test_designed_scenario_matches_the_fmpy_loop(design, controller, code):
-    system = design / "scenario.toml"
-    report = json.loads((design / "scenario" / "scenario-metrics.json").read_text())
-    realization = report["realizations"][0]["realization"]
-    names, rust = read_csv(design / "scenario" / f"scenario-{controller}.csv")
-    py_names, py_rows = master_loop.run(
-        system,
-        overrides={"controller.controllerType": code},
-        events=master_loop.scenario_events(system, realization),
+    names, rust = master_loop.assert_matches_rust(
+        design / "scenario.toml",
+        design / "scenario" / "scenario-metrics.json",
+        design / "scenario" / f"scenario-{controller}.csv",
+        code,
     )
-    assert names == py_names
-    py = np.array(py_rows)
-    assert rust.shape == py.shape
-    diff = np.abs(rust - py).max(axis=0)
-    worst = {n: d for n, d in zip(names, diff) if d > 1e-9}
-    assert not worst, f"columns differ by more than 1e-9: {worst}"
     # The plant plays the user's points (family 5), several of them.
     assert set(rust[:, names.index("plant.family")]) == {5.0}
     assert len(set(rust[:, names.index("plant.plantParameter")])) >= 3

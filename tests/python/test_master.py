@@ -44,18 +44,9 @@ def test_default_scenario_matches_fmpy_loop(tmp_path, plant_fmu, controller_fmu,
     report = json.loads((tmp_path / "paper-metrics.json").read_text())
     realization = report["realizations"][0]["realization"]
     assert len(realization["plant"]) >= 4, "the scenario switches the plant"
-    names, rust = read_csv(tmp_path / f"paper-{controller}.csv")
-    py_names, py_rows = master_loop.run(
-        system,
-        overrides={"controller.controllerType": code},
-        events=master_loop.scenario_events(system, realization),
+    names, rust = master_loop.assert_matches_rust(
+        system, tmp_path / "paper-metrics.json", tmp_path / f"paper-{controller}.csv", code
     )
-    assert names == py_names
-    py = np.array(py_rows)
-    assert rust.shape == py.shape
-    diff = np.abs(rust - py).max(axis=0)
-    worst = {n: d for n, d in zip(names, diff) if d > 1e-9}
-    assert not worst, f"columns differ by more than 1e-9: {worst}"
     # The loop is really switching: several families appear.
     families = set(rust[:, names.index("plant.family")])
     assert len(families) >= 2

@@ -67,27 +67,10 @@ start = {{ family = 2, plantParameter = 0.35 }}
 name = "controller"
 path = "{ctrl}"
 start = {{ r = 1.0, controllerType = 1, sampleStep = {H:?} }}
-[[connection]]
-from = "plant.y"
-to = "controller.y"
-[[connection]]
-from = "plant.K"
-to = "controller.K"
-[[connection]]
-from = "plant.L"
-to = "controller.L"
-[[connection]]
-from = "plant.tau1"
-to = "controller.tau1"
-[[connection]]
-from = "plant.tau2"
-to = "controller.tau2"
-[[connection]]
-from = "controller.u"
-to = "plant.u"
-"#,
+{wiring}"#,
         plant = root().join("dist/TestBenchPlant.fmu").display(),
         ctrl = root().join("dist/FopidController.fmu").display(),
+        wiring = fopid_tools::package::LOOP_CONNECTIONS,
     );
     let path = dir.join(format!("bench-loop-{stop}.toml"));
     std::fs::write(&path, text).unwrap();

@@ -134,8 +134,34 @@ fn rbf_curves(rbf: &RbfScheduler, maps: &MapScheduler, quiet: bool) -> Result<Ve
     Ok(curves)
 }
 
-fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("plotting failed: {e:?}")
+}
+
+/// A legend in a strip of its own (so it covers no point): each entry a dot (`true`) or a
+/// line in its colour, then its name, `spacing` pixels apart from `left` on.
+pub(crate) fn legend_strip(
+    strip: &DrawingArea<SVGBackend, Shift>,
+    entries: &[(&str, RGBColor, bool)],
+    left: i32,
+    spacing: i32,
+) -> Result<()> {
+    for (i, (name, color, dot)) in entries.iter().enumerate() {
+        let x = left + spacing * i as i32;
+        if *dot {
+            strip
+                .draw(&Circle::new((x + 10, 14), 4, color.filled()))
+                .map_err(plot_err)?;
+        } else {
+            strip
+                .draw(&PathElement::new(vec![(x, 14), (x + 20, 14)], color.stroke_width(2)))
+                .map_err(plot_err)?;
+        }
+        strip
+            .draw(&Text::new(name.to_string(), (x + 26, 7), ("sans-serif", 14)))
+            .map_err(plot_err)?;
+    }
+    Ok(())
 }
 
 fn controller_figure(path: &Path, family: Family, fractional: bool, tuned: &TunedFile, curve: &Curve) -> Result<()> {
@@ -160,21 +186,7 @@ fn controller_figure(path: &Path, family: Family, fractional: bool, tuned: &Tune
         ("paper's RBF network", RED_LINE, false),
         ("generalizing map", GREEN_LINE, false),
     ];
-    for (i, (name, color, dot)) in entries.iter().enumerate() {
-        let x = 40 + 240 * i as i32;
-        if *dot {
-            legend
-                .draw(&Circle::new((x + 10, 14), 4, color.filled()))
-                .map_err(plot_err)?;
-        } else {
-            legend
-                .draw(&PathElement::new(vec![(x, 14), (x + 20, 14)], color.stroke_width(2)))
-                .map_err(plot_err)?;
-        }
-        legend
-            .draw(&Text::new(name.to_string(), (x + 26, 7), ("sans-serif", 14)))
-            .map_err(plot_err)?;
-    }
+    legend_strip(&legend, &entries, 40, 240)?;
     let panels = body.split_evenly((names.len(), 1));
     let points: Vec<(f64, Vec<f64>)> = tuned
         .plants

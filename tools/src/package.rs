@@ -47,6 +47,34 @@ pub const FMUS: [FmuSpec; 2] = [
     },
 ];
 
+/// The connections of the paper's loop (Fig. 2) between the two FMUs, instances `plant`
+/// and `controller`, as system-file TOML: y and the supervisor's SOPTD model to the
+/// controller, u to the plant.
+pub const LOOP_CONNECTIONS: &str = r#"[[connection]]
+from = "plant.y"
+to = "controller.y"
+
+[[connection]]
+from = "plant.K"
+to = "controller.K"
+
+[[connection]]
+from = "plant.L"
+to = "controller.L"
+
+[[connection]]
+from = "plant.tau1"
+to = "controller.tau1"
+
+[[connection]]
+from = "plant.tau2"
+to = "controller.tau2"
+
+[[connection]]
+from = "controller.u"
+to = "plant.u"
+"#;
+
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()

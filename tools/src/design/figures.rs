@@ -3,6 +3,7 @@
 //! of the full processes and their SOPTD models.
 
 use super::Design;
+use crate::figures::{legend_strip, plot_err};
 use anyhow::{Context, Result};
 use fmu_plant::{step_response, Plant, SoptdModel};
 use plotters::prelude::*;
@@ -15,10 +16,6 @@ const BETWEEN: usize = 40;
 
 /// One controller's dots (GA optima) and line (the map) in one panel.
 type Series = (RGBColor, Vec<(f64, f64)>, Vec<(f64, f64)>);
-
-fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("plotting failed: {e:?}")
-}
 
 pub fn write_all(design: &Design, dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -96,21 +93,7 @@ fn schedule_figure(path: &Path, design: &Design) -> Result<()> {
         ("FOPID: GA optimum", FOPID_COLOR, true),
         ("FOPID: map", FOPID_COLOR, false),
     ];
-    for (i, (name, color, dot)) in entries.iter().enumerate() {
-        let x = 30 + 175 * i as i32;
-        if *dot {
-            legend
-                .draw(&Circle::new((x + 10, 14), 4, color.filled()))
-                .map_err(plot_err)?;
-        } else {
-            legend
-                .draw(&PathElement::new(vec![(x, 14), (x + 20, 14)], color.stroke_width(2)))
-                .map_err(plot_err)?;
-        }
-        legend
-            .draw(&Text::new(name.to_string(), (x + 26, 7), ("sans-serif", 14)))
-            .map_err(plot_err)?;
-    }
+    legend_strip(&legend, &entries, 30, 175)?;
     let (x0, x1) = xs
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));

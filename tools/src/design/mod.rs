@@ -330,30 +330,7 @@ name = "controller"
 path = "FopidController.fmu"
 start = {{ controllerType = 1, scheduling = true, bumpless = false }}
 
-[[connection]]
-from = "plant.y"
-to = "controller.y"
-
-[[connection]]
-from = "plant.K"
-to = "controller.K"
-
-[[connection]]
-from = "plant.L"
-to = "controller.L"
-
-[[connection]]
-from = "plant.tau1"
-to = "controller.tau1"
-
-[[connection]]
-from = "plant.tau2"
-to = "controller.tau2"
-
-[[connection]]
-from = "controller.u"
-to = "plant.u"
-
+{wiring}
 [scenario]
 setpoint = "controller.r"
 family = "plant.family"
@@ -379,6 +356,7 @@ schedule = ["controller.Kp", "controller.Ki", "controller.Kd", "controller.lambd
         n = design.points.len(),
         h = design.h,
         seed = design.seed,
+        wiring = crate::package::LOOP_CONNECTIONS,
     )
 }
 
