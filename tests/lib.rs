@@ -20,9 +20,9 @@ pub fn data(name: &str) -> PathBuf {
 pub fn dist(name: &str) -> PathBuf {
     static PACKAGED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
     let dir = root().join("dist");
-    let all_there = ["FopidController.fmu", "TestBenchPlant.fmu"]
+    let all_there = fopid_tools::package::FMUS
         .iter()
-        .all(|f| dir.join(f).is_file());
+        .all(|f| dir.join(format!("{}.fmu", f.model_identifier)).is_file());
     if !all_there {
         let packaged = PACKAGED.get_or_init(|| {
             fopid_tools::package::package(&dir, &root().join("data"))

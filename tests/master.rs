@@ -171,3 +171,25 @@ fn same_seed_same_bytes_and_fopid_metrics_are_reported() {
         assert_eq!(run.metrics.as_ref().unwrap().segments.len(), cmp.switches + 1);
     }
 }
+
+#[test]
+fn the_default_scenario_gives_the_shipped_results_byte_for_byte() {
+    // The golden files of `tools/run-main.sh`'s first run: a redesign must keep them.
+    let out = scratch("golden");
+    simulate(&out, 1);
+    let shipped = root().join("results");
+    assert!(
+        std::fs::read(out.join("paper.svg")).unwrap() == std::fs::read(shipped.join("paper.svg")).unwrap(),
+        "results/paper.svg differs from what the default scenario draws now"
+    );
+    // The metrics JSON names the system file and the files it wrote as given (run-main.sh
+    // runs from the root with relative paths; this test passes absolute ones).
+    let written = std::fs::read_to_string(out.join("paper-metrics.json"))
+        .unwrap()
+        .replace(&format!("{}/", out.display()), "results/")
+        .replace(&format!("{}/", root().display()), "");
+    assert!(
+        written == std::fs::read_to_string(shipped.join("paper-metrics.json")).unwrap(),
+        "results/paper-metrics.json differs from what the default scenario measures now"
+    );
+}

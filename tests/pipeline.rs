@@ -125,3 +125,24 @@ fn shipped_tuning_is_what_tune_writes() {
         "data/tuned.json is stale: run `fopid tune`"
     );
 }
+
+#[test]
+fn shipped_figures_are_what_figures_draws() {
+    // figures/*.svg (Figs. 3-10 and the step responses) are golden files: `fopid figures`
+    // must draw them byte for byte from the shipped data.
+    let (reduced, tuned, _) = shipped();
+    let scheduler = pipeline::load_scheduler(&data("schedule.json"), &data("rbf.json")).unwrap();
+    let out = std::env::temp_dir().join(format!("fopid-figures-{}", std::process::id()));
+    let written =
+        fopid_tools::figures::write_all(&reduced, &tuned, &scheduler.paper, &scheduler.maps, &out, true).unwrap();
+    assert_eq!(written.len(), 9);
+    for path in written {
+        let name = path.file_name().unwrap();
+        let shipped = fopid_tests::root().join("figures").join(name);
+        assert!(
+            std::fs::read(&path).unwrap() == std::fs::read(&shipped).unwrap(),
+            "{} differs from what `fopid figures` draws now",
+            shipped.display()
+        );
+    }
+}

@@ -1,6 +1,6 @@
-//! The README quotes generated things; these fail when they drift from their sources.
+//! The README quotes generated things; these fail when they drift from their sources (each
+//! FMU crate checks the README's rows of its variables itself).
 
-use fmi2_slave::CoSimulation;
 use fopid_tests::{data, root};
 use fopid_tools::pipeline::{read_json, ReducedPlant, TunedFile};
 use fopid_tools::report::markdown_table;
@@ -18,24 +18,4 @@ fn readme_table_is_the_shipped_data() {
         readme().contains(&table),
         "README.md's table differs from `fopid table`; paste its output"
     );
-}
-
-#[test]
-fn readme_lists_every_fmu_variable() {
-    let text = readme();
-    for info in [
-        fmu_plant::fmu::TestBenchPlant::info(),
-        fmu_controller::fmu::FopidController::info(),
-    ] {
-        for v in info.variables {
-            let row = format!("| `{}` | {} |", v.name, v.vr);
-            assert!(
-                text.contains(&row),
-                "README.md has no row for {} (vr {}) of {}",
-                v.name,
-                v.vr,
-                info.model_name
-            );
-        }
-    }
 }

@@ -478,3 +478,75 @@ fn must_pass_or_state(status: fmi2Status, allowed: bool, what: &str) -> Result<(
         must_fail(status, what)
     }
 }
+
+/// What an environment variable set to 1 makes `check_generated_files` do: write
+/// `modelDescription/<id>.xml` from the table instead of comparing.
+pub const WRITE_DESCRIPTIONS: &str = "WRITE_MODEL_DESCRIPTIONS";
+
+/// The checks every FMU crate runs on what is generated from its variable table, with the
+/// workspace root `workspace`: `modelDescription/<id>.xml` is the table's description (with
+/// `WRITE_MODEL_DESCRIPTIONS=1` it is written instead), value references are unique per
+/// type, every input and parameter has a start value, and README.md has a row
+/// ``| `name` | vr |`` for every variable.
+pub fn check_generated_files(info: &ModelInfo, workspace: &std::path::Path) -> Result<(), String> {
+    let id = info.model_identifier;
+    let path = workspace.join("modelDescription").join(format!("{id}.xml"));
+    let generated = crate::description::model_description(info);
+    if std::env::var(WRITE_DESCRIPTIONS).as_deref() == Ok("1") {
+        std::fs::write(&path, &generated).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    } else if std::fs::read_to_string(&path).unwrap_or_default() != generated {
+        return Err(format!(
+            "{} differs from the variable table of {id}: regenerate it with {WRITE_DESCRIPTIONS}=1 cargo test",
+            path.display()
+        ));
+    }
+    let mut seen = std::collections::HashSet::new();
+    for v in info.variables {
+        if !seen.insert((v.vr, v.ty as u8)) {
+            return Err(format!("{id}: value reference {} used twice", v.vr));
+        }
+        if matches!(v.causality, Causality::Input | Causality::Parameter) && v.start.is_none() {
+            return Err(format!("{id}.{} needs a start value", v.name));
+        }
+    }
+    let readme = std::fs::read_to_string(workspace.join("README.md")).map_err(|e| format!("README.md: {e}"))?;
+    for v in info.variables {
+        if !readme.contains(&format!("| `{}` | {} |", v.name, v.vr)) {
+            return Err(format!("README.md has no row for {} (vr {}) of {id}", v.name, v.vr));
+        }
+    }
+    Ok(())
+}
+
+/// The tests every FMU crate has, in its `#[cfg(test)] mod tests`: `target()` (the crate's
+/// exported functions, its model's table, the resources in `$resources` relative to the
+/// crate), random call sequences against the FMI state machine, and the generated files'
+/// checks (`check_generated_files`, the workspace root two folders up).
+#[macro_export]
+macro_rules! fmu_crate_tests {
+    ($model:ty, $resources:literal) => {
+        fn target() -> $crate::testing::Target {
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join($resources);
+            $crate::testing::Target {
+                api: super::fmi2_exports::api(),
+                info: <$model as $crate::CoSimulation>::info(),
+                resources: dir.canonicalize().expect("the resources folder exists"),
+            }
+        }
+
+        proptest::proptest! {
+            #![proptest_config(proptest::prelude::ProptestConfig { cases: 200, ..Default::default() })]
+            #[test]
+            fn random_call_sequences_keep_the_contract(calls in proptest::collection::vec($crate::testing::call(), 1..60)) {
+                proptest::prop_assert_eq!(target().run(&calls), Ok(()));
+            }
+        }
+
+        #[test]
+        fn generated_files_are_current() {
+            let workspace = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+            let info = <$model as $crate::CoSimulation>::info();
+            assert_eq!($crate::testing::check_generated_files(info, &workspace), Ok(()));
+        }
+    };
+}

@@ -3,7 +3,6 @@
 //! Plain safe Rust, no FFI.
 #![forbid(unsafe_code)]
 
-pub mod fmu;
 pub mod fo;
 pub mod fopid;
 pub mod ga;

@@ -3,9 +3,9 @@
 //! input, and the Nyquist-plane reduction of eq. 1. Plain safe Rust, no FFI.
 #![forbid(unsafe_code)]
 
-pub mod fmu;
 pub mod lti;
 pub mod optim;
+pub mod points;
 pub mod process;
 pub mod reduction;
 pub mod sim;

@@ -1,10 +1,9 @@
-//! `fopid package`: builds the two FMU shared libraries and writes `dist/*.fmu`, with the
-//! model descriptions generated from the Rust variable tables (also written to
-//! `modelDescription/`, where a test checks they are current).
+//! `fopid package`: builds the FMU shared libraries and writes `dist/*.fmu` with their
+//! model descriptions, `modelDescription/<id>.xml`, which each FMU crate generates from its
+//! variable table and checks in its own tests (`fmi2_slave::testing::check_generated_files`).
+//! This crate knows the FMUs only by this list: it links no FMU and no FMI export layer.
 
 use anyhow::{bail, Context, Result};
-use fmi2_slave::description::model_description;
-use fmi2_slave::ModelInfo;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -20,17 +19,19 @@ pub enum Resource {
     Bench(&'static str),
 }
 
-/// One FMU: its model, the cargo package of its library, its resources.
+/// One FMU: its model identifier, the cargo package of its library, its resources.
 pub struct FmuSpec {
-    pub info: &'static ModelInfo,
+    pub model_identifier: &'static str,
     pub package: &'static str,
     /// (name in resources/, where it comes from)
     pub resources: &'static [(&'static str, Resource)],
 }
 
+/// The project's FMUs: the one list packaging and the tests use. A new FMU is a folder with
+/// its crate (a cdylib with `export_fmi2!`, see README's architecture) and a line here.
 pub const FMUS: [FmuSpec; 2] = [
     FmuSpec {
-        info: &fmu_controller::fmu::INFO,
+        model_identifier: "FopidController",
         package: "fopid-controller",
         resources: &[
             ("rbf.json", Resource::Data("rbf.json")),
@@ -38,7 +39,7 @@ pub const FMUS: [FmuSpec; 2] = [
         ],
     },
     FmuSpec {
-        info: &fmu_plant::fmu::INFO,
+        model_identifier: "TestBenchPlant",
         package: "test-bench-plant",
         resources: &[
             ("reduced.json", Resource::Bench("data/reduced.json")),
@@ -137,9 +138,13 @@ pub fn build_libraries(root: &Path) -> Result<Vec<(String, PathBuf)>> {
 
 /// Writes one .fmu: fixed timestamps and sorted entries, so equal inputs give equal bytes.
 pub fn write_fmu(path: &Path, spec: &FmuSpec, library: &Path, data: &Path) -> Result<()> {
-    let id = spec.info.model_identifier;
+    let id = spec.model_identifier;
+    let description = workspace_root().join("modelDescription").join(format!("{id}.xml"));
     let mut entries: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".into(), model_description(spec.info).into_bytes()),
+        (
+            "modelDescription.xml".into(),
+            std::fs::read(&description).with_context(|| format!("cannot read {}", description.display()))?,
+        ),
         (
             format!("binaries/linux64/{id}.so"),
             std::fs::read(library).with_context(|| format!("cannot read {}", library.display()))?,
@@ -194,23 +199,8 @@ pub fn write_fmu(path: &Path, spec: &FmuSpec, library: &Path, data: &Path) -> Re
     Ok(())
 }
 
-/// Writes `modelDescription/<id>.xml` for every FMU.
-pub fn write_descriptions(root: &Path) -> Result<Vec<PathBuf>> {
-    let dir = root.join("modelDescription");
-    std::fs::create_dir_all(&dir)?;
-    FMUS.iter()
-        .map(|f| {
-            let path = dir.join(format!("{}.xml", f.info.model_identifier));
-            std::fs::write(&path, model_description(f.info))
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            Ok(path)
-        })
-        .collect()
-}
-
 pub fn package(out: &Path, data: &Path) -> Result<Vec<PathBuf>> {
     let root = workspace_root();
-    write_descriptions(&root)?;
     let libs = build_libraries(&root)?;
     FMUS.iter()
         .map(|spec| {
@@ -219,7 +209,7 @@ pub fn package(out: &Path, data: &Path) -> Result<Vec<PathBuf>> {
                 .find(|(p, _)| p == spec.package)
                 .expect("checked in build_libraries")
                 .1;
-            let path = out.join(format!("{}.fmu", spec.info.model_identifier));
+            let path = out.join(format!("{}.fmu", spec.model_identifier));
             write_fmu(&path, spec, lib, data)?;
             Ok(path)
         })

@@ -1,27 +1,11 @@
 //! The FopidController FMU: every `fmi2*` function, from the one FMI layer.
-fmi2_slave::export_fmi2!(fmu_controller::fmu::FopidController);
+pub mod model;
+
+fmi2_slave::export_fmi2!(model::FopidController);
 
 #[cfg(test)]
 mod tests {
-    use fmi2_slave::testing::{call, Target};
-    use proptest::prelude::*;
-
-    fn target() -> Target {
-        let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
-        Target {
-            api: super::fmi2_exports::api(),
-            info: &fmu_controller::fmu::INFO,
-            resources: data.canonicalize().unwrap(),
-        }
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
-        #[test]
-        fn random_call_sequences_keep_the_contract(calls in proptest::collection::vec(call(), 1..60)) {
-            prop_assert_eq!(target().run(&calls), Ok(()));
-        }
-    }
+    fmi2_slave::fmu_crate_tests!(crate::model::FopidController, "../../data");
 
     #[test]
     fn instances_on_threads_are_independent() {
@@ -37,7 +21,7 @@ mod tests {
                 (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0);
                 (api.enter_initialization_mode)(c);
                 (api.exit_initialization_mode)(c);
-                let (vr_r, vr_u) = (fmu_controller::fmu::vr::R, fmu_controller::fmu::vr::U);
+                let (vr_r, vr_u) = (crate::model::vr::R, crate::model::vr::U);
                 (api.set_real)(c, &vr_r, 1, &r);
                 for k in 0..500 {
                     let mut u = 0.0;

@@ -14,7 +14,7 @@ use file::{OperatingPoint, ProcessFile};
 use fmu_controller::schedule::{Network, Source};
 use fmu_controller::supervisor::{check_loop_on, LoopCheck};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
-use fmu_plant::fmu::{OperatingPointEntry, OperatingPoints};
+use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
 use fmu_plant::process::OPERATING_POINT_FAMILY;
 use fmu_plant::{reduce, ReductionOptions};
 use indicatif::ParallelProgressIterator;

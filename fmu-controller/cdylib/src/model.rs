@@ -27,12 +27,12 @@
 //! step. With `bumpless` on, a change of the parameters moves the integral so that u does
 //! not jump; off (default), the switching transients of the paper's Figs. 11-12 appear.
 
-use crate::fo::Approximation;
-use crate::fopid::{Fopid, FopidParams, Limits};
-use crate::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmi2_slave::{
     Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
 };
+use fmu_controller::fo::Approximation;
+use fmu_controller::fopid::{Fopid, FopidParams, Limits};
+use fmu_controller::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmu_plant::SoptdModel;
 use serde::{Deserialize, Serialize};
 

@@ -1,5 +1,6 @@
-//! The `TestBenchPlant` co-simulation model behind the FMI layer (`fmi2-slave`): safe Rust,
-//! exported as a C ABI by the `test-bench-plant` cdylib.
+//! The `TestBenchPlant` co-simulation model: the adapter between the plant science
+//! (`fmu-plant`, which knows nothing of FMI) and the FMI layer (`fmi2-slave`), safe Rust;
+//! `lib.rs` exports it as the C ABI.
 //!
 //! Inputs `u`, `family` (0 = the SOPTD model of the `soptd_*` parameters, 1-4 = P1-P4,
 //! 5 = a user's operating point) and `plantParameter` (n, alpha or T; the point's number
@@ -16,12 +17,13 @@
 //! 1 (default) at rest under the current input u (so y stays continuous when the loop is at
 //! rest and the DC gains agree, as they do on the test bench), 0 from zero state.
 
-use crate::process::{Family, Plant, Process, SoptdModel, OPERATING_POINT_FAMILY};
-use crate::reduction::{reduce, ReductionOptions};
-use crate::sim::ProcessSimulator;
 use fmi2_slave::{
     Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
 };
+use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
+use fmu_plant::process::{Family, Plant, Process, SoptdModel, OPERATING_POINT_FAMILY};
+use fmu_plant::reduction::{reduce, ReductionOptions};
+use fmu_plant::sim::ProcessSimulator;
 use serde::{Deserialize, Serialize};
 
 pub mod vr {
@@ -130,22 +132,6 @@ struct TableEntry {
     l: f64,
     tau1: f64,
     tau2: f64,
-}
-
-/// One of a user's operating points, an entry of `resources/processes.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct OperatingPointEntry {
-    pub name: String,
-    pub process: Process,
-    /// The point's reduced SOPTD model, the supervisor outputs while it is selected.
-    pub reduced: SoptdModel,
-}
-
-/// `resources/processes.json`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct OperatingPoints {
-    pub name: String,
-    pub points: Vec<OperatingPointEntry>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
