@@ -9,7 +9,7 @@
 //! - and reports through the importer's logger with its componentEnvironment.
 
 use crate::fmi2::*;
-use crate::model::{CoSimulation, InstantiateContext, LogMessage, VarType, VariableIndex};
+use crate::model::{CoSimulation, InstantiateContext, LogMessage, ModelError, ModelResult, VarType, VariableIndex};
 use std::collections::HashMap;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::hash::BuildHasherDefault;
@@ -240,6 +240,32 @@ impl<M: CoSimulation> Instance<M> {
         fmi2Status_fmi2Error
     }
 
+    /// Reports a model function's result: (whether the call did its work, the status to
+    /// return). A warning is logged and the call counts as done; a discard or an error is
+    /// logged with its status.
+    fn outcome(&self, function: &str, result: ModelResult<()>) -> (bool, fmi2Status) {
+        match result {
+            Ok(()) => (true, fmi2Status_fmi2OK),
+            Err(ModelError::Warning(m)) => {
+                self.log(fmi2Status_fmi2Warning, "logStatusWarning", &format!("{function}: {m}"));
+                (true, fmi2Status_fmi2Warning)
+            }
+            Err(ModelError::Discard(m)) => {
+                self.log(fmi2Status_fmi2Discard, "logStatusError", &format!("{function}: {m}"));
+                (false, fmi2Status_fmi2Discard)
+            }
+            Err(ModelError::Error(m)) => (false, self.error(function, &m)),
+        }
+    }
+
+    /// A failed getter: a warning cannot come with a value, so it counts as an error.
+    fn failed(&self, function: &str, e: ModelError) -> fmi2Status {
+        match e {
+            ModelError::Discard(m) => self.outcome(function, Err(ModelError::Discard(m))).1,
+            other => self.error(function, other.message()),
+        }
+    }
+
     fn flush_messages(&mut self) {
         for LogMessage {
             category,
@@ -435,7 +461,7 @@ pub unsafe fn instantiate<M: CoSimulation>(
             resources,
         }) {
             Ok(m) => m,
-            Err(e) => return fail(e),
+            Err(e) => return fail(e.message().to_string()),
         };
         let mut instance = Instance::<M> {
             model,
@@ -562,12 +588,13 @@ pub unsafe fn exit_initialization_mode<M: CoSimulation>(c: fmi2Component) -> fmi
             c,
             "fmi2ExitInitializationMode",
             mask::EXIT_INITIALIZATION_MODE,
-            |inst| match inst.model.exit_initialization(inst.start_time) {
-                Ok(()) => {
+            |inst| {
+                let result = inst.model.exit_initialization(inst.start_time);
+                let (done, status) = inst.outcome("fmi2ExitInitializationMode", result);
+                if done {
                     inst.state = State::StepComplete;
-                    fmi2Status_fmi2OK
                 }
-                Err(e) => inst.error("fmi2ExitInitializationMode", &e),
+                status
             },
         )
     }
@@ -588,14 +615,15 @@ pub unsafe fn terminate<M: CoSimulation>(c: fmi2Component) -> fmi2Status {
 /// FMI 2.0 contract.
 pub unsafe fn reset<M: CoSimulation>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, "fmi2Reset", mask::RESET, |inst| match inst.model.reset() {
-            Ok(()) => {
+        with_instance::<M>(c, "fmi2Reset", mask::RESET, |inst| {
+            let result = inst.model.reset();
+            let (done, status) = inst.outcome("fmi2Reset", result);
+            if done {
                 inst.state = State::Instantiated;
                 inst.time = 0.0;
                 inst.start_time = 0.0;
-                fmi2Status_fmi2OK
             }
-            Err(e) => inst.error("fmi2Reset", &e),
+            status
         })
     }
 }
@@ -604,18 +632,18 @@ pub unsafe fn reset<M: CoSimulation>(c: fmi2Component) -> fmi2Status {
 trait Scalar: Copy {
     const TYPE: VarType;
     const NAME: &'static str;
-    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> Result<Self, String>;
-    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> Result<(), String>;
+    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> ModelResult<Self>;
+    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> ModelResult<()>;
     fn check(self) -> Result<(), String>;
 }
 
 impl Scalar for fmi2Real {
     const TYPE: VarType = VarType::Real;
     const NAME: &'static str = "Real";
-    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> Result<Self, String> {
+    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> ModelResult<Self> {
         m.get_real(vr)
     }
-    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> Result<(), String> {
+    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> ModelResult<()> {
         m.set_real(vr, v)
     }
     fn check(self) -> Result<(), String> {
@@ -635,10 +663,10 @@ struct Boolean(fmi2Boolean);
 impl Scalar for fmi2Integer {
     const TYPE: VarType = VarType::Integer;
     const NAME: &'static str = "Integer";
-    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> Result<Self, String> {
+    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> ModelResult<Self> {
         m.get_integer(vr)
     }
-    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> Result<(), String> {
+    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> ModelResult<()> {
         m.set_integer(vr, v)
     }
     fn check(self) -> Result<(), String> {
@@ -649,10 +677,10 @@ impl Scalar for fmi2Integer {
 impl Scalar for Boolean {
     const TYPE: VarType = VarType::Boolean;
     const NAME: &'static str = "Boolean";
-    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> Result<Self, String> {
+    fn get<M: CoSimulation>(m: &mut M, vr: u32) -> ModelResult<Self> {
         m.get_boolean(vr).map(|b| Boolean(b as fmi2Boolean))
     }
-    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> Result<(), String> {
+    fn set<M: CoSimulation>(m: &mut M, vr: u32, v: Self) -> ModelResult<()> {
         m.set_boolean(vr, v.0 != 0)
     }
     fn check(self) -> Result<(), String> {
@@ -678,7 +706,7 @@ unsafe fn get_values<M: CoSimulation, T: Scalar>(
                 }
                 match T::get(&mut inst.model, *r) {
                     Ok(v) => *o = v,
-                    Err(e) => return inst.error(function, &e),
+                    Err(e) => return inst.failed(function, e),
                 }
             }
             fmi2Status_fmi2OK
@@ -720,12 +748,15 @@ unsafe fn set_values<M: CoSimulation, T: Scalar>(
                     return inst.error(function, &format!("{}: {e}", var.name));
                 }
             }
+            let mut status = fmi2Status_fmi2OK;
             for (r, v) in vrs.iter().zip(values) {
-                if let Err(e) = T::set(&mut inst.model, *r, *v) {
-                    return inst.error(function, &e);
+                let result = T::set(&mut inst.model, *r, *v);
+                match inst.outcome(function, result) {
+                    (true, s) => status = status.max(s),
+                    (false, s) => return s,
                 }
             }
-            fmi2Status_fmi2OK
+            status
         })
     }
 }
@@ -866,17 +897,15 @@ pub unsafe fn do_step<M: CoSimulation>(
                     ),
                 );
             }
-            match inst.model.do_step(t, h) {
-                Ok(()) => {
-                    // The importer's t_k + h is the new time: no drift from summing steps here.
-                    inst.time = t + h;
-                    fmi2Status_fmi2OK
-                }
-                Err(e) => {
-                    inst.state = State::StepFailed;
-                    inst.error("fmi2DoStep", &e)
-                }
+            let result = inst.model.do_step(t, h);
+            let (done, status) = inst.outcome("fmi2DoStep", result);
+            if done {
+                // The importer's t_k + h is the new time: no drift from summing steps here.
+                inst.time = t + h;
+            } else {
+                inst.state = State::StepFailed;
             }
+            status
         })
     }
 }
@@ -1083,15 +1112,14 @@ pub unsafe fn set_fmu_state<M: CoSimulation>(c: fmi2Component, state: fmi2FMUsta
                 );
             }
             let s = &*(state as *const SavedState<M>);
-            match inst.model.set_state(&s.model) {
-                Ok(()) => {
-                    inst.state = s.state;
-                    inst.time = s.time;
-                    inst.start_time = s.start_time;
-                    fmi2Status_fmi2OK
-                }
-                Err(e) => inst.error("fmi2SetFMUstate", &e),
+            let result = inst.model.set_state(&s.model);
+            let (done, status) = inst.outcome("fmi2SetFMUstate", result);
+            if done {
+                inst.state = s.state;
+                inst.time = s.time;
+                inst.start_time = s.start_time;
             }
+            status
         })
     }
 }

@@ -11,11 +11,14 @@
 pub mod description;
 pub mod ffi;
 pub mod model;
-#[cfg(feature = "testing")]
+#[cfg(test)]
+mod status_tests;
+#[cfg(any(test, feature = "testing"))]
 pub mod testing;
 pub mod uri;
 
 pub use fmi_sys::fmi2;
 pub use model::{
-    Causality, CoSimulation, Initial, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
+    Causality, CoSimulation, Initial, InstantiateContext, LogMessage, ModelError, ModelInfo, ModelResult, Unit,
+    VarType, Variability, Variable,
 };

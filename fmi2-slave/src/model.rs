@@ -200,6 +200,50 @@ pub struct LogMessage {
     pub text: String,
 }
 
+/// Why a model function did not simply succeed; each kind is an FMI status.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ModelError {
+    /// The call did its work, and the importer should know something (fmi2Warning). Only
+    /// for calls without a value to return (setters, exit_initialization, do_step, reset,
+    /// set_state); a getter that would warn logs a warning message and returns its value.
+    Warning(String),
+    /// The call could not do what was asked and the instance is still usable (fmi2Discard):
+    /// a step not completed, which the importer may stop at or retry.
+    Discard(String),
+    /// The call failed (fmi2Error).
+    Error(String),
+}
+
+impl ModelError {
+    pub fn message(&self) -> &str {
+        match self {
+            ModelError::Warning(m) | ModelError::Discard(m) | ModelError::Error(m) => m,
+        }
+    }
+}
+
+/// A plain message is an error.
+impl From<String> for ModelError {
+    fn from(message: String) -> Self {
+        ModelError::Error(message)
+    }
+}
+
+impl From<&str> for ModelError {
+    fn from(message: &str) -> Self {
+        ModelError::Error(message.to_string())
+    }
+}
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.message())
+    }
+}
+
+/// The result of a model function.
+pub type ModelResult<T> = Result<T, ModelError>;
+
 /// A co-simulation model behind the FMI layer. Value references have been checked against
 /// the variable table before a getter or setter is called, and inputs are finite.
 pub trait CoSimulation: Sized + Send + 'static {
@@ -208,35 +252,35 @@ pub trait CoSimulation: Sized + Send + 'static {
 
     fn info() -> &'static ModelInfo;
 
-    fn instantiate(context: &InstantiateContext) -> Result<Self, String>;
+    fn instantiate(context: &InstantiateContext) -> ModelResult<Self>;
 
-    fn get_real(&mut self, vr: u32) -> Result<f64, String>;
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
+    fn get_real(&mut self, vr: u32) -> ModelResult<f64>;
+    fn set_real(&mut self, vr: u32, value: f64) -> ModelResult<()>;
 
-    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
-        Err(format!("no Integer variable with value reference {vr}"))
+    fn get_integer(&mut self, vr: u32) -> ModelResult<i32> {
+        Err(format!("no Integer variable with value reference {vr}").into())
     }
-    fn set_integer(&mut self, vr: u32, _value: i32) -> Result<(), String> {
-        Err(format!("no Integer variable with value reference {vr}"))
+    fn set_integer(&mut self, vr: u32, _value: i32) -> ModelResult<()> {
+        Err(format!("no Integer variable with value reference {vr}").into())
     }
-    fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
-        Err(format!("no Boolean variable with value reference {vr}"))
+    fn get_boolean(&mut self, vr: u32) -> ModelResult<bool> {
+        Err(format!("no Boolean variable with value reference {vr}").into())
     }
-    fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), String> {
-        Err(format!("no Boolean variable with value reference {vr}"))
+    fn set_boolean(&mut self, vr: u32, _value: bool) -> ModelResult<()> {
+        Err(format!("no Boolean variable with value reference {vr}").into())
     }
 
     /// End of initialization: parameters are final, the model computes its initial outputs.
-    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
+    fn exit_initialization(&mut self, start_time: f64) -> ModelResult<()>;
 
     /// Advances from `t` to `t + h` under the inputs held since they were last set.
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
+    fn do_step(&mut self, t: f64, h: f64) -> ModelResult<()>;
 
     /// Back to the state right after instantiation.
-    fn reset(&mut self) -> Result<(), String>;
+    fn reset(&mut self) -> ModelResult<()>;
 
     fn state(&self) -> Self::State;
-    fn set_state(&mut self, state: &Self::State) -> Result<(), String>;
+    fn set_state(&mut self, state: &Self::State) -> ModelResult<()>;
 
     /// Messages produced since the last call, for the logger.
     fn take_messages(&mut self) -> Vec<LogMessage> {

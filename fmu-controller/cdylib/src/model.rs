@@ -28,7 +28,8 @@
 //! not jump; off (default), the switching transients of the paper's Figs. 11-12 appear.
 
 use fmi2_slave::{
-    Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
+    Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, ModelResult, Unit, VarType, Variability,
+    Variable,
 };
 use fmu_controller::fo::Approximation;
 use fmu_controller::fopid::{Fopid, FopidParams, Limits};
@@ -512,7 +513,7 @@ impl FopidController {
         Ok(c)
     }
 
-    fn output(&mut self, vr: u32) -> Result<f64, String> {
+    fn output(&mut self, vr: u32) -> ModelResult<f64> {
         let e = self.r - self.y;
         let at_sample = self.clock.at_sample(self.settings.sample_step);
         let held = self.clock.held_u;
@@ -541,7 +542,7 @@ impl CoSimulation for FopidController {
         &INFO
     }
 
-    fn instantiate(context: &InstantiateContext) -> Result<Self, String> {
+    fn instantiate(context: &InstantiateContext) -> ModelResult<Self> {
         let dir = context
             .resources
             .as_ref()
@@ -559,7 +560,7 @@ impl CoSimulation for FopidController {
         Ok(FopidController::new(Scheduler { maps, paper }))
     }
 
-    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+    fn get_real(&mut self, vr: u32) -> ModelResult<f64> {
         if let (vr::U, Some(u)) = (vr, self.u_cache) {
             return Ok(u);
         }
@@ -592,11 +593,11 @@ impl CoSimulation for FopidController {
             vr::U_MIN => s.u_min,
             vr::U_MAX => s.u_max,
             vr::SAMPLE_STEP => s.sample_step,
-            _ => return Err(format!("no Real variable {vr}")),
+            _ => return Err(format!("no Real variable {vr}").into()),
         })
     }
 
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+    fn set_real(&mut self, vr: u32, value: f64) -> ModelResult<()> {
         self.u_cache = None;
         let positive = |name: &str| {
             if value > 0.0 {
@@ -620,43 +621,43 @@ impl CoSimulation for FopidController {
             vr::U_MIN => self.settings.u_min = value,
             vr::U_MAX => self.settings.u_max = value,
             vr::SAMPLE_STEP => self.settings.sample_step = positive("sampleStep")?,
-            _ => return Err(format!("Real variable {vr} cannot be set")),
+            _ => return Err(format!("Real variable {vr} cannot be set").into()),
         }
         Ok(())
     }
 
-    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+    fn get_integer(&mut self, vr: u32) -> ModelResult<i32> {
         match vr {
             vr::CONTROLLER_TYPE => Ok(self.settings.fractional as i32),
             vr::APPROXIMATION => Ok(self.settings.approximation),
             vr::OUSTALOUP_N => Ok(self.settings.oustaloup_n),
             vr::NETWORK => Ok(self.settings.network),
-            _ => Err(format!("no Integer variable {vr}")),
+            _ => Err(format!("no Integer variable {vr}").into()),
         }
     }
 
-    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+    fn set_integer(&mut self, vr: u32, value: i32) -> ModelResult<()> {
         self.u_cache = None;
         match vr {
             vr::CONTROLLER_TYPE if (0..=1).contains(&value) => self.settings.fractional = value == 1,
             vr::APPROXIMATION if (0..=1).contains(&value) => self.settings.approximation = value,
             vr::OUSTALOUP_N if (1..=20).contains(&value) => self.settings.oustaloup_n = value,
             vr::NETWORK if (0..=1).contains(&value) => self.settings.network = value,
-            vr::NETWORK => return Err(format!("network must be 0 (map) or 1 (paper), got {value}")),
-            vr::CONTROLLER_TYPE => return Err(format!("controllerType must be 0 (PID) or 1 (FOPID), got {value}")),
-            vr::APPROXIMATION => {
-                return Err(format!(
-                    "approximation must be 0 (Oustaloup) or 1 (Grunwald-Letnikov), got {value}"
-                ))
+            vr::NETWORK => return Err(format!("network must be 0 (map) or 1 (paper), got {value}").into()),
+            vr::CONTROLLER_TYPE => {
+                return Err(format!("controllerType must be 0 (PID) or 1 (FOPID), got {value}").into())
             }
-            vr::OUSTALOUP_N => return Err(format!("oustaloupN must be in 1..=20, got {value}")),
-            _ => return Err(format!("Integer variable {vr} cannot be set")),
+            vr::APPROXIMATION => {
+                return Err(format!("approximation must be 0 (Oustaloup) or 1 (Grunwald-Letnikov), got {value}").into())
+            }
+            vr::OUSTALOUP_N => return Err(format!("oustaloupN must be in 1..=20, got {value}").into()),
+            _ => return Err(format!("Integer variable {vr} cannot be set").into()),
         }
         self.scheduled = None;
         Ok(())
     }
 
-    fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+    fn get_boolean(&mut self, vr: u32) -> ModelResult<bool> {
         match vr {
             vr::SCHEDULING => Ok(self.settings.scheduling),
             vr::LIMIT_OUTPUT => Ok(self.settings.limit_output),
@@ -664,24 +665,24 @@ impl CoSimulation for FopidController {
             vr::SUPERVISOR => Ok(self.settings.supervisor),
             vr::IN_DOMAIN => Ok(self.supervision().0),
             vr::FALLBACK => Ok(self.supervision().1),
-            _ => Err(format!("no Boolean variable {vr}")),
+            _ => Err(format!("no Boolean variable {vr}").into()),
         }
     }
 
-    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String> {
+    fn set_boolean(&mut self, vr: u32, value: bool) -> ModelResult<()> {
         self.u_cache = None;
         match vr {
             vr::SCHEDULING => self.settings.scheduling = value,
             vr::LIMIT_OUTPUT => self.settings.limit_output = value,
             vr::BUMPLESS => self.settings.bumpless = value,
             vr::SUPERVISOR => self.settings.supervisor = value,
-            _ => return Err(format!("Boolean variable {vr} cannot be set")),
+            _ => return Err(format!("Boolean variable {vr} cannot be set").into()),
         }
         self.scheduled = None;
         Ok(())
     }
 
-    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
+    fn exit_initialization(&mut self, start_time: f64) -> ModelResult<()> {
         self.clock = SampleClock::new(start_time);
         self.u_cache = None;
         let p = self.target_params();
@@ -689,7 +690,7 @@ impl CoSimulation for FopidController {
         Ok(())
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64) -> ModelResult<()> {
         self.u_cache = None;
         let ts = self.settings.sample_step;
         self.clock.time = t;
@@ -697,7 +698,7 @@ impl CoSimulation for FopidController {
         if samples > MAX_SAMPLES_PER_STEP {
             return Err(format!(
                 "a step of {h} s spans {samples:e} samples of sampleStep = {ts} s, more than {MAX_SAMPLES_PER_STEP:e}: use shorter communication steps or a longer sampleStep"
-            ));
+            ).into());
         }
         // The inputs are held over the step: every sample in it sees the same error.
         let e = self.r - self.y;
@@ -726,7 +727,7 @@ impl CoSimulation for FopidController {
         Ok(())
     }
 
-    fn reset(&mut self) -> Result<(), String> {
+    fn reset(&mut self) -> ModelResult<()> {
         let scheduler = self.scheduler.clone();
         *self = FopidController::new(scheduler);
         Ok(())
@@ -747,7 +748,7 @@ impl CoSimulation for FopidController {
         }
     }
 
-    fn set_state(&mut self, s: &ControllerState) -> Result<(), String> {
+    fn set_state(&mut self, s: &ControllerState) -> ModelResult<()> {
         self.u_cache = None;
         self.settings = s.settings;
         self.fixed = s.fixed;

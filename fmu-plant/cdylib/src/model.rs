@@ -18,7 +18,8 @@
 //! rest and the DC gains agree, as they do on the test bench), 0 from zero state.
 
 use fmi2_slave::{
-    Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, Unit, VarType, Variability, Variable,
+    Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, ModelResult, Unit, VarType, Variability,
+    Variable,
 };
 use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
 use fmu_plant::process::{Family, Plant, Process, SoptdModel, OPERATING_POINT_FAMILY};
@@ -169,7 +170,7 @@ pub struct TestBenchPlant {
 impl TestBenchPlant {
     /// The plant with the test bench's table (`reduced.json`) and, when given, a user's
     /// operating points (`processes.json`).
-    pub fn new(table_json: &str, points_json: Option<&str>) -> Result<Self, String> {
+    pub fn new(table_json: &str, points_json: Option<&str>) -> ModelResult<Self> {
         let table: Vec<TableEntry> =
             serde_json::from_str(table_json).map_err(|e| format!("reduced.json is corrupt: {e}"))?;
         let points = match points_json {
@@ -268,7 +269,7 @@ impl TestBenchPlant {
     }
 
     /// Switches to the selected process if the selection changed.
-    fn apply(&mut self, t: f64) -> Result<(), String> {
+    fn apply(&mut self, t: f64) -> ModelResult<()> {
         if !self.pending {
             return Ok(());
         }
@@ -319,7 +320,7 @@ impl CoSimulation for TestBenchPlant {
         &INFO
     }
 
-    fn instantiate(context: &InstantiateContext) -> Result<Self, String> {
+    fn instantiate(context: &InstantiateContext) -> ModelResult<Self> {
         let dir = context
             .resources
             .as_ref()
@@ -330,12 +331,12 @@ impl CoSimulation for TestBenchPlant {
         let points = match std::fs::read_to_string(&points_path) {
             Ok(text) => Some(text),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-            Err(e) => return Err(format!("cannot read {}: {e}", points_path.display())),
+            Err(e) => return Err(format!("cannot read {}: {e}", points_path.display()).into()),
         };
         TestBenchPlant::new(&text, points.as_deref())
     }
 
-    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+    fn get_real(&mut self, vr: u32) -> ModelResult<f64> {
         if matches!(vr, vr::Y | vr::K | vr::L | vr::TAU1 | vr::TAU2) {
             self.apply(f64::NAN)?;
         }
@@ -351,11 +352,11 @@ impl CoSimulation for TestBenchPlant {
             vr::L => self.reduced.l,
             vr::TAU1 => self.reduced.tau1,
             vr::TAU2 => self.reduced.tau2,
-            _ => return Err(format!("no Real variable {vr}")),
+            _ => return Err(format!("no Real variable {vr}").into()),
         })
     }
 
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+    fn set_real(&mut self, vr: u32, value: f64) -> ModelResult<()> {
         match vr {
             vr::U => self.u = value,
             vr::PARAMETER => {
@@ -367,46 +368,47 @@ impl CoSimulation for TestBenchPlant {
                 self.pending |= value != self.soptd[i];
                 self.soptd[i] = value;
             }
-            _ => return Err(format!("Real variable {vr} cannot be set")),
+            _ => return Err(format!("Real variable {vr} cannot be set").into()),
         }
         Ok(())
     }
 
-    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+    fn get_integer(&mut self, vr: u32) -> ModelResult<i32> {
         match vr {
             vr::FAMILY => Ok(self.family),
             vr::SWITCH_MODE => Ok(self.switch_mode),
-            _ => Err(format!("no Integer variable {vr}")),
+            _ => Err(format!("no Integer variable {vr}").into()),
         }
     }
 
-    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+    fn set_integer(&mut self, vr: u32, value: i32) -> ModelResult<()> {
         match vr {
             vr::FAMILY => {
                 if !(0..=OPERATING_POINT_FAMILY as i32).contains(&value) {
                     return Err(format!(
                         "family must be 0 (SOPTD), 1-4 (P1-P4) or 5 (an operating point), got {value}"
-                    ));
+                    )
+                    .into());
                 }
                 self.pending |= value != self.family;
                 self.family = value;
             }
             vr::SWITCH_MODE => {
                 if !(0..=1).contains(&value) {
-                    return Err(format!("switchMode must be 0 or 1, got {value}"));
+                    return Err(format!("switchMode must be 0 or 1, got {value}").into());
                 }
                 self.switch_mode = value;
             }
-            _ => return Err(format!("Integer variable {vr} cannot be set")),
+            _ => return Err(format!("Integer variable {vr} cannot be set").into()),
         }
         Ok(())
     }
 
-    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
+    fn exit_initialization(&mut self, start_time: f64) -> ModelResult<()> {
         self.apply(start_time)
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64) -> ModelResult<()> {
         self.apply(t)?;
         let sim = self.sim.as_mut().ok_or("the plant was not initialized")?;
         // The delay keeps every input change it has not delivered yet: memory that grows
@@ -415,13 +417,13 @@ impl CoSimulation for TestBenchPlant {
             return Err(format!(
                 "the delay L = {} s already holds {MAX_PENDING_INPUTS} input changes (steps of about {h} s): use longer communication steps",
                 sim.delay()
-            ));
+            ).into());
         }
         sim.advance(t, self.u, h);
         Ok(())
     }
 
-    fn reset(&mut self) -> Result<(), String> {
+    fn reset(&mut self) -> ModelResult<()> {
         let table = std::mem::take(&mut self.table);
         let points = std::mem::take(&mut self.points);
         *self = TestBenchPlant {
@@ -449,7 +451,7 @@ impl CoSimulation for TestBenchPlant {
         }
     }
 
-    fn set_state(&mut self, s: &PlantState) -> Result<(), String> {
+    fn set_state(&mut self, s: &PlantState) -> ModelResult<()> {
         self.sim = match s.active {
             None => None,
             Some((family, parameter, soptd)) => {
@@ -505,6 +507,6 @@ mod tests {
         }
         let (k, e) = refused.expect("the plant must refuse to hold more input changes");
         assert_eq!(k, MAX_PENDING_INPUTS);
-        assert!(e.contains("use longer communication steps"), "{e}");
+        assert!(e.message().contains("use longer communication steps"), "{e}");
     }
 }
