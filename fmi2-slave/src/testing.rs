@@ -1,6 +1,14 @@
 //! Random call sequences through an FMU's exported C functions (feature `testing`): a
-//! reference of the FMI 2.0 state machine says which calls must fail, and every call must
-//! answer fmi2OK or fmi2Error without crashing. Also a save/restore continuation check.
+//! reference of the FMI 2.0 state machine says which calls must fail and which must
+//! succeed, and every call must answer without crashing. Also a save/restore continuation
+//! check.
+//!
+//! Strictness: a call the reference says is legal must return fmi2OK, until the sequence
+//! has given the model a reason to refuse: a value other than a variable's start (except
+//! for continuous inputs, which take any finite value), or an earlier refusal. From then
+//! on the model may check its values when it uses them (the plant validates a family and
+//! its parameter together, at the next step), so a legal call may answer fmi2OK or
+//! fmi2Error; an illegal call must fail always.
 
 use crate::ffi::Api;
 use crate::fmi2::*;
@@ -111,6 +119,40 @@ struct Live {
     c: fmi2Component,
     state: S,
     time: f64,
+    /// The model may refuse legal calls from here on (see the module docs).
+    tainted: bool,
+}
+
+impl Live {
+    /// A legal call's status: OK before the sequence is tainted, OK or Error after.
+    fn legal(&self, status: fmi2Status, what: &str) -> Result<(), String> {
+        if self.tainted {
+            check(status, what)
+        } else {
+            must_pass(status, what)
+        }
+    }
+}
+
+/// FMI 2.0's rule for who may set a variable in a state (co-simulation), written apart
+/// from the layer's own: inputs and tunable parameters until a step fails or the slave
+/// terminates, fixed parameters before initialization ends, nothing else ever.
+fn reference_settable(v: &crate::model::Variable, state: S) -> bool {
+    use crate::model::Variability;
+    let before_end_of_init = matches!(state, S::Instantiated | S::Init);
+    match (v.causality, v.variability) {
+        (Causality::Input, _) | (Causality::Parameter, Variability::Tunable) => {
+            before_end_of_init || state == S::StepComplete
+        }
+        (Causality::Parameter, Variability::Fixed) => before_end_of_init,
+        _ => false,
+    }
+}
+
+/// Whether setting `value` may make the model refuse a later legal call.
+fn may_taint(v: &crate::model::Variable, value: f64) -> bool {
+    let any_value = v.causality == Causality::Input && v.variability == crate::model::Variability::Continuous;
+    !any_value && v.start != Some(value)
 }
 
 fn check(status: fmi2Status, what: &str) -> Result<(), String> {
@@ -138,22 +180,8 @@ fn must_pass(status: fmi2Status, what: &str) -> Result<(), String> {
 }
 
 impl Target {
-    fn reals(&self) -> Vec<u32> {
-        self.info
-            .variables
-            .iter()
-            .filter(|v| v.ty == VarType::Real)
-            .map(|v| v.vr)
-            .collect()
-    }
-
-    fn integers(&self) -> Vec<u32> {
-        self.info
-            .variables
-            .iter()
-            .filter(|v| v.ty == VarType::Integer)
-            .map(|v| v.vr)
-            .collect()
+    fn of_type(&self, ty: VarType) -> Vec<&'static crate::model::Variable> {
+        self.info.variables.iter().filter(|v| v.ty == ty).collect()
     }
 
     fn outputs(&self) -> Vec<u32> {
@@ -279,8 +307,8 @@ impl Target {
     /// Runs one random sequence; Err says which call broke the contract.
     pub fn run(&self, calls: &[Call]) -> Result<(), String> {
         let api = &self.api;
-        let reals = self.reals();
-        let integers = self.integers();
+        let reals = self.of_type(VarType::Real);
+        let integers = self.of_type(VarType::Integer);
         let mut live: Option<Live> = None;
         let mut stale: fmi2Component = std::ptr::null_mut();
         for (i, call) in calls.iter().enumerate() {
@@ -302,6 +330,7 @@ impl Target {
                                 c,
                                 state: S::Instantiated,
                                 time: 0.0,
+                                tainted: false,
                             });
                         }
                     }
@@ -348,9 +377,11 @@ impl Target {
                     (Call::ExitInit, Some(l)) => {
                         let s = (api.exit_initialization_mode)(l.c);
                         if l.state == S::Init {
-                            check(s, &what)?;
+                            l.legal(s, &what)?;
                             if s == fmi2Status_fmi2OK {
                                 l.state = S::StepComplete;
+                            } else {
+                                l.tainted = true;
                             }
                         } else {
                             must_fail(s, &what)?;
@@ -361,7 +392,7 @@ impl Target {
                         let s = (api.do_step)(l.c, t, *h, 1);
                         let good_args = *h > 0.0 && h.is_finite() && *offset == 0.0;
                         if l.state == S::StepComplete && good_args {
-                            check(s, &what)?;
+                            l.legal(s, &what)?;
                             if s == fmi2Status_fmi2OK {
                                 l.time = t + h;
                             } else {
@@ -372,30 +403,39 @@ impl Target {
                         }
                     }
                     (Call::SetReal { index, value }, Some(l)) => {
-                        let vr = reals[index % reals.len()];
-                        let s = (api.set_real)(l.c, &vr, 1, value);
-                        if !value.is_finite() || !matches!(l.state, S::Instantiated | S::Init | S::StepComplete) {
+                        let var = reals[index % reals.len()];
+                        let s = (api.set_real)(l.c, &var.vr, 1, value);
+                        if !value.is_finite() || !reference_settable(var, l.state) {
                             must_fail(s, &what)?;
                         } else {
+                            // The model may refuse a value (a negative sample step).
                             check(s, &what)?;
+                            l.tainted |= s != fmi2Status_fmi2OK || may_taint(var, *value);
                         }
                     }
                     (Call::GetReal { index }, Some(l)) => {
-                        let vr = reals[index % reals.len()];
+                        let var = reals[index % reals.len()];
                         let mut v = 0.0;
-                        let s = (api.get_real)(l.c, &vr, 1, &mut v);
+                        let s = (api.get_real)(l.c, &var.vr, 1, &mut v);
                         if l.state == S::Instantiated {
                             must_fail(s, &what)?;
                         } else {
-                            check(s, &what)?;
+                            l.legal(s, &what)?;
+                            l.tainted |= s != fmi2Status_fmi2OK;
                         }
                     }
                     (Call::SetInteger { index, value }, Some(l)) => {
                         if integers.is_empty() {
                             continue;
                         }
-                        let vr = integers[index % integers.len()];
-                        check((api.set_integer)(l.c, &vr, 1, value), &what)?;
+                        let var = integers[index % integers.len()];
+                        let s = (api.set_integer)(l.c, &var.vr, 1, value);
+                        if !reference_settable(var, l.state) {
+                            must_fail(s, &what)?;
+                        } else {
+                            check(s, &what)?;
+                            l.tainted |= s != fmi2Status_fmi2OK || may_taint(var, *value as f64);
+                        }
                     }
                     (Call::UnknownReference, Some(l)) => {
                         let vr = 987_654u32;
@@ -430,10 +470,13 @@ impl Target {
                         must_pass((api.reset)(l.c), &what)?;
                         l.state = S::Instantiated;
                         l.time = 0.0;
+                        // Back to the start values: nothing the model could refuse.
+                        l.tainted = false;
                     }
                     (Call::SaveRestore, Some(l)) => {
                         if l.state == S::StepComplete {
                             let probe = (api.do_step)(l.c, l.time, 0.1, 1);
+                            l.legal(probe, &what)?;
                             if probe == fmi2Status_fmi2OK {
                                 l.time += 0.1;
                                 self.save_restore(l.c, l.time).map_err(|e| format!("{what}: {e}"))?;
