@@ -1,6 +1,7 @@
 //! `fopid design` on the test bench written as transfer functions (it must give the shipped
 //! test-bench results) and on the shipped example (its scheduled controller judged between
 //! its points, with the full process in the loop).
+#![forbid(unsafe_code)]
 
 use fmu_plant::{Family, Plant};
 use fopid_tests::{data, root};

@@ -1,4 +1,5 @@
 //! Helpers shared by the cross-crate tests.
+#![forbid(unsafe_code)]
 use std::path::PathBuf;
 
 /// The workspace root (the tests read the shipped `data/`).

@@ -1,6 +1,7 @@
 //! The master on the project's FMUs (built by `fopid package` into dist/): it reproduces the
 //! library's closed loop (so the controller's feedthrough u(y) gets this step's y, no extra
 //! delay), and a scenario run is the same bytes for the same seed.
+#![forbid(unsafe_code)]
 
 use fmu_controller::fopid::FopidParams;
 use fmu_controller::tuning::{closed_loop, CostSettings};

@@ -1,4 +1,5 @@
 //! The shipped pipeline data against the code that made it.
+#![forbid(unsafe_code)]
 
 use fmu_controller::tuning::closed_loop;
 use fmu_plant::{reduce, Plant, ReductionOptions};

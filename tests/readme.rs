@@ -1,5 +1,6 @@
 //! The README quotes generated things; these fail when they drift from their sources (each
 //! FMU crate checks the README's rows of its variables itself).
+#![forbid(unsafe_code)]
 
 use fopid_tests::{data, root};
 use fopid_tools::pipeline::{read_json, ReducedPlant, TunedFile};

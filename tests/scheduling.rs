@@ -1,6 +1,7 @@
 //! The scheduling off its training points (the shipped `data/schedule.json`): random plants
 //! over every family's whole range, gain robustness, smoothness, leave-one-out, the
 //! continuous scenario; and the shipped training data against the code that made it.
+#![forbid(unsafe_code)]
 
 use fmu_plant::{Plant, ReductionOptions};
 use fopid_tests::{data, dist, root};

@@ -1,4 +1,5 @@
 //! `fopid`: the offline pipeline of Das et al. (2011) and the tools around the FMUs.
+#![forbid(unsafe_code)]
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};

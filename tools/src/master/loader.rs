@@ -116,6 +116,8 @@ extern "C" fn fopid_master_log(
         let target = unsafe { &*(env as *const LogTarget) };
         let record = LogRecord {
             instance: {
+                // SAFETY: the shim passes the FMU's own C strings (or NULL, which `text` maps
+                // to ""), valid for the duration of this call.
                 let name = unsafe { text(instance) };
                 if name.is_empty() {
                     target.instance.clone()
@@ -124,7 +126,9 @@ extern "C" fn fopid_master_log(
                 }
             },
             status: Status::from_raw(status as ffi::fmi2Status),
+            // SAFETY: as for the instance name: C strings or NULL, valid during the call.
             category: unsafe { text(category) },
+            // SAFETY: the message the shim formatted into its own buffer, NUL-terminated.
             message: unsafe { text(message) },
         };
         (target.sink)(&record);
@@ -182,6 +186,8 @@ pub struct Fmu {
 // different threads as long as each instance is used by one thread at a time, which `Instance`
 // (not Sync) guarantees.
 unsafe impl Send for Fmu {}
+// SAFETY: shared references only read the function table and call functions that take an
+// instance pointer; each instance is driven by the one thread that owns its `Instance`.
 unsafe impl Sync for Fmu {}
 
 fn fail(path: &Path, what: impl Into<String>) -> MasterError {
