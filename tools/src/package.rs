@@ -102,30 +102,22 @@ pub fn build_libraries(root: &Path) -> Result<Vec<(String, PathBuf)>> {
         );
     }
     let mut libs = Vec::new();
-    for line in String::from_utf8_lossy(&out.stdout).lines() {
-        let Ok(msg) = serde_json::from_str::<serde_json::Value>(line) else {
+    for message in cargo_metadata::Message::parse_stream(out.stdout.as_slice()) {
+        let message = message.context("cannot read cargo's build messages")?;
+        let cargo_metadata::Message::CompilerArtifact(artifact) = message else {
             continue;
         };
-        if msg["reason"] != "compiler-artifact"
-            || !msg["target"]["kind"]
-                .as_array()
-                .is_some_and(|k| k.iter().any(|x| x == "cdylib"))
-        {
+        if !artifact.target.kind.iter().any(|k| k.to_string() == "cdylib") {
             continue;
         }
-        let name = msg["package_id"].as_str().unwrap_or_default();
-        let Some(spec) = FMUS.iter().find(|f| {
-            name.contains(&format!("/{}", f.package))
-                || name.contains(&format!("#{}@", f.package))
-                || msg["target"]["name"] == f.package.replace('-', "_")
-        }) else {
+        let Some(spec) = FMUS
+            .iter()
+            .find(|f| artifact.target.name == f.package.replace('-', "_"))
+        else {
             continue;
         };
-        if let Some(file) = msg["filenames"]
-            .as_array()
-            .and_then(|f| f.iter().filter_map(|x| x.as_str()).find(|x| x.ends_with(".so")))
-        {
-            libs.push((spec.package.to_string(), PathBuf::from(file)));
+        if let Some(file) = artifact.filenames.iter().find(|f| f.as_str().ends_with(".so")) {
+            libs.push((spec.package.to_string(), PathBuf::from(file.as_std_path())));
         }
     }
     for f in &FMUS {

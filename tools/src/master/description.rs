@@ -118,66 +118,37 @@ impl ModelInfo {
 type OutputUnknown = (usize, Option<Vec<usize>>);
 
 fn output_dependencies(xml: &str) -> Result<Vec<OutputUnknown>, String> {
-    let Some(start) = xml.find("<ModelStructure") else {
-        return Err("modelDescription.xml has no <ModelStructure>".into());
-    };
-    let structure = &xml[start..];
-    let end = structure.find("</ModelStructure>").unwrap_or(structure.len());
-    let structure = &structure[..end];
-    let Some(outputs_start) = structure.find("<Outputs") else {
+    // A real XML parser: comments, CDATA, entities and attribute order are the parser's
+    // business, not a text search's.
+    let doc =
+        roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml is not well-formed XML: {e}"))?;
+    let structure = doc
+        .descendants()
+        .find(|n| n.has_tag_name("ModelStructure"))
+        .ok_or("modelDescription.xml has no <ModelStructure>")?;
+    let Some(outputs) = structure.children().find(|n| n.has_tag_name("Outputs")) else {
         return Ok(Vec::new());
     };
-    let outputs = &structure[outputs_start..];
-    if outputs[..outputs.find('>').unwrap_or(0)].ends_with('/') {
-        return Ok(Vec::new());
-    }
-    let outputs = &outputs[..outputs.find("</Outputs>").ok_or("<Outputs> is not closed")?];
-    let mut result = Vec::new();
-    let mut rest = outputs;
-    while let Some(p) = rest.find("<Unknown") {
-        let tag = &rest[p + "<Unknown".len()..];
-        let close = tag.find('>').ok_or("an <Unknown> tag is not closed")?;
-        let attrs = parse_attributes(&tag[..close])?;
-        let index = attrs
-            .get("index")
-            .ok_or("an <Unknown> in <Outputs> has no index")?
-            .parse::<usize>()
-            .map_err(|_| "an <Unknown> index is not a number".to_string())?;
-        let deps = match attrs.get("dependencies") {
-            None => None,
-            Some(list) => Some(
-                list.split_whitespace()
-                    .map(|d| d.parse::<usize>().map_err(|_| format!("bad dependency index {d:?}")))
-                    .collect::<Result<Vec<_>, _>>()?,
-            ),
-        };
-        result.push((index, deps));
-        rest = &tag[close..];
-    }
-    Ok(result)
-}
-
-fn parse_attributes(s: &str) -> Result<HashMap<String, String>, String> {
-    let mut attrs = HashMap::new();
-    let mut rest = s.trim_start();
-    while !rest.is_empty() && !rest.starts_with('/') {
-        let eq = rest.find('=').ok_or_else(|| format!("malformed attributes {s:?}"))?;
-        let key = rest[..eq].trim().to_string();
-        let after = rest[eq + 1..].trim_start();
-        let quote = after
-            .chars()
-            .next()
-            .ok_or_else(|| format!("malformed attributes {s:?}"))?;
-        if quote != '"' && quote != '\'' {
-            return Err(format!("malformed attributes {s:?}"));
-        }
-        let value_end = after[1..]
-            .find(quote)
-            .ok_or_else(|| format!("malformed attributes {s:?}"))?;
-        attrs.insert(key, after[1..1 + value_end].to_string());
-        rest = after[value_end + 2..].trim_start();
-    }
-    Ok(attrs)
+    outputs
+        .children()
+        .filter(|n| n.has_tag_name("Unknown"))
+        .map(|unknown| {
+            let index = unknown
+                .attribute("index")
+                .ok_or("an <Unknown> in <Outputs> has no index")?
+                .parse::<usize>()
+                .map_err(|_| "an <Unknown> index is not a number".to_string())?;
+            let deps = match unknown.attribute("dependencies") {
+                None => None,
+                Some(list) => Some(
+                    list.split_whitespace()
+                        .map(|d| d.parse::<usize>().map_err(|_| format!("bad dependency index {d:?}")))
+                        .collect::<Result<Vec<_>, _>>()?,
+                ),
+            };
+            Ok((index, deps))
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -193,5 +164,23 @@ mod tests {
           </Outputs><InitialUnknowns><Unknown index="9"/></InitialUnknowns></ModelStructure>"#;
         let deps = output_dependencies(xml).unwrap();
         assert_eq!(deps, vec![(3, None), (4, Some(vec![])), (5, Some(vec![1, 2]))]);
+    }
+
+    #[test]
+    fn comments_entities_and_a_commented_out_structure_are_read_as_xml() {
+        // A text search took the commented-out block for the real one and stopped at the
+        // ">" inside the attribute value.
+        let xml = r#"<fmiModelDescription>
+          <!-- <ModelStructure><Outputs><Unknown index="7"/></Outputs></ModelStructure> -->
+          <ModelStructure>
+            <Outputs>
+              <!-- y depends on u -->
+              <Unknown dependencies="1&#x20;2" index="3" description="a &gt; b"/>
+            </Outputs>
+          </ModelStructure></fmiModelDescription>"#;
+        assert_eq!(output_dependencies(xml).unwrap(), vec![(3, Some(vec![1, 2]))]);
+        assert!(output_dependencies("<a><b></a>")
+            .unwrap_err()
+            .contains("not well-formed"));
     }
 }

@@ -63,25 +63,26 @@ impl Trajectories {
     }
 
     /// fmpy's result layout: a header of names, time first, one row per communication point.
+    /// The names are quoted (they hold dots and may hold commas), the numbers are Rust's
+    /// shortest round-trip form, unquoted.
     pub fn write_csv(&self, path: &std::path::Path) -> Result<(), MasterError> {
-        let io = |e: std::io::Error| MasterError::Io(format!("{}: {e}", path.display()));
-        let mut text = String::with_capacity(self.data.len() * 12);
-        text.push_str(
-            &self
-                .names
-                .iter()
-                // RFC 4180: a quote inside a quoted name is doubled.
-                .map(|n| format!("\"{}\"", n.replace('"', "\"\"")))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        text.push('\n');
+        let csv_error = |e: csv::Error| MasterError::Io(format!("{}: {e}", path.display()));
+        let mut header = csv::WriterBuilder::new()
+            .quote_style(csv::QuoteStyle::Always)
+            .from_writer(Vec::with_capacity(self.data.len() * 12));
+        header.write_record(&self.names).map_err(csv_error)?;
+        let bytes = header
+            .into_inner()
+            .map_err(|e| MasterError::Io(format!("{}: {e}", path.display())))?;
+        let mut rows = csv::WriterBuilder::new().from_writer(bytes);
         for row in self.data.chunks_exact(self.columns()) {
-            let cells: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
-            text.push_str(&cells.join(","));
-            text.push('\n');
+            rows.write_record(row.iter().map(|v| format!("{v:?}")))
+                .map_err(csv_error)?;
         }
-        std::fs::write(path, text).map_err(io)
+        let bytes = rows
+            .into_inner()
+            .map_err(|e| MasterError::Io(format!("{}: {e}", path.display())))?;
+        std::fs::write(path, bytes).map_err(|e| MasterError::Io(format!("{}: {e}", path.display())))
     }
 }
 
