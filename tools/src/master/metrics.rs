@@ -130,7 +130,7 @@ pub struct Comparison {
 
 #[derive(Clone, Debug, Serialize)]
 pub struct MetricComparison {
-    pub metric: String,
+    pub metric: Metric,
     pub pid: f64,
     pub fopid: f64,
     /// fopid / pid: below 1 means FOPID had the smaller switching transients.
@@ -138,19 +138,61 @@ pub struct MetricComparison {
     pub fopid_smaller_in: usize,
 }
 
-pub const COMPARED: [&str; 6] = ["u_jump", "total_variation", "overshoot", "itae", "ise", "max_abs_u"];
+/// A metric of a segment, as the PID/FOPID comparison names it (the JSON's and the
+/// summary's names are the serde names). A new metric: a field of `SegmentMetrics`, a
+/// variant here, its arm in `of`, and a place in `COMPARED` if it is compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    UJump,
+    TotalVariation,
+    Overshoot,
+    Itae,
+    Ise,
+    MaxAbsU,
+}
 
-fn pick(s: &SegmentMetrics, metric: &str) -> Option<f64> {
-    match metric {
-        "u_jump" => s.u_jump,
-        "total_variation" => Some(s.total_variation),
-        "overshoot" => s.overshoot,
-        "itae" => Some(s.itae),
-        "ise" => Some(s.ise),
-        "max_abs_u" => Some(s.max_abs_u),
-        _ => None,
+impl Metric {
+    /// The segment's value of the metric (None where it is undefined, e.g. no jump in the
+    /// first segment, no overshoot without a set-point step).
+    pub fn of(self, s: &SegmentMetrics) -> Option<f64> {
+        match self {
+            Metric::UJump => s.u_jump,
+            Metric::TotalVariation => Some(s.total_variation),
+            Metric::Overshoot => s.overshoot,
+            Metric::Itae => Some(s.itae),
+            Metric::Ise => Some(s.ise),
+            Metric::MaxAbsU => Some(s.max_abs_u),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::UJump => "u_jump",
+            Metric::TotalVariation => "total_variation",
+            Metric::Overshoot => "overshoot",
+            Metric::Itae => "itae",
+            Metric::Ise => "ise",
+            Metric::MaxAbsU => "max_abs_u",
+        }
     }
 }
+
+impl std::fmt::Display for Metric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// The metrics the PID/FOPID comparison reports, in its order.
+pub const COMPARED: [Metric; 6] = [
+    Metric::UJump,
+    Metric::TotalVariation,
+    Metric::Overshoot,
+    Metric::Itae,
+    Metric::Ise,
+    Metric::MaxAbsU,
+];
 
 pub fn compare(pid: &RunMetrics, fopid: &RunMetrics) -> Comparison {
     let pairs: Vec<(&SegmentMetrics, &SegmentMetrics)> = pid
@@ -164,7 +206,7 @@ pub fn compare(pid: &RunMetrics, fopid: &RunMetrics) -> Comparison {
         .map(|&m| {
             let (mut sp, mut sf, mut smaller) = (0.0, 0.0, 0);
             for (p, f) in &pairs {
-                if let (Some(a), Some(b)) = (pick(p, m), pick(f, m)) {
+                if let (Some(a), Some(b)) = (m.of(p), m.of(f)) {
                     sp += a;
                     sf += b;
                     if b < a {
@@ -173,7 +215,7 @@ pub fn compare(pid: &RunMetrics, fopid: &RunMetrics) -> Comparison {
                 }
             }
             MetricComparison {
-                metric: m.to_string(),
+                metric: m,
                 pid: sp,
                 fopid: sf,
                 ratio: if sp > 0.0 { sf / sp } else { f64::NAN },

@@ -90,7 +90,7 @@ pub struct RealizationReport {
 /// The distribution over seeds of one metric's FOPID/PID ratio.
 #[derive(Clone, Debug, Serialize)]
 pub struct RatioDistribution {
-    pub metric: String,
+    pub metric: metrics::Metric,
     pub min: f64,
     pub q25: f64,
     pub median: f64,
@@ -272,7 +272,7 @@ fn distribution(realizations: &[RealizationReport]) -> Vec<RatioDistribution> {
             }
             ratios.sort_by(f64::total_cmp);
             Some(RatioDistribution {
-                metric: m.to_string(),
+                metric: m,
                 min: ratios[0],
                 q25: quantile(&ratios, 0.25),
                 median: quantile(&ratios, 0.5),
