@@ -90,7 +90,7 @@ fn master_closed_loop_reproduces_the_library_cost() {
         soptd_loop_toml(&model, &params, settings.h, steps as f64 * settings.h),
     )
     .unwrap();
-    let system = System::load(&file).unwrap();
+    let system = System::load(&file, &[]).unwrap();
     let traj = master::run::run(
         &system,
         master::run::RunOptions {

@@ -133,7 +133,7 @@ fn main() {
     drop((c, p));
 
     let dir = std::env::temp_dir();
-    let long = System::load(&system_file(&dir, steps as f64 * H)).expect("system");
+    let long = System::load(&system_file(&dir, steps as f64 * H), &[]).expect("system");
     let options = || RunOptions {
         overrides: vec![],
         events: vec![],

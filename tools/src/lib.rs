@@ -1,6 +1,6 @@
 //! The `fopid` command line's building blocks, also used by the tests and benchmarks.
-// The only unsafe code is the master's FMU loading (master/loader.rs), which allows it.
-#![deny(unsafe_code)]
+// No unsafe code: the FMU loading lives in the fmi-master crate (tools/master).
+#![forbid(unsafe_code)]
 
 pub mod design;
 pub mod figures;

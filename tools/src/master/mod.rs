@@ -1,14 +1,11 @@
-//! `fopid simulate`: a general FMI 2.0 co-simulation master, and the paper's scheduling
-//! scenarios on top of it.
+//! `fopid simulate`: the paper's scheduling scenarios, comparison, metrics and plots on top
+//! of the general FMI 2.0 co-simulation master (the `fmi-master` crate, re-exported here).
 
-pub mod description;
-pub mod loader;
+pub use fmi_master::{description, loader, run, signals, system, MasterError};
 pub mod metrics;
 pub mod plot;
-pub mod run;
 pub mod scenario;
-pub mod signals;
-pub mod system;
+pub mod tables;
 
 use crate::out::number;
 use loader::LogSink;
@@ -18,22 +15,7 @@ use run::{RunOptions, StopReason, Trajectories};
 use scenario::Realization;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use system::{System, Value};
-
-#[derive(Debug, thiserror::Error)]
-pub enum MasterError {
-    /// A problem in the system file or its inputs: the user fixes the file.
-    #[error("{0}")]
-    Config(String),
-    /// An FMU that cannot be used, with the reason and what to do.
-    #[error("{}: {reason}", path.display())]
-    Fmu { path: PathBuf, reason: String },
-    /// An FMU refused a call before the first step.
-    #[error("initialization failed: {0}")]
-    Init(String),
-    #[error("{0}")]
-    Io(String),
-}
+use system::System;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -152,17 +134,18 @@ struct Outcome {
 
 fn run_realization(
     system: &System,
+    tables: &tables::PaperTables,
     seed: Option<u64>,
     controllers: &[Option<Controller>],
     sink: &LogSink,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Outcome, MasterError> {
-    let realization = match (&system.scenario, seed) {
+    let realization = match (&tables.scenario, seed) {
         (Some(s), Some(seed)) => Some(s.realize(seed, system.step, system.steps)),
         _ => None,
     };
     let events = match &realization {
-        Some(r) => run::scenario_signals(system, r)?,
+        Some(r) => tables.scenario_signals(system, r)?,
         None => Vec::new(),
     };
     let mut runs = Vec::new();
@@ -170,18 +153,13 @@ fn run_realization(
     for &controller in controllers {
         let mut overrides = Vec::new();
         if let Some(c) = controller {
-            let cmp = system.compare.as_ref().expect("checked before");
+            let cmp = tables.compare.as_ref().expect("checked before");
             let v = system.resolve_name(&cmp.variable)?;
             let code = match c {
                 Controller::Pid => cmp.pid,
                 Controller::Fopid => cmp.fopid,
             };
-            let value = match v.ty {
-                description::VarType::Integer => Value::Integer(code as i32),
-                description::VarType::Boolean => Value::Boolean(code != 0),
-                _ => Value::Real(code as f64),
-            };
-            overrides.push((v, value));
+            overrides.push((v, tables::code_value(v.ty, code)));
         }
         let traj = run::run(
             system,
@@ -192,7 +170,7 @@ fn run_realization(
                 progress: progress.cloned(),
             },
         )?;
-        let metrics = system.metrics.as_ref().map(|m| {
+        let metrics = tables.metrics.as_ref().map(|m| {
             let col = |n: &str| traj.column(n).unwrap_or_default();
             let (t, r, y, u) = (col("time"), col(&m.setpoint), col(&m.output), col(&m.control));
             let switches = match &realization {
@@ -288,14 +266,12 @@ fn distribution(realizations: &[RealizationReport]) -> Vec<RatioDistribution> {
 
 /// Loads the system, runs it (per controller, per seed), writes CSV, plots and metrics JSON.
 pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<SimulateReport, MasterError> {
-    let system = System::load(system_path)?;
-    if let Some(s) = &system.scenario {
-        s.validate().map_err(MasterError::Config)?;
-    }
+    let mut system = System::load(system_path, &tables::TABLES)?;
+    let tables = tables::PaperTables::read(&mut system)?;
     if options.runs == 0 {
         return Err(MasterError::Config("--runs must be at least 1".into()));
     }
-    if !options.compare.is_empty() && system.compare.is_none() {
+    if !options.compare.is_empty() && tables.compare.is_none() {
         return Err(MasterError::Config(format!(
             "--compare needs a [compare] table in {} naming the parameter that selects the controller, e.g.\n\
              [compare]\nvariable = \"controller.controllerType\"\npid = 0\nfopid = 1",
@@ -307,12 +283,12 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     } else {
         options.compare.iter().map(|&c| Some(c)).collect()
     };
-    let base_seed = options.seed.or(system.scenario.as_ref().map(|s| s.seed));
+    let base_seed = options.seed.or(tables.scenario.as_ref().map(|s| s.seed));
     let seeds: Vec<Option<u64>> = match base_seed {
-        Some(s) if system.scenario.is_some() => (0..options.runs as u64).map(|i| Some(s.wrapping_add(i))).collect(),
+        Some(s) if tables.scenario.is_some() => (0..options.runs as u64).map(|i| Some(s.wrapping_add(i))).collect(),
         _ => vec![None; options.runs.min(1)],
     };
-    if options.runs > 1 && system.scenario.is_none() {
+    if options.runs > 1 && tables.scenario.is_none() {
         return Err(MasterError::Config(
             "--runs > 1 needs a [scenario] (each run is one random realization)".into(),
         ));
@@ -320,7 +296,7 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     let total = seeds.len() * controllers.len() * system.steps;
     let progress = (!options.quiet).then(|| crate::pipeline::progress(total, "simulating", false));
     let one = |(i, &seed): (usize, &Option<u64>)| {
-        let mut o = run_realization(&system, seed, &controllers, &options.sink, progress.as_ref())?;
+        let mut o = run_realization(&system, &tables, seed, &controllers, &options.sink, progress.as_ref())?;
         if i > 0 {
             // Only the first realization's trajectories are written; keep memory flat.
             o.trajectories.clear();
@@ -371,7 +347,7 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
         .zip(first.trajectories.iter().map(|(_, t)| t))
         .collect();
     let path = options.out.join(format!("{stem}.svg"));
-    match &system.metrics {
+    match &tables.metrics {
         Some(m) => {
             let switch_times: Vec<f64> = match &first.report.realization {
                 Some(r) => r

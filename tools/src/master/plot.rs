@@ -2,7 +2,7 @@
 //! scheduled gains and orders, with the switch moments marked; one column per controller.
 
 use super::run::Trajectories;
-use super::system::MetricsEntry;
+use super::tables::MetricsEntry;
 use super::MasterError;
 use plotters::coord::Shift;
 use plotters::prelude::*;

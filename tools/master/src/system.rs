@@ -20,23 +20,23 @@
 //! [input]                                 # optional: signals in fmpy's input CSV layout
 //! csv = "input.csv"                       # columns: time, then instance.variable names
 //!
-//! [scenario]                              # optional: the paper's random scenario (scenario.rs)
-//! [compare]                               # optional: what --compare pid,fopid switches
-//! [metrics]                               # optional: the loop signals the metrics use
+//! [scenario]                              # an application's own tables (here, fopid's
+//! [compare]                               # scenario, comparison and metrics), named by
+//! [metrics]                               # the application when it loads the file
 //! ```
 
-use super::description::{ModelInfo, VarType};
-use super::loader::Fmu;
-use super::scenario::ScenarioConfig;
-use super::MasterError;
+use crate::description::{ModelInfo, VarType};
+use crate::loader::Fmu;
+use crate::MasterError;
 use fmi::fmi2::schema::{Causality, Variability};
 use serde::Deserialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+/// The file as written. Keys other than these are the application's tables
+/// (`System::load`'s `extensions`); any other key is an error.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct SystemFile {
     pub experiment: Experiment,
     #[serde(default)]
@@ -46,9 +46,8 @@ pub struct SystemFile {
     #[serde(default, rename = "connection")]
     pub connections: Vec<ConnectionEntry>,
     pub input: Option<InputEntry>,
-    pub scenario: Option<ScenarioConfig>,
-    pub compare: Option<CompareEntry>,
-    pub metrics: Option<MetricsEntry>,
+    #[serde(flatten)]
+    pub extensions: toml::Table,
 }
 
 #[derive(Debug, Deserialize, Clone)]
@@ -83,27 +82,6 @@ pub struct ConnectionEntry {
 #[serde(deny_unknown_fields)]
 pub struct InputEntry {
     pub csv: PathBuf,
-}
-
-/// The parameter that `--compare pid,fopid` sets to choose the controller.
-#[derive(Debug, Deserialize, Clone)]
-#[serde(deny_unknown_fields)]
-pub struct CompareEntry {
-    pub variable: String,
-    pub pid: i64,
-    pub fopid: i64,
-}
-
-/// The loop's signals, by `instance.variable`, for the metrics and plots.
-#[derive(Debug, Deserialize, Clone)]
-#[serde(deny_unknown_fields)]
-pub struct MetricsEntry {
-    pub setpoint: String,
-    pub output: String,
-    pub control: String,
-    /// Scheduled parameters to plot under the responses (Kp, Ki, Kd, then the orders).
-    #[serde(default)]
-    pub schedule: Vec<String>,
 }
 
 /// A variable of one instance, resolved against its model description.
@@ -147,10 +125,9 @@ pub struct System {
     pub connections: Vec<Connection>,
     pub levels: Vec<usize>,
     pub record: Vec<VarRef>,
-    pub csv_input: Option<super::signals::CsvInput>,
-    pub scenario: Option<ScenarioConfig>,
-    pub compare: Option<CompareEntry>,
-    pub metrics: Option<MetricsEntry>,
+    pub csv_input: Option<crate::signals::CsvInput>,
+    /// The application's tables of the file, by name, unresolved.
+    pub extensions: toml::Table,
 }
 
 fn config(msg: impl Into<String>) -> MasterError {
@@ -158,11 +135,22 @@ fn config(msg: impl Into<String>) -> MasterError {
 }
 
 impl System {
-    pub fn load(path: &Path) -> Result<System, MasterError> {
+    /// Loads and resolves a system file; `extensions` names the tables the application
+    /// reads itself (kept in `System::extensions`), any other unknown key is an error.
+    pub fn load(path: &Path, extensions: &[&str]) -> Result<System, MasterError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| config(format!("cannot read the system file {}: {e}", path.display())))?;
         let file: SystemFile =
             toml::from_str(&text).map_err(|e| config(format!("{}: {}", path.display(), e.to_string().trim_end())))?;
+        if let Some(key) = file.extensions.keys().find(|k| !extensions.contains(&k.as_str())) {
+            let mut known = vec!["record", "experiment", "fmu", "connection", "input"];
+            known.extend(extensions);
+            return Err(config(format!(
+                "{}: unknown key `{key}`, expected one of {}",
+                path.display(),
+                known.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
+            )));
+        }
         let base = path.parent().unwrap_or(Path::new("."));
         Self::resolve(file, base)
     }
@@ -312,47 +300,20 @@ impl System {
         }
         let csv_input = match &file.input {
             None => None,
-            Some(entry) => Some(super::signals::CsvInput::load(
+            Some(entry) => Some(crate::signals::CsvInput::load(
                 &base.join(&entry.csv),
                 &|n| lookup(n, "input column"),
                 &instances,
             )?),
         };
-        let driven = |v: VarRef, name: &str, by: &str| -> Result<(), MasterError> {
-            if connections.iter().any(|c: &Connection| c.to == v) {
-                return Err(config(format!(
-                    "{name} is set both by a connection and by {by}; keep one"
-                )));
-            }
-            Ok(())
-        };
         if let Some(csv) = &csv_input {
             for c in &csv.columns {
-                driven(c.target, &full_name(c.target, &instances), "the input file")?;
-            }
-        }
-        if let Some(s) = &file.scenario {
-            for name in [&s.setpoint, &s.family, &s.parameter] {
-                let v = lookup(name, "scenario signal")?;
-                driven(v, name, "the [scenario]")?;
-                let info = &instances[v.instance].fmu.info.variables[v.index];
-                if info.causality != Causality::Input {
-                    return Err(config(format!("[scenario]: {name} is not an input")));
-                }
-            }
-        }
-        if let Some(c) = &file.compare {
-            lookup(&c.variable, "[compare] variable")?;
-        }
-        if let Some(m) = &file.metrics {
-            for name in [&m.setpoint, &m.output, &m.control]
-                .into_iter()
-                .chain(m.schedule.iter())
-            {
-                let v = lookup(name, "[metrics] signal")?;
-                if !record.contains(&v) {
-                    record.push(v);
-                }
+                not_connected(
+                    &connections,
+                    c.target,
+                    &full_name(c.target, &instances),
+                    "the input file",
+                )?;
             }
         }
         for (inst, s) in instances.iter_mut().zip(starts) {
@@ -368,25 +329,47 @@ impl System {
             levels,
             record,
             csv_input,
-            scenario: file.scenario,
-            compare: file.compare,
-            metrics: file.metrics,
+            extensions: file.extensions,
         })
     }
 
     pub fn resolve_name(&self, full: &str) -> Result<VarRef, MasterError> {
+        self.lookup(full, "variable")
+    }
+
+    /// Resolves `instance.variable`; `what` says in the error what the name was for.
+    pub fn lookup(&self, full: &str, what: &str) -> Result<VarRef, MasterError> {
         let names: HashMap<String, usize> = self
             .instances
             .iter()
             .enumerate()
             .map(|(i, s)| (s.name.clone(), i))
             .collect();
-        resolve_name(full, "variable", &names, &self.instances)
+        resolve_name(full, what, &names, &self.instances)
+    }
+
+    pub fn is_input(&self, v: VarRef) -> bool {
+        self.instances[v.instance].fmu.info.variables[v.index].causality == Causality::Input
+    }
+
+    /// Refuses a second driver of an input that a connection drives already.
+    pub fn check_not_connected(&self, v: VarRef, name: &str, by: &str) -> Result<(), MasterError> {
+        not_connected(&self.connections, v, name, by)
     }
 
     pub fn name_of(&self, v: VarRef) -> String {
         full_name(v, &self.instances)
     }
+}
+
+/// An input has one driver: a connection, or a signal `by`, not both.
+fn not_connected(connections: &[Connection], v: VarRef, name: &str, by: &str) -> Result<(), MasterError> {
+    if connections.iter().any(|c| c.to == v) {
+        return Err(config(format!(
+            "{name} is set both by a connection and by {by}; keep one"
+        )));
+    }
+    Ok(())
 }
 
 /// `instance.variable`, as the system file and the CSV header write it.
@@ -553,4 +536,27 @@ fn order_connections(
         order.iter().map(|&c| connections[c]).collect(),
         order.iter().map(|&c| level[c]).collect(),
     ))
+}
+
+#[cfg(test)]
+mod extension_tests {
+    use super::*;
+
+    #[test]
+    fn application_tables_pass_only_when_named() {
+        let dir = std::env::temp_dir().join(format!("fmi-master-ext-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("system.toml");
+        std::fs::write(
+            &path,
+            "[experiment]\nstop = 1.0\nstep = 0.1\n[[fmu]]\nname = \"a\"\npath = \"missing.fmu\"\n[colour]\nhue = 3\n",
+        )
+        .unwrap();
+        let err = System::load(&path, &[]).err().expect("an unknown table").to_string();
+        assert!(err.contains("unknown key `colour`") && err.contains("`input`"), "{err}");
+        // Named by the application, the table passes; the next error is the missing FMU.
+        let err = System::load(&path, &["colour"]).err().expect("a missing FMU").to_string();
+        assert!(err.contains("missing.fmu"), "{err}");
+        assert!(!err.contains("colour"), "{err}");
+    }
 }

@@ -1,8 +1,8 @@
 //! Signals the master applies to inputs: fmpy-style input CSV files and event lists.
 
-use super::description::VarType;
-use super::system::{InstanceSpec, VarRef};
-use super::MasterError;
+use crate::description::VarType;
+use crate::system::{InstanceSpec, VarRef};
+use crate::MasterError;
 use fmi::fmi2::schema::{Causality, Variability};
 use std::path::Path;
 

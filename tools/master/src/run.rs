@@ -13,12 +13,11 @@
 //! A Discard, Error or Fatal from any call stops the run; the rows recorded so far are kept and
 //! the reason names the instance, the function, the time and the status.
 
-use super::description::VarType;
-use super::loader::{Instance, LogSink, Status};
-use super::scenario::Realization;
-use super::signals::EventSignal;
-use super::system::{System, Value, VarRef};
-use super::MasterError;
+use crate::description::VarType;
+use crate::loader::{Instance, LogSink, Status};
+use crate::signals::EventSignal;
+use crate::system::{System, Value, VarRef};
+use crate::MasterError;
 use indicatif::ProgressBar;
 use serde::Serialize;
 
@@ -94,28 +93,6 @@ pub struct RunOptions {
     pub events: Vec<EventSignal>,
     pub sink: LogSink,
     pub progress: Option<ProgressBar>,
-}
-
-/// Turns a scenario realization into the event signals of its three inputs.
-pub fn scenario_signals(system: &System, realization: &Realization) -> Result<Vec<EventSignal>, MasterError> {
-    let s = system
-        .scenario
-        .as_ref()
-        .ok_or_else(|| MasterError::Config("the system has no [scenario]".into()))?;
-    Ok(vec![
-        EventSignal {
-            target: system.resolve_name(&s.setpoint)?,
-            events: realization.setpoint.clone(),
-        },
-        EventSignal {
-            target: system.resolve_name(&s.family)?,
-            events: realization.plant.iter().map(|&(k, f, _)| (k, f as f64)).collect(),
-        },
-        EventSignal {
-            target: system.resolve_name(&s.parameter)?,
-            events: realization.plant.iter().map(|&(k, _, p)| (k, p)).collect(),
-        },
-    ])
 }
 
 /// A batch of values of one type moved to or from one instance in one call.

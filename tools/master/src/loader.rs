@@ -8,8 +8,8 @@
 
 #![allow(unsafe_code)]
 
-use super::description::ModelInfo;
-use super::MasterError;
+use crate::description::ModelInfo;
+use crate::MasterError;
 use fmi::fmi2::binding as ffi;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::traits::FmiImport;
