@@ -73,6 +73,15 @@ impl Variable {
         }
     }
 
+    /// A variable whose value reference `variables!` fills in.
+    pub const fn named(name: &'static str, ty: VarType, causality: Causality, variability: Variability) -> Self {
+        Self::new(name, u32::MAX, ty, causality, variability)
+    }
+
+    pub const fn with_vr(self, vr: u32) -> Self {
+        Variable { vr, ..self }
+    }
+
     pub const fn start(self, start: f64) -> Self {
         Variable {
             start: Some(start),
@@ -139,6 +148,34 @@ pub struct ModelInfo {
     pub log_categories: &'static [(&'static str, &'static str)],
     /// (start, stop, step) of the DefaultExperiment.
     pub default_experiment: (f64, f64, f64),
+}
+
+/// Declares a model's variables once: each entry is the value reference's constant, its
+/// number and the variable; the macro writes `mod <vr>` with the constants and the table
+/// with every variable's value reference filled in. Start values are read back from the
+/// table (`ModelInfo::start_of`), so a model's initial state is not written a second time.
+#[macro_export]
+macro_rules! variables {
+    ($vis:vis const $table:ident in mod $vr:ident { $($name:ident = $num:literal => $decl:expr),* $(,)? }) => {
+        /// The value references, as `variables!` declared them.
+        $vis mod $vr {
+            $(pub const $name: u32 = $num;)*
+        }
+        $vis const $table: &[$crate::Variable] = &[$($decl.with_vr($vr::$name)),*];
+    };
+}
+
+impl ModelInfo {
+    /// The declared start of the variable with value reference `vr` (a Boolean's as 0/1).
+    /// Panics when it has none: a model reads only starts its table declares, and its
+    /// crate's tests read every one.
+    pub fn start_of(&self, vr: u32) -> f64 {
+        self.variables
+            .iter()
+            .find(|v| v.vr == vr && v.start.is_some())
+            .and_then(|v| v.start)
+            .unwrap_or_else(|| panic!("{}: no start value for value reference {vr}", self.model_identifier))
+    }
 }
 
 /// (value reference, type) -> variable in O(1): every get and set checks each value

@@ -304,6 +304,53 @@ impl Target {
         Ok(())
     }
 
+    /// Every variable with a declared start reads back exactly that start after
+    /// instantiation (in initialization mode, the first state getters are allowed in).
+    pub fn check_starts(&self) -> Result<(), String> {
+        let api = &self.api;
+        let c = self.instantiate(false, false);
+        if c.is_null() {
+            return Err("instantiate gave NULL".into());
+        }
+        let mut result = Ok(());
+        // SAFETY: c is live until the free below; every buffer holds the one value asked for.
+        unsafe {
+            if (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0) != fmi2Status_fmi2OK
+                || (api.enter_initialization_mode)(c) != fmi2Status_fmi2OK
+            {
+                result = Err("setup or entering initialization failed".to_string());
+            }
+            for v in self.info.variables.iter().filter(|v| v.start.is_some()) {
+                if result.is_err() {
+                    break;
+                }
+                let start = v.start.expect("filtered");
+                let (status, got) = match v.ty {
+                    VarType::Real => {
+                        let mut x = f64::NAN;
+                        ((api.get_real)(c, &v.vr, 1, &mut x), x)
+                    }
+                    VarType::Integer => {
+                        let mut x = 0;
+                        ((api.get_integer)(c, &v.vr, 1, &mut x), x as f64)
+                    }
+                    VarType::Boolean => {
+                        let mut x = 0;
+                        ((api.get_boolean)(c, &v.vr, 1, &mut x), if x != 0 { 1.0 } else { 0.0 })
+                    }
+                };
+                if status != fmi2Status_fmi2OK || got.to_bits() != start.to_bits() {
+                    result = Err(format!(
+                        "{} reads {got} (status {status}) after instantiation; its declared start is {start}",
+                        v.name
+                    ));
+                }
+            }
+            (api.free_instance)(c);
+        }
+        result
+    }
+
     /// Runs one random sequence; Err says which call broke the contract.
     pub fn run(&self, calls: &[Call]) -> Result<(), String> {
         let api = &self.api;
@@ -583,6 +630,11 @@ macro_rules! fmu_crate_tests {
             fn random_call_sequences_keep_the_contract(calls in proptest::collection::vec($crate::testing::call(), 1..60)) {
                 proptest::prop_assert_eq!(target().run(&calls), Ok(()));
             }
+        }
+
+        #[test]
+        fn every_start_reads_back_after_instantiation() {
+            assert_eq!(target().check_starts(), Ok(()));
         }
 
         #[test]

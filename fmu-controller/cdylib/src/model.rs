@@ -37,46 +37,6 @@ use fmu_controller::schedule::{Decision, MapScheduler, Network, RbfScheduler, Sc
 use fmu_plant::SoptdModel;
 use serde::{Deserialize, Serialize};
 
-pub mod vr {
-    pub const R: u32 = 0;
-    pub const Y: u32 = 1;
-    pub const K: u32 = 2;
-    pub const L: u32 = 3;
-    pub const TAU1: u32 = 4;
-    pub const TAU2: u32 = 5;
-    pub const U: u32 = 10;
-    pub const E: u32 = 11;
-    pub const KP: u32 = 12;
-    pub const KI: u32 = 13;
-    pub const KD: u32 = 14;
-    pub const LAMBDA: u32 = 15;
-    pub const MU: u32 = 16;
-    pub const CONTROLLER_TYPE: u32 = 20;
-    pub const SCHEDULING: u32 = 21;
-    pub const FIXED_KP: u32 = 22;
-    pub const FIXED_KI: u32 = 23;
-    pub const FIXED_KD: u32 = 24;
-    pub const FIXED_LAMBDA: u32 = 25;
-    pub const FIXED_MU: u32 = 26;
-    pub const APPROXIMATION: u32 = 27;
-    pub const OUSTALOUP_N: u32 = 28;
-    pub const W_LOW: u32 = 29;
-    pub const W_HIGH: u32 = 30;
-    pub const GL_MEMORY: u32 = 31;
-    pub const LIMIT_OUTPUT: u32 = 32;
-    pub const U_MIN: u32 = 33;
-    pub const U_MAX: u32 = 34;
-    pub const BUMPLESS: u32 = 35;
-    pub const SAMPLE_STEP: u32 = 36;
-    pub const NETWORK: u32 = 37;
-    pub const SUPERVISOR: u32 = 38;
-    pub const IN_DOMAIN: u32 = 40;
-    pub const FALLBACK: u32 = 41;
-    pub const MS: u32 = 42;
-    pub const GAIN_MARGIN: u32 = 43;
-    pub const PHASE_MARGIN: u32 = 44;
-}
-
 const SOPTD_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2];
 const ERROR_INPUTS: &[u32] = &[vr::R, vr::Y];
 const ALL_INPUTS: &[u32] = &[vr::R, vr::Y, vr::K, vr::L, vr::TAU1, vr::TAU2];
@@ -85,131 +45,138 @@ use Causality::{Input, Output, Parameter};
 use VarType::{Boolean, Integer, Real};
 use Variability::{Continuous, Discrete, Fixed, Tunable};
 
-pub const VARIABLES: &[Variable] = &[
-    Variable::new("r", vr::R, Real, Input, Continuous)
-        .start(0.0)
-        .describe("Set-point"),
-    Variable::new("y", vr::Y, Real, Input, Continuous)
-        .start(0.0)
-        .describe("Measured process output"),
-    Variable::new("K", vr::K, Real, Input, Discrete)
-        .start(1.0)
-        .describe("Supervisor: gain of the process's SOPTD model"),
-    Variable::new("L", vr::L, Real, Input, Discrete)
-        .start(0.5)
-        .unit("s")
-        .describe("Supervisor: delay of the SOPTD model"),
-    Variable::new("tau1", vr::TAU1, Real, Input, Discrete)
-        .start(1.0)
-        .unit("s")
-        .describe("Supervisor: first time constant of the SOPTD model"),
-    Variable::new("tau2", vr::TAU2, Real, Input, Discrete)
-        .start(0.5)
-        .unit("s")
-        .describe("Supervisor: second time constant of the SOPTD model"),
-    Variable::new("u", vr::U, Real, Output, Continuous)
-        .depends_on(ALL_INPUTS)
-        .describe("Control signal Kp e + Ki D^-lambda e + Kd D^mu e (limited if limitOutput)"),
-    Variable::new("e", vr::E, Real, Output, Continuous)
-        .depends_on(ERROR_INPUTS)
-        .describe("Control error r - y"),
-    Variable::new("Kp", vr::KP, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("Proportional gain in force"),
-    Variable::new("Ki", vr::KI, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("Integral gain in force"),
-    Variable::new("Kd", vr::KD, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("Derivative gain in force"),
-    Variable::new("lambda", vr::LAMBDA, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("Integral order in force"),
-    Variable::new("mu", vr::MU, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("Derivative order in force"),
-    Variable::new("inDomain", vr::IN_DOMAIN, Boolean, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("The SOPTD inputs lie in the scheduling map's training domain"),
-    Variable::new("fallback", vr::FALLBACK, Boolean, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("The supervisor replaced the network's parameters (outside the domain, or the loop check failed)"),
-    Variable::new("Ms", vr::MS, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("Maximum sensitivity of the parameters in force with the SOPTD model (0 when unknown)"),
-    Variable::new("gainMargin", vr::GAIN_MARGIN, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .describe("Gain margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
-    Variable::new("phaseMargin", vr::PHASE_MARGIN, Real, Output, Discrete)
-        .depends_on(SOPTD_INPUTS)
-        .unit("deg")
-        .describe("Phase margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
-    Variable::new("controllerType", vr::CONTROLLER_TYPE, Integer, Parameter, Fixed)
-        .start(1.0)
-        .range(0.0, 1.0)
-        .describe("0 = PID (lambda = mu = 1), 1 = FOPID"),
-    Variable::new("scheduling", vr::SCHEDULING, Boolean, Parameter, Fixed)
-        .start(1.0)
-        .describe("Parameters from the RBF network of the SOPTD inputs (true) or the fixed_* parameters (false)"),
-    Variable::new("fixed_Kp", vr::FIXED_KP, Real, Parameter, Tunable)
-        .start(1.0)
-        .describe("Kp when scheduling is off"),
-    Variable::new("fixed_Ki", vr::FIXED_KI, Real, Parameter, Tunable)
-        .start(0.5)
-        .describe("Ki when scheduling is off"),
-    Variable::new("fixed_Kd", vr::FIXED_KD, Real, Parameter, Tunable)
-        .start(0.1)
-        .describe("Kd when scheduling is off"),
-    Variable::new("fixed_lambda", vr::FIXED_LAMBDA, Real, Parameter, Tunable)
-        .start(1.0)
-        .describe("lambda when scheduling is off (FOPID)"),
-    Variable::new("fixed_mu", vr::FIXED_MU, Real, Parameter, Tunable)
-        .start(1.0)
-        .describe("mu when scheduling is off (FOPID)"),
-    Variable::new("approximation", vr::APPROXIMATION, Integer, Parameter, Fixed)
-        .start(0.0)
-        .range(0.0, 1.0)
-        .describe("Fractional operators: 0 = Oustaloup, 1 = Grunwald-Letnikov"),
-    Variable::new("oustaloupN", vr::OUSTALOUP_N, Integer, Parameter, Fixed)
-        .start(5.0)
-        .range(1.0, 20.0)
-        .describe("Oustaloup: 2N+1 zero-pole pairs"),
-    Variable::new("wLow", vr::W_LOW, Real, Parameter, Fixed)
-        .start(1e-3)
-        .unit("rad/s")
-        .describe("Oustaloup: lower band edge"),
-    Variable::new("wHigh", vr::W_HIGH, Real, Parameter, Fixed)
-        .start(0.0)
-        .unit("rad/s")
-        .describe("Oustaloup: upper band edge; 0 = 2/h"),
-    Variable::new("glMemory", vr::GL_MEMORY, Real, Parameter, Fixed)
-        .start(10.0)
-        .unit("s")
-        .describe("Grunwald-Letnikov: memory length"),
-    Variable::new("limitOutput", vr::LIMIT_OUTPUT, Boolean, Parameter, Fixed)
-        .start(0.0)
-        .describe("Clamp u to [uMin, uMax] with anti-windup"),
-    Variable::new("uMin", vr::U_MIN, Real, Parameter, Fixed)
-        .start(-100.0)
-        .describe("Lower limit of u"),
-    Variable::new("uMax", vr::U_MAX, Real, Parameter, Fixed)
-        .start(100.0)
-        .describe("Upper limit of u"),
-    Variable::new("bumpless", vr::BUMPLESS, Boolean, Parameter, Fixed)
-        .start(0.0)
-        .describe("Keep u continuous when the parameters change"),
-    Variable::new("sampleStep", vr::SAMPLE_STEP, Real, Parameter, Fixed)
-        .start(0.05)
-        .unit("s")
-        .describe("The controller's sample period: inputs sampled and u held at t0 + k sampleStep, for any communication step"),
-    Variable::new("network", vr::NETWORK, Integer, Parameter, Fixed)
-        .start(0.0)
-        .range(0.0, 1.0)
-        .describe("0 = the generalizing map (schedule.json), 1 = the paper's exact RBF network (rbf.json)"),
-    Variable::new("supervisor", vr::SUPERVISOR, Boolean, Parameter, Fixed)
-        .start(1.0)
-        .describe("Check every schedule (domain, stability, margins, Ms) and fall back to a robust SIMC controller when it fails"),
-];
+fmi2_slave::variables! {
+    pub const VARIABLES in mod vr {
+        R = 0 => Variable::named("r", Real, Input, Continuous)
+            .start(0.0)
+            .describe("Set-point"),
+        Y = 1 => Variable::named("y", Real, Input, Continuous)
+            .start(0.0)
+            .describe("Measured process output"),
+        K = 2 => Variable::named("K", Real, Input, Discrete)
+            .start(1.0)
+            .describe("Supervisor: gain of the process's SOPTD model"),
+        L = 3 => Variable::named("L", Real, Input, Discrete)
+            .start(0.5)
+            .unit("s")
+            .describe("Supervisor: delay of the SOPTD model"),
+        TAU1 = 4 => Variable::named("tau1", Real, Input, Discrete)
+            .start(1.0)
+            .unit("s")
+            .describe("Supervisor: first time constant of the SOPTD model"),
+        TAU2 = 5 => Variable::named("tau2", Real, Input, Discrete)
+            .start(0.5)
+            .unit("s")
+            .describe("Supervisor: second time constant of the SOPTD model"),
+        U = 10 => Variable::named("u", Real, Output, Continuous)
+            .depends_on(ALL_INPUTS)
+            .describe("Control signal Kp e + Ki D^-lambda e + Kd D^mu e (limited if limitOutput)"),
+        E = 11 => Variable::named("e", Real, Output, Continuous)
+            .depends_on(ERROR_INPUTS)
+            .describe("Control error r - y"),
+        KP = 12 => Variable::named("Kp", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("Proportional gain in force"),
+        KI = 13 => Variable::named("Ki", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("Integral gain in force"),
+        KD = 14 => Variable::named("Kd", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("Derivative gain in force"),
+        LAMBDA = 15 => Variable::named("lambda", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("Integral order in force"),
+        MU = 16 => Variable::named("mu", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("Derivative order in force"),
+        IN_DOMAIN = 40 => Variable::named("inDomain", Boolean, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("The SOPTD inputs lie in the scheduling map's training domain"),
+        FALLBACK = 41 => Variable::named("fallback", Boolean, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("The supervisor replaced the network's parameters (outside the domain, or the loop check failed)"),
+        MS = 42 => Variable::named("Ms", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("Maximum sensitivity of the parameters in force with the SOPTD model (0 when unknown)"),
+        GAIN_MARGIN = 43 => Variable::named("gainMargin", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .describe("Gain margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
+        PHASE_MARGIN = 44 => Variable::named("phaseMargin", Real, Output, Discrete)
+            .depends_on(SOPTD_INPUTS)
+            .unit("deg")
+            .describe("Phase margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
+        CONTROLLER_TYPE = 20 => Variable::named("controllerType", Integer, Parameter, Fixed)
+            .start(1.0)
+            .range(0.0, 1.0)
+            .describe("0 = PID (lambda = mu = 1), 1 = FOPID"),
+        SCHEDULING = 21 => Variable::named("scheduling", Boolean, Parameter, Fixed)
+            .start(1.0)
+            .describe("Parameters from the RBF network of the SOPTD inputs (true) or the fixed_* parameters (false)"),
+        FIXED_KP = 22 => Variable::named("fixed_Kp", Real, Parameter, Tunable)
+            .start(1.0)
+            .describe("Kp when scheduling is off"),
+        FIXED_KI = 23 => Variable::named("fixed_Ki", Real, Parameter, Tunable)
+            .start(0.5)
+            .describe("Ki when scheduling is off"),
+        FIXED_KD = 24 => Variable::named("fixed_Kd", Real, Parameter, Tunable)
+            .start(0.1)
+            .describe("Kd when scheduling is off"),
+        FIXED_LAMBDA = 25 => Variable::named("fixed_lambda", Real, Parameter, Tunable)
+            .start(1.0)
+            .describe("lambda when scheduling is off (FOPID)"),
+        FIXED_MU = 26 => Variable::named("fixed_mu", Real, Parameter, Tunable)
+            .start(1.0)
+            .describe("mu when scheduling is off (FOPID)"),
+        APPROXIMATION = 27 => Variable::named("approximation", Integer, Parameter, Fixed)
+            .start(0.0)
+            .range(0.0, 1.0)
+            .describe("Fractional operators: 0 = Oustaloup, 1 = Grunwald-Letnikov"),
+        OUSTALOUP_N = 28 => Variable::named("oustaloupN", Integer, Parameter, Fixed)
+            .start(5.0)
+            .range(1.0, 20.0)
+            .describe("Oustaloup: 2N+1 zero-pole pairs"),
+        W_LOW = 29 => Variable::named("wLow", Real, Parameter, Fixed)
+            .start(1e-3)
+            .unit("rad/s")
+            .describe("Oustaloup: lower band edge"),
+        W_HIGH = 30 => Variable::named("wHigh", Real, Parameter, Fixed)
+            .start(0.0)
+            .unit("rad/s")
+            .describe("Oustaloup: upper band edge; 0 = 2/h"),
+        GL_MEMORY = 31 => Variable::named("glMemory", Real, Parameter, Fixed)
+            .start(10.0)
+            .unit("s")
+            .describe("Grunwald-Letnikov: memory length"),
+        LIMIT_OUTPUT = 32 => Variable::named("limitOutput", Boolean, Parameter, Fixed)
+            .start(0.0)
+            .describe("Clamp u to [uMin, uMax] with anti-windup"),
+        U_MIN = 33 => Variable::named("uMin", Real, Parameter, Fixed)
+            .start(-100.0)
+            .describe("Lower limit of u"),
+        U_MAX = 34 => Variable::named("uMax", Real, Parameter, Fixed)
+            .start(100.0)
+            .describe("Upper limit of u"),
+        BUMPLESS = 35 => Variable::named("bumpless", Boolean, Parameter, Fixed)
+            .start(0.0)
+            .describe("Keep u continuous when the parameters change"),
+        SAMPLE_STEP = 36 => Variable::named("sampleStep", Real, Parameter, Fixed)
+            .start(0.05)
+            .unit("s")
+            .describe("The controller's sample period: inputs sampled and u held at t0 + k sampleStep, for any communication step"),
+        NETWORK = 37 => Variable::named("network", Integer, Parameter, Fixed)
+            .start(0.0)
+            .range(0.0, 1.0)
+            .describe("0 = the generalizing map (schedule.json), 1 = the paper's exact RBF network (rbf.json)"),
+        SUPERVISOR = 38 => Variable::named("supervisor", Boolean, Parameter, Fixed)
+            .start(1.0)
+            .describe("Check every schedule (domain, stability, margins, Ms) and fall back to a robust SIMC controller when it fails"),
+    }
+}
+
+/// A variable's declared start (the table is the one place a start is written).
+fn start(vr: u32) -> f64 {
+    INFO.start_of(vr)
+}
 
 pub const GUID: &str = "{3b0c7e52-9a41-4d2f-8e6b-2c9f5a1d0001}";
 
@@ -339,31 +306,31 @@ impl FopidController {
         FopidController {
             scheduler,
             settings: Settings {
-                fractional: true,
-                scheduling: true,
-                approximation: 0,
-                oustaloup_n: 5,
-                w_low: 1e-3,
-                w_high: 0.0,
-                gl_memory: 10.0,
-                limit_output: false,
-                u_min: -100.0,
-                u_max: 100.0,
-                bumpless: false,
-                sample_step: 0.05,
-                network: 0,
-                supervisor: true,
+                fractional: start(vr::CONTROLLER_TYPE) != 0.0,
+                scheduling: start(vr::SCHEDULING) != 0.0,
+                approximation: start(vr::APPROXIMATION) as i32,
+                oustaloup_n: start(vr::OUSTALOUP_N) as i32,
+                w_low: start(vr::W_LOW),
+                w_high: start(vr::W_HIGH),
+                gl_memory: start(vr::GL_MEMORY),
+                limit_output: start(vr::LIMIT_OUTPUT) != 0.0,
+                u_min: start(vr::U_MIN),
+                u_max: start(vr::U_MAX),
+                bumpless: start(vr::BUMPLESS) != 0.0,
+                sample_step: start(vr::SAMPLE_STEP),
+                network: start(vr::NETWORK) as i32,
+                supervisor: start(vr::SUPERVISOR) != 0.0,
             },
             fixed: FopidParams {
-                kp: 1.0,
-                ki: 0.5,
-                kd: 0.1,
-                lambda: 1.0,
-                mu: 1.0,
+                kp: start(vr::FIXED_KP),
+                ki: start(vr::FIXED_KI),
+                kd: start(vr::FIXED_KD),
+                lambda: start(vr::FIXED_LAMBDA),
+                mu: start(vr::FIXED_MU),
             },
-            r: 0.0,
-            y: 0.0,
-            soptd: [1.0, 0.5, 1.0, 0.5],
+            r: start(vr::R),
+            y: start(vr::Y),
+            soptd: [vr::K, vr::L, vr::TAU1, vr::TAU2].map(start),
             clock: SampleClock::new(0.0),
             controller: None,
             scheduled: None,

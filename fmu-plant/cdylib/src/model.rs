@@ -27,77 +27,68 @@ use fmu_plant::reduction::{reduce, ReductionOptions};
 use fmu_plant::sim::ProcessSimulator;
 use serde::{Deserialize, Serialize};
 
-pub mod vr {
-    pub const U: u32 = 0;
-    pub const FAMILY: u32 = 1;
-    pub const PARAMETER: u32 = 2;
-    pub const SOPTD_K: u32 = 3;
-    pub const SOPTD_L: u32 = 4;
-    pub const SOPTD_TAU1: u32 = 5;
-    pub const SOPTD_TAU2: u32 = 6;
-    pub const SWITCH_MODE: u32 = 7;
-    pub const Y: u32 = 10;
-    pub const K: u32 = 11;
-    pub const L: u32 = 12;
-    pub const TAU1: u32 = 13;
-    pub const TAU2: u32 = 14;
-}
-
 const SELECTION: &[u32] = &[vr::FAMILY, vr::PARAMETER];
 
 use Causality::{Input, Output, Parameter};
 use VarType::{Integer, Real};
 use Variability::{Continuous, Discrete, Fixed, Tunable};
 
-pub const VARIABLES: &[Variable] = &[
-    Variable::new("u", vr::U, Real, Input, Continuous)
-        .start(0.0)
-        .describe("Process input (the controller's output), held over each step"),
-    Variable::new("family", vr::FAMILY, Integer, Input, Discrete)
-        .start(1.0)
-        .range(0.0, 5.0)
-        .describe("Process: 0 = SOPTD from the soptd_* parameters, 1-4 = P1-P4 (eqs. 3-6), 5 = operating point plantParameter of resources/processes.json"),
-    Variable::new("plantParameter", vr::PARAMETER, Real, Input, Discrete)
-        .start(3.0)
-        .describe("n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20), the operating point's number (1-N) for family 5"),
-    Variable::new("soptd_K", vr::SOPTD_K, Real, Parameter, Tunable)
-        .start(1.0)
-        .describe("Gain K of the SOPTD process (family 0)"),
-    Variable::new("soptd_L", vr::SOPTD_L, Real, Parameter, Tunable)
-        .start(0.5)
-        .unit("s")
-        .describe("Delay L of the SOPTD process (family 0)"),
-    Variable::new("soptd_tau1", vr::SOPTD_TAU1, Real, Parameter, Tunable)
-        .start(1.0)
-        .unit("s")
-        .describe("Time constant tau1 of the SOPTD process (family 0)"),
-    Variable::new("soptd_tau2", vr::SOPTD_TAU2, Real, Parameter, Tunable)
-        .start(0.5)
-        .unit("s")
-        .describe("Time constant tau2 of the SOPTD process (family 0)"),
-    Variable::new("switchMode", vr::SWITCH_MODE, Integer, Parameter, Fixed)
-        .start(1.0)
-        .range(0.0, 1.0)
-        .describe("State after a switch: 1 = at rest under the current u, 0 = zero"),
-    Variable::new("y", vr::Y, Real, Output, Continuous)
-        .depends_on(&[])
-        .describe("Process output"),
-    Variable::new("K", vr::K, Real, Output, Discrete)
-        .depends_on(SELECTION)
-        .describe("Gain of the current process's reduced SOPTD model"),
-    Variable::new("L", vr::L, Real, Output, Discrete)
-        .depends_on(SELECTION)
-        .unit("s")
-        .describe("Delay of the reduced SOPTD model"),
-    Variable::new("tau1", vr::TAU1, Real, Output, Discrete)
-        .depends_on(SELECTION)
-        .unit("s")
-        .describe("First time constant of the reduced SOPTD model"),
-    Variable::new("tau2", vr::TAU2, Real, Output, Discrete)
-        .depends_on(SELECTION)
-        .unit("s")
-        .describe("Second time constant of the reduced SOPTD model"),
-];
+fmi2_slave::variables! {
+    pub const VARIABLES in mod vr {
+        U = 0 => Variable::named("u", Real, Input, Continuous)
+            .start(0.0)
+            .describe("Process input (the controller's output), held over each step"),
+        FAMILY = 1 => Variable::named("family", Integer, Input, Discrete)
+            .start(1.0)
+            .range(0.0, 5.0)
+            .describe("Process: 0 = SOPTD from the soptd_* parameters, 1-4 = P1-P4 (eqs. 3-6), 5 = operating point plantParameter of resources/processes.json"),
+        PARAMETER = 2 => Variable::named("plantParameter", Real, Input, Discrete)
+            .start(3.0)
+            .describe("n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20), the operating point's number (1-N) for family 5"),
+        SOPTD_K = 3 => Variable::named("soptd_K", Real, Parameter, Tunable)
+            .start(1.0)
+            .describe("Gain K of the SOPTD process (family 0)"),
+        SOPTD_L = 4 => Variable::named("soptd_L", Real, Parameter, Tunable)
+            .start(0.5)
+            .unit("s")
+            .describe("Delay L of the SOPTD process (family 0)"),
+        SOPTD_TAU1 = 5 => Variable::named("soptd_tau1", Real, Parameter, Tunable)
+            .start(1.0)
+            .unit("s")
+            .describe("Time constant tau1 of the SOPTD process (family 0)"),
+        SOPTD_TAU2 = 6 => Variable::named("soptd_tau2", Real, Parameter, Tunable)
+            .start(0.5)
+            .unit("s")
+            .describe("Time constant tau2 of the SOPTD process (family 0)"),
+        SWITCH_MODE = 7 => Variable::named("switchMode", Integer, Parameter, Fixed)
+            .start(1.0)
+            .range(0.0, 1.0)
+            .describe("State after a switch: 1 = at rest under the current u, 0 = zero"),
+        Y = 10 => Variable::named("y", Real, Output, Continuous)
+            .depends_on(&[])
+            .describe("Process output"),
+        K = 11 => Variable::named("K", Real, Output, Discrete)
+            .depends_on(SELECTION)
+            .describe("Gain of the current process's reduced SOPTD model"),
+        L = 12 => Variable::named("L", Real, Output, Discrete)
+            .depends_on(SELECTION)
+            .unit("s")
+            .describe("Delay of the reduced SOPTD model"),
+        TAU1 = 13 => Variable::named("tau1", Real, Output, Discrete)
+            .depends_on(SELECTION)
+            .unit("s")
+            .describe("First time constant of the reduced SOPTD model"),
+        TAU2 = 14 => Variable::named("tau2", Real, Output, Discrete)
+            .depends_on(SELECTION)
+            .unit("s")
+            .describe("Second time constant of the reduced SOPTD model"),
+    }
+}
+
+/// A variable's declared start (the table is the one place a start is written).
+fn start(vr: u32) -> f64 {
+    INFO.start_of(vr)
+}
 
 pub const GUID: &str = "{6f1d2a3c-58e4-4b7e-9c1a-3b5e0f7d0001}";
 
@@ -180,11 +171,11 @@ impl TestBenchPlant {
         Ok(TestBenchPlant {
             table,
             points,
-            family: 1,
-            parameter: 3.0,
-            soptd: [1.0, 0.5, 1.0, 0.5],
-            switch_mode: 1,
-            u: 0.0,
+            family: start(vr::FAMILY) as i32,
+            parameter: start(vr::PARAMETER),
+            soptd: [vr::SOPTD_K, vr::SOPTD_L, vr::SOPTD_TAU1, vr::SOPTD_TAU2].map(start),
+            switch_mode: start(vr::SWITCH_MODE) as i32,
+            u: start(vr::U),
             pending: true,
             active: None,
             reduced: SoptdModel {

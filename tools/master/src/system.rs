@@ -555,7 +555,10 @@ mod extension_tests {
         let err = System::load(&path, &[]).err().expect("an unknown table").to_string();
         assert!(err.contains("unknown key `colour`") && err.contains("`input`"), "{err}");
         // Named by the application, the table passes; the next error is the missing FMU.
-        let err = System::load(&path, &["colour"]).err().expect("a missing FMU").to_string();
+        let err = System::load(&path, &["colour"])
+            .err()
+            .expect("a missing FMU")
+            .to_string();
         assert!(err.contains("missing.fmu"), "{err}");
         assert!(!err.contains("colour"), "{err}");
     }
