@@ -153,7 +153,7 @@ pub struct ModelInfo {
 /// Declares a model's variables once: each entry is the value reference's constant, its
 /// number and the variable; the macro writes `mod <vr>` with the constants and the table
 /// with every variable's value reference filled in. Start values are read back from the
-/// table (`ModelInfo::start_of`), so a model's initial state is not written a second time.
+/// table (the generated `start(vr)`), so a model's initial state is not written a second time.
 #[macro_export]
 macro_rules! variables {
     ($vis:vis const $table:ident in mod $vr:ident { $($name:ident = $num:literal => $decl:expr),* $(,)? }) => {
@@ -162,20 +162,24 @@ macro_rules! variables {
             $(pub const $name: u32 = $num;)*
         }
         $vis const $table: &[$crate::Variable] = &[$($decl.with_vr($vr::$name)),*];
+
+        /// The declared start of a variable (the table is the one place a start is written).
+        #[allow(dead_code)]
+        fn start(vr: u32) -> f64 {
+            $crate::model::start_in($table, vr)
+        }
     };
 }
 
-impl ModelInfo {
-    /// The declared start of the variable with value reference `vr` (a Boolean's as 0/1).
-    /// Panics when it has none: a model reads only starts its table declares, and its
-    /// crate's tests read every one.
-    pub fn start_of(&self, vr: u32) -> f64 {
-        self.variables
-            .iter()
-            .find(|v| v.vr == vr && v.start.is_some())
-            .and_then(|v| v.start)
-            .unwrap_or_else(|| panic!("{}: no start value for value reference {vr}", self.model_identifier))
-    }
+/// The declared start of the variable with value reference `vr` in `table` (a Boolean's as
+/// 0/1). Panics when it has none: a model reads only starts its table declares, and its
+/// crate's tests read every one.
+pub fn start_in(table: &[Variable], vr: u32) -> f64 {
+    table
+        .iter()
+        .find(|v| v.vr == vr && v.start.is_some())
+        .and_then(|v| v.start)
+        .unwrap_or_else(|| panic!("no start value for value reference {vr}"))
 }
 
 /// (value reference, type) -> variable in O(1): every get and set checks each value

@@ -173,11 +173,6 @@ fmi2_slave::variables! {
     }
 }
 
-/// A variable's declared start (the table is the one place a start is written).
-fn start(vr: u32) -> f64 {
-    INFO.start_of(vr)
-}
-
 pub const GUID: &str = "{3b0c7e52-9a41-4d2f-8e6b-2c9f5a1d0001}";
 
 pub const INFO: ModelInfo = ModelInfo {

@@ -85,11 +85,6 @@ fmi2_slave::variables! {
     }
 }
 
-/// A variable's declared start (the table is the one place a start is written).
-fn start(vr: u32) -> f64 {
-    INFO.start_of(vr)
-}
-
 pub const GUID: &str = "{6f1d2a3c-58e4-4b7e-9c1a-3b5e0f7d0001}";
 
 pub const INFO: ModelInfo = ModelInfo {
