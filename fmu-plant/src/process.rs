@@ -154,6 +154,15 @@ pub struct SoptdModel {
 }
 
 impl SoptdModel {
+    /// The SOPTD model both FMUs start with (the plant's `soptd_*` parameters, the
+    /// controller's `K`, `L`, `tau1`, `tau2` inputs): one declaration of the default.
+    pub const DEFAULT_START: SoptdModel = SoptdModel {
+        k: 1.0,
+        l: 0.5,
+        tau1: 1.0,
+        tau2: 0.5,
+    };
+
     pub fn validate(&self) -> Result<(), PlantError> {
         let finite = [self.k, self.l, self.tau1, self.tau2].iter().all(|v| v.is_finite());
         if !finite {

@@ -54,18 +54,18 @@ fmi2_slave::variables! {
             .start(0.0)
             .describe("Measured process output"),
         K = 2 => Variable::named("K", Real, Input, Discrete)
-            .start(1.0)
+            .start(SoptdModel::DEFAULT_START.k)
             .describe("Supervisor: gain of the process's SOPTD model"),
         L = 3 => Variable::named("L", Real, Input, Discrete)
-            .start(0.5)
+            .start(SoptdModel::DEFAULT_START.l)
             .unit("s")
             .describe("Supervisor: delay of the SOPTD model"),
         TAU1 = 4 => Variable::named("tau1", Real, Input, Discrete)
-            .start(1.0)
+            .start(SoptdModel::DEFAULT_START.tau1)
             .unit("s")
             .describe("Supervisor: first time constant of the SOPTD model"),
         TAU2 = 5 => Variable::named("tau2", Real, Input, Discrete)
-            .start(0.5)
+            .start(SoptdModel::DEFAULT_START.tau2)
             .unit("s")
             .describe("Supervisor: second time constant of the SOPTD model"),
         U = 10 => Variable::named("u", Real, Output, Continuous)

@@ -46,18 +46,18 @@ fmi2_slave::variables! {
             .start(3.0)
             .describe("n of P1 (integer, 1-40), alpha of P2 (0.01-1) or P4 (0-1.5), T of P3 (0.001-20), the operating point's number (1-N) for family 5"),
         SOPTD_K = 3 => Variable::named("soptd_K", Real, Parameter, Tunable)
-            .start(1.0)
+            .start(SoptdModel::DEFAULT_START.k)
             .describe("Gain K of the SOPTD process (family 0)"),
         SOPTD_L = 4 => Variable::named("soptd_L", Real, Parameter, Tunable)
-            .start(0.5)
+            .start(SoptdModel::DEFAULT_START.l)
             .unit("s")
             .describe("Delay L of the SOPTD process (family 0)"),
         SOPTD_TAU1 = 5 => Variable::named("soptd_tau1", Real, Parameter, Tunable)
-            .start(1.0)
+            .start(SoptdModel::DEFAULT_START.tau1)
             .unit("s")
             .describe("Time constant tau1 of the SOPTD process (family 0)"),
         SOPTD_TAU2 = 6 => Variable::named("soptd_tau2", Real, Parameter, Tunable)
-            .start(0.5)
+            .start(SoptdModel::DEFAULT_START.tau2)
             .unit("s")
             .describe("Time constant tau2 of the SOPTD process (family 0)"),
         SWITCH_MODE = 7 => Variable::named("switchMode", Integer, Parameter, Fixed)
