@@ -872,12 +872,12 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
         package: !a.no_package,
         quiet: a.quiet,
     };
-    let (d, written) = design::run(&a.process, &options)?;
-    let scenario_diverged = std::fs::read_to_string(a.out.join("report.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["scenario"]["diverged"].as_u64())
-        .unwrap_or(0);
+    let design::DesignRun {
+        design: d,
+        written,
+        scenario,
+    } = design::run(&a.process, &options)?;
+    let scenario_diverged = scenario.as_ref().map_or(0, |s| s.diverged);
     if a.json {
         say!("{}", std::fs::read_to_string(a.out.join("report.json"))?);
     } else {

@@ -362,7 +362,14 @@ schedule = ["controller.Kp", "controller.Ki", "controller.Kd", "controller.lambd
 
 /// `fopid design`: check the file (nothing is written when it fails), compute, write the
 /// data, figures and report, then package the FMUs and run the scenario.
-pub fn run(path: &Path, options: &DesignOptions) -> Result<(Design, Vec<PathBuf>)> {
+/// What `run` did: the design, the files written, the scenario run (with packaging).
+pub struct DesignRun {
+    pub design: Design,
+    pub written: Vec<PathBuf>,
+    pub scenario: Option<ScenarioOutcome>,
+}
+
+pub fn run(path: &Path, options: &DesignOptions) -> Result<DesignRun> {
     let file = file::read(path)?;
     let seed = options.seed.unwrap_or(file.design.seed);
     let design = compute(&file, seed, options.quiet)?;
@@ -380,7 +387,11 @@ pub fn run(path: &Path, options: &DesignOptions) -> Result<(Design, Vec<PathBuf>
         simulation = Some(run_scenario(&scenario, &out.join("scenario"), options.quiet)?);
     }
     written.extend(report::write(&design, simulation.as_ref(), out)?);
-    Ok((design, written))
+    Ok(DesignRun {
+        design,
+        written,
+        scenario: simulation,
+    })
 }
 
 /// What the design's scenario run gave (for the report).
