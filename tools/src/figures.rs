@@ -6,6 +6,7 @@ use crate::pipeline::{plant_seed, progress, reduce_one, MapScheduler, RbfSchedul
 use anyhow::{Context, Result};
 use fmu_controller::fopid::FopidParams;
 use fmu_plant::{step_response, Family, Plant, ReductionOptions};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -132,6 +133,30 @@ fn rbf_curves(rbf: &RbfScheduler, maps: &MapScheduler, quiet: bool) -> Result<Ve
         c.map_fopid.push([mf.kp, mf.ki, mf.kd, mf.lambda, mf.mu]);
     }
     Ok(curves)
+}
+
+/// One process's unit step responses sampled every `h`: the full process solid, its SOPTD
+/// model dashed, in one colour.
+pub(crate) fn step_pair(
+    chart: &mut ChartContext<SVGBackend, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    full: &[f64],
+    soptd: &[f64],
+    h: f64,
+    color: RGBAColor,
+) -> Result<()> {
+    let pts = |v: &[f64]| {
+        v.iter()
+            .enumerate()
+            .map(|(k, y)| (k as f64 * h, *y))
+            .collect::<Vec<_>>()
+    };
+    chart
+        .draw_series(LineSeries::new(pts(full), color.stroke_width(2)))
+        .map_err(plot_err)?;
+    chart
+        .draw_series(DashedLineSeries::new(pts(soptd), 4, 3, color.stroke_width(1)))
+        .map_err(plot_err)?;
+    Ok(())
 }
 
 pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
@@ -352,18 +377,7 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
             let plant = r.plant()?;
             let full = step_response(&plant.process(), h, horizon);
             let soptd = step_response(&Plant::Soptd(r.model).process(), h, horizon);
-            let pts = |v: &[f64]| {
-                v.iter()
-                    .enumerate()
-                    .map(|(k, y)| (k as f64 * h, *y))
-                    .collect::<Vec<_>>()
-            };
-            chart
-                .draw_series(LineSeries::new(pts(&full), color.stroke_width(2)))
-                .map_err(plot_err)?;
-            chart
-                .draw_series(DashedLineSeries::new(pts(&soptd), 4, 3, color.stroke_width(1)))
-                .map_err(plot_err)?;
+            step_pair(&mut chart, &full, &soptd, h, color)?;
             let y = 30 + 15 * i as i32;
             legend_area
                 .draw(&PathElement::new(vec![(2, y), (18, y)], color.stroke_width(2)))

@@ -148,19 +148,42 @@ pub fn reduce_one(plant: &Plant, options: &ReductionOptions) -> ReducedPlant {
 }
 
 pub fn reduce_all(plants: &[Plant], options: &ReductionOptions, quiet: bool) -> Vec<ReducedPlant> {
-    let bar = progress(plants.len(), "reduce", quiet);
-    let out = plants
+    let labelled: Vec<(Process, u8, f64)> = plants
+        .iter()
+        .map(|p| (p.process(), p.family().number(), p.parameter()))
+        .collect();
+    reduce_processes(&labelled, options, 0, "reduce", quiet)
+}
+
+/// Reduces processes labelled (process, family, parameter) in parallel; process i takes the
+/// seed `plant_seed(options.seed, offset + i)`, whatever thread runs it.
+pub fn reduce_processes(
+    processes: &[(Process, u8, f64)],
+    options: &ReductionOptions,
+    offset: usize,
+    what: &str,
+    quiet: bool,
+) -> Vec<ReducedPlant> {
+    let bar = progress(processes.len(), what, quiet);
+    let out = processes
         .par_iter()
         .enumerate()
         .progress_with(bar.clone())
-        .map(|(i, p)| {
-            reduce_one(
-                p,
+        .map(|(i, (process, family, parameter))| {
+            let r = reduce(
+                process,
                 &ReductionOptions {
-                    seed: plant_seed(options.seed, i),
+                    seed: plant_seed(options.seed, offset + i),
                     ..*options
                 },
-            )
+            );
+            ReducedPlant {
+                family: *family,
+                parameter: *parameter,
+                model: r.model,
+                j_nyquist: r.j_nyquist,
+                step_error: r.step_error,
+            }
         })
         .collect();
     bar.finish_and_clear();
@@ -186,21 +209,38 @@ pub fn tune_one(reduced: &ReducedPlant, full: Option<&Process>, settings: &Tunin
 }
 
 pub fn tune_all(reduced: &[ReducedPlant], settings: &TuningSettings, seed: u64, quiet: bool) -> Result<TunedFile> {
-    let plants: Vec<Plant> = reduced.iter().map(|r| r.plant()).collect::<Result<_>>()?;
-    let bar = progress(reduced.len(), "tune", quiet);
-    let tuned = reduced
-        .par_iter()
-        .zip(plants.par_iter())
-        .enumerate()
-        .progress_with(bar.clone())
-        .map(|(i, (r, p))| tune_one(r, Some(&p.process()), settings, plant_seed(seed, i)))
-        .collect();
-    bar.finish_and_clear();
+    let processes: Vec<Process> = reduced
+        .iter()
+        .map(|r| Ok(r.plant()?.process()))
+        .collect::<Result<_>>()?;
     Ok(TunedFile {
         settings: settings.clone(),
         seed,
-        plants: tuned,
+        plants: tune_processes(reduced, &processes, settings, seed, 0, "tune", quiet),
     })
+}
+
+/// Tunes each reduced plant in parallel, J_full on its process; plant i takes the seed
+/// `plant_seed(seed, offset + i)`, whatever thread runs it.
+pub fn tune_processes(
+    reduced: &[ReducedPlant],
+    processes: &[Process],
+    settings: &TuningSettings,
+    seed: u64,
+    offset: usize,
+    what: &str,
+    quiet: bool,
+) -> Vec<TunedPlant> {
+    let bar = progress(reduced.len(), what, quiet);
+    let tuned = reduced
+        .par_iter()
+        .zip(processes.par_iter())
+        .enumerate()
+        .progress_with(bar.clone())
+        .map(|(i, (r, p))| tune_one(r, Some(p), settings, plant_seed(seed, offset + i)))
+        .collect();
+    bar.finish_and_clear();
+    tuned
 }
 
 pub fn train(tuned: &TunedFile) -> Result<RbfScheduler> {

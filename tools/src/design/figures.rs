@@ -3,7 +3,7 @@
 //! of the full processes and their SOPTD models.
 
 use super::Design;
-use crate::figures::{legend_strip, plot_err};
+use crate::figures::{legend_strip, plot_err, step_pair};
 use anyhow::{Context, Result};
 use fmu_plant::{step_response, Plant, SoptdModel};
 use plotters::prelude::*;
@@ -198,18 +198,7 @@ fn step_figure(path: &Path, design: &Design) -> Result<()> {
         .map_err(plot_err)?;
     for (i, ((full, soptd), p)) in curves.iter().zip(&design.points).enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let pts = |v: &[f64]| {
-            v.iter()
-                .enumerate()
-                .map(|(k, y)| (k as f64 * h, *y))
-                .collect::<Vec<_>>()
-        };
-        chart
-            .draw_series(LineSeries::new(pts(full), color.stroke_width(2)))
-            .map_err(plot_err)?;
-        chart
-            .draw_series(DashedLineSeries::new(pts(soptd), 5, 4, color.stroke_width(1)))
-            .map_err(plot_err)?;
+        step_pair(&mut chart, full, soptd, h, color)?;
         let y = 40 + 18 * i as i32;
         legend_area
             .draw(&PathElement::new(vec![(4, y), (22, y)], color.stroke_width(2)))

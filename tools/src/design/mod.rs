@@ -8,7 +8,7 @@ pub mod file;
 pub mod report;
 
 use crate::mapfit;
-use crate::pipeline::{self, plant_seed, progress, ReducedPlant, Scheduler, TunedFile, TunedPlant};
+use crate::pipeline::{self, ReducedPlant, Scheduler, TunedFile, TunedPlant};
 use anyhow::{Context, Result};
 use file::{OperatingPoint, ProcessFile};
 use fmu_controller::schedule::{Network, Source};
@@ -16,9 +16,7 @@ use fmu_controller::supervisor::{check_loop_on, LoopCheck};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
 use fmu_plant::process::OPERATING_POINT_FAMILY;
-use fmu_plant::{reduce, ReductionOptions};
-use indicatif::ParallelProgressIterator;
-use rayon::prelude::*;
+use fmu_plant::ReductionOptions;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -105,28 +103,17 @@ pub fn settings_for(points: &[OperatingPoint]) -> TuningSettings {
 }
 
 fn reduce_points(points: &[OperatingPoint], seed: u64, offset: usize, what: &str, quiet: bool) -> Vec<ReducedPlant> {
-    let bar = progress(points.len(), what, quiet);
-    let out = points
-        .par_iter()
+    // A point is family 5, parameter its number 1-N: what the plant FMU selects it by.
+    let labelled: Vec<_> = points
+        .iter()
         .enumerate()
-        .progress_with(bar.clone())
-        .map(|(i, p)| {
-            let options = ReductionOptions {
-                seed: plant_seed(seed, offset + i),
-                ..Default::default()
-            };
-            let r = reduce(&p.process, &options);
-            ReducedPlant {
-                family: OPERATING_POINT_FAMILY as u8,
-                parameter: (i + 1) as f64,
-                model: r.model,
-                j_nyquist: r.j_nyquist,
-                step_error: r.step_error,
-            }
-        })
+        .map(|(i, p)| (p.process.clone(), OPERATING_POINT_FAMILY as u8, (i + 1) as f64))
         .collect();
-    bar.finish_and_clear();
-    out
+    let options = ReductionOptions {
+        seed,
+        ..Default::default()
+    };
+    pipeline::reduce_processes(&labelled, &options, offset, what, quiet)
 }
 
 fn tune_points(
@@ -138,16 +125,8 @@ fn tune_points(
     what: &str,
     quiet: bool,
 ) -> Vec<TunedPlant> {
-    let bar = progress(points.len(), what, quiet);
-    let out = reduced
-        .par_iter()
-        .zip(points.par_iter())
-        .enumerate()
-        .progress_with(bar.clone())
-        .map(|(i, (r, p))| pipeline::tune_one(r, Some(&p.process), settings, plant_seed(seed, offset + i)))
-        .collect();
-    bar.finish_and_clear();
-    out
+    let processes: Vec<_> = points.iter().map(|p| p.process.clone()).collect();
+    pipeline::tune_processes(reduced, &processes, settings, seed, offset, what, quiet)
 }
 
 /// The scheduled controller and the GA's at one check point, both on the full process.
