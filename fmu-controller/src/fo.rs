@@ -321,6 +321,45 @@ impl FractionalOperator {
         true
     }
 
+    /// The operator's transfer function at a complex `z`, exactly as `output`/`advance`
+    /// realize it (the discrete system, not the ideal `s^r`): what the loop check uses.
+    pub fn response(&self, z: Complex<f64>) -> Complex<f64> {
+        match &self.kind {
+            Kind::Oustaloup { discrete, .. } => discrete.response(z),
+            Kind::GrunwaldLetnikov {
+                weights,
+                scale,
+                integrators,
+                ..
+            } => {
+                // g = scale sum_j w_j z^-j v; then the integrator chain of `advance`:
+                // (z - 1) X_i = sum_{j<i} c_{i-j} X_j + c_{i+1} g, c_m = h^m / m!.
+                let zi = z.inv();
+                let mut g = Complex::new(0.0, 0.0);
+                let mut power = Complex::new(1.0, 0.0);
+                for w in weights {
+                    g += power * *w;
+                    power *= zi;
+                }
+                g *= *scale;
+                if integrators.is_empty() {
+                    return g;
+                }
+                let h = self.h;
+                let coefficient = |m: usize| (1..=m).fold(1.0, |acc, k| acc * h / k as f64);
+                let mut x: Vec<Complex<f64>> = Vec::with_capacity(integrators.len());
+                for i in 0..integrators.len() {
+                    let mut acc = g * coefficient(i + 1);
+                    for (j, xj) in x.iter().enumerate() {
+                        acc += xj * coefficient(i - j);
+                    }
+                    x.push(acc / (z - 1.0));
+                }
+                *x.last().expect("non-empty")
+            }
+        }
+    }
+
     /// Back to rest: zero state, empty history.
     pub fn reset(&mut self) {
         match &mut self.kind {
@@ -640,6 +679,32 @@ mod tests {
         op.set_order(-1.0).unwrap();
         // The fractional filter's states were zero and are dropped; the integral stays.
         assert!((op.output(0.0) - before).abs() < 1e-12);
+    }
+
+    /// `response` is the z-transform of the operator's own pulse response (|z| > 1, so the
+    /// integrators' sums converge), for both approximations, integral and derivative orders.
+    #[test]
+    fn response_is_the_z_transform_of_the_realization() {
+        let h = 0.1;
+        let z = Complex::from_polar(1.08, 0.6);
+        for approx in [
+            Approximation::default(),
+            Approximation::GrunwaldLetnikov { memory: 3.0 },
+        ] {
+            for r in [-2.4, -1.5, -1.0, -0.6, 0.4, 1.0, 1.7] {
+                let mut op = FractionalOperator::new(r, approx, h).unwrap();
+                let expected = op.response(z);
+                let mut sum = Complex::new(0.0, 0.0);
+                for k in 0..2500 {
+                    let v = if k == 0 { 1.0 } else { 0.0 };
+                    sum += op.step(v) * z.powi(-k);
+                }
+                assert!(
+                    (expected - sum).norm() < 1e-8 * sum.norm(),
+                    "{approx:?} r={r}: {expected} vs {sum}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -134,6 +134,13 @@ impl Fopid {
         u
     }
 
+    /// The controller's transfer function `U(z)/E(z)` as realized (no limits): `Kp + Ki
+    /// I(z) + Kd D(z)` with the discrete operators that run.
+    pub fn response(&self, z: nalgebra::Complex<f64>) -> nalgebra::Complex<f64> {
+        let p = &self.params;
+        self.integral.response(z) * p.ki + self.derivative.response(z) * p.kd + p.kp
+    }
+
     pub fn reset(&mut self) {
         self.integral.reset();
         self.derivative.reset();

@@ -4,10 +4,11 @@
 //! (`MapScheduler`, `data/schedule.json`), both under the hierarchical supervisor
 //! (`Scheduler::schedule`).
 
+use crate::fo::Approximation;
 use crate::fopid::FopidParams;
 use crate::map::ScheduleMap;
 use crate::rbf::RbfNetwork;
-use crate::supervisor::{check_loop, simc, LoopCheck, Requirements};
+use crate::supervisor::{check_realized, order_failure, simc, LoopCheck, Requirements};
 use crate::tuning::CostSettings;
 use fmu_plant::SoptdModel;
 use serde::{Deserialize, Serialize};
@@ -128,6 +129,21 @@ impl Scheduler {
     /// map's domain and pass the loop check (`supervisor`), or the robust fallback is used;
     /// without, the network's answer is taken as it is (the paper's scheme).
     pub fn schedule(&self, network: Network, fractional: bool, supervise: bool, m: &SoptdModel, h: f64) -> Decision {
+        let approximation = self.maps.cost.approximation;
+        self.schedule_realized(network, fractional, supervise, m, h, &approximation)
+    }
+
+    /// `schedule` for a controller realized with `approximation`: the loop check is of that
+    /// realization (the controller FMU's own setting).
+    pub fn schedule_realized(
+        &self,
+        network: Network,
+        fractional: bool,
+        supervise: bool,
+        m: &SoptdModel,
+        h: f64,
+        approximation: &Approximation,
+    ) -> Decision {
         let map = if fractional { &self.maps.fopid } else { &self.maps.pid };
         let Some(out) = map.evaluate(m) else {
             return Decision {
@@ -150,9 +166,11 @@ impl Scheduler {
             params.lambda = 1.0;
             params.mu = 1.0;
         }
-        let check = check_loop(&params, m, h);
+        let process = fmu_plant::Plant::Soptd(*m).process();
+        let check = check_realized(&params, approximation, &process, h);
         let req = &self.maps.requirements;
-        if !supervise || (out.in_domain && check.meets(req)) {
+        let orders = order_failure(&params);
+        if !supervise || (out.in_domain && check.meets(req) && orders.is_none()) {
             return Decision {
                 params,
                 source: Source::Network,
@@ -161,7 +179,9 @@ impl Scheduler {
                 reason: String::new(),
             };
         }
-        let reason = if out.in_domain {
+        let reason = if let (true, Some(orders)) = (out.in_domain, &orders) {
+            format!("the scheduled orders are refused: {orders}")
+        } else if out.in_domain {
             format!("the scheduled loop fails the check: {}", check.failures(req))
         } else {
             format!(
@@ -169,7 +189,7 @@ impl Scheduler {
                 out.distance, map.domain_radius
             )
         };
-        let (params, check) = robust_fallback(m, h, req);
+        let (params, check) = robust_fallback(m, h, req, approximation);
         Decision {
             params,
             source: Source::Fallback,
@@ -182,12 +202,19 @@ impl Scheduler {
 
 /// SIMC with tau_c = L + h/2, doubled until the loop meets the requirements (at most five
 /// times; the last is used either way and its check says so).
-pub fn robust_fallback(m: &SoptdModel, h: f64, req: &Requirements) -> (FopidParams, LoopCheck) {
+/// The loops are checked with the controller realized with `approximation`.
+pub fn robust_fallback(
+    m: &SoptdModel,
+    h: f64,
+    req: &Requirements,
+    approximation: &Approximation,
+) -> (FopidParams, LoopCheck) {
+    let process = fmu_plant::Plant::Soptd(*m).process();
     let mut tau_c = (m.l + 0.5 * h).max(0.1 * m.tau1.max(m.tau2));
     let mut best = None;
     for _ in 0..6 {
         let p = simc(m, h, tau_c);
-        let c = check_loop(&p, m, h);
+        let c = check_realized(&p, approximation, &process, h);
         best = Some((p, c));
         if c.meets(req) {
             break;

@@ -1,17 +1,33 @@
 //! The hierarchical supervisor of the paper's Section I: before scheduled parameters go
-//! into force, check the loop they give with the SOPTD model the controller was handed.
+//! into force, check the loop they give with the model the controller was handed.
 //!
-//! The check uses the exact fractional-order frequency response
-//! `L(jw) = (Kp + Ki (jw)^-lambda + Kd (jw)^mu) K e^{-jw (L + h/2)} / ((1 + jw tau1)(1 + jw tau2))`,
-//! where `h/2` is the delay of the sample-and-hold (the controller is sampled at `h`), over
-//! `0 < w <= pi/h` (above the Nyquist frequency a sampled controller has no response of its
-//! own). The SOPTD model is open-loop stable and the integral's branch point at `s = 0`
-//! maps to an arc that never crosses the negative real axis for lambda < 2, so the closed
-//! loop is stable exactly when the net number of crossings of the negative real axis left
-//! of -1 is zero (Nyquist). The margins are the classical ones; `Ms = max |1/(1 + L)|`.
+//! The check is of the loop that runs, not of an ideal continuous one: the controller is the
+//! discrete realization of eq. 7 that `Fopid` steps (Oustaloup's filters or Grünwald-Letnikov
+//! weights, the exact integrator, the filtered derivative, all sampled at `h`), and the
+//! process is sampled with the zero-order hold and its exact delay (`SampledProcess`, the
+//! modified z-transform). The loop is `L(z) = C(z) P(z)` with `e_k = r - y_k`, `u_k = C e_k`
+//! (feedthrough), `y_{k+1}` from the plant: negative feedback, closed-loop poles at the zeros
+//! of `1 + L(z)`.
+//!
+//! Stability is the discrete Nyquist criterion as an argument-principle count on the circle
+//! `|z| = 1 + 1e-7`: every open-loop pole lies inside it (the stable process, the
+//! controller's integrators at `z = 1`, its filters' poles, the delay's at `z = 0`), and
+//! `1 + L(infinity) = 1`, so the number of closed-loop poles outside the circle is minus the
+//! winding number of `1 + L` about 0, twice the phase change over the upper half circle
+//! divided by `2 pi`. The loop is stable when that number is zero. Poles between the unit
+//! circle and the contour (growth below 1e-7 per sample) count as stable.
+//!
+//! The response is evaluated exactly on a log grid of the angle `theta` that is refined until
+//! the delay-free part `L(z) z^d` is log-linear between neighbours within `GRID_TOLERANCE`;
+//! between grid points that smooth part is interpolated and the delay's `z^-d` applied exactly,
+//! in steps of at most `MAX_ROTATION` radians, so a long delay costs cheap steps only. The
+//! margins are the classical ones over `0 < theta <= pi` (up to the Nyquist frequency):
+//! gain margin from the crossings of the negative real axis inside the unit circle (a number
+//! wherever such a crossing exists), phase margin from the gain crossovers, `Ms = max |1/(1 + L)|`.
 
-use crate::fopid::FopidParams;
-use fmu_plant::{Process, SoptdModel};
+use crate::fo::Approximation;
+use crate::fopid::{Fopid, FopidParams};
+use fmu_plant::{Process, SampledProcess, SoptdModel};
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
 
@@ -83,61 +99,84 @@ impl LoopCheck {
     }
 }
 
-/// `(jw)^r` for w > 0.
-fn jw_pow(w: f64, r: f64) -> Complex<f64> {
-    Complex::from_polar(w.powf(r), r * std::f64::consts::FRAC_PI_2)
+/// The orders a scheduled or tuned controller may have: the tuning's bounds of lambda and
+/// mu. Outside them the realization is still checked honestly, but the supervisor refuses
+/// the parameters (`order_failure`).
+pub const ORDER_BOUNDS: (f64, f64) = (0.0, 2.0);
+
+/// Why the orders of `p` are refused, if they are (None when within `ORDER_BOUNDS`).
+pub fn order_failure(p: &FopidParams) -> Option<String> {
+    let (lo, hi) = ORDER_BOUNDS;
+    let bad: Vec<String> = [("lambda", p.lambda), ("mu", p.mu)]
+        .into_iter()
+        .filter(|(_, v)| !(*v >= lo && *v <= hi))
+        .map(|(name, v)| format!("{name} = {v} is outside the tuning bounds [{lo}, {hi}]"))
+        .collect();
+    (!bad.is_empty()).then(|| bad.join(", "))
 }
 
-/// The loop's frequency response at `w` (see the module docs).
-pub fn loop_response(p: &FopidParams, m: &SoptdModel, h: f64, w: f64) -> Complex<f64> {
-    let c = Complex::new(p.kp, 0.0) + jw_pow(w, -p.lambda) * p.ki + jw_pow(w, p.mu) * p.kd;
-    let delay = Complex::from_polar(1.0, -w * (m.l + 0.5 * h));
-    let lag = Complex::new(1.0, w * m.tau1) * Complex::new(1.0, w * m.tau2);
-    c * delay * m.k / lag
-}
+/// The radius of the counting contour minus 1 (see the module docs).
+const CONTOUR_MARGIN: f64 = 1e-7;
+/// Largest relative error of the log-linear interpolation of the delay-free loop response
+/// between grid points.
+const GRID_TOLERANCE: f64 = 2e-4;
+/// Largest rotation of the delay factor `z^-d` between two evaluated points (radians).
+const MAX_ROTATION: f64 = 0.05;
+/// A phase change of `1 + L` larger than this between two points is resolved by bisection.
+const MAX_PHASE_STEP: f64 = 0.5;
+/// Loops whose delay has more samples than this are not checked (reported unstable): the
+/// count would need more than some 10^8 steps.
+const MAX_DELAY_SAMPLES: usize = 2_000_000;
 
-/// An upper bound of |L(jw)| without the delay's rotation: where it is small, nothing of
-/// interest happens and the grid can stay coarse.
-fn loop_bound(p: &FopidParams, m: &SoptdModel, w: f64) -> f64 {
-    let c = p.kp.abs() + p.ki.abs() * w.powf(-p.lambda) + p.kd.abs() * w.powf(p.mu);
-    c * m.k.abs() / ((1.0 + (w * m.tau1).powi(2)) * (1.0 + (w * m.tau2).powi(2))).sqrt()
-}
-
-/// Below this bound of |L| the curve can neither encircle -1 nor give |S| above 1/(1 - 0.05).
-const NEGLIGIBLE: f64 = 0.05;
-
-/// Checks the loop of `p` with the model `m` at the sample step `h`. An invalid model or
-/// non-finite parameters give an unstable result.
+/// Checks the loop of `p` (default approximation) with the SOPTD model `m` at the sample
+/// step `h`. A model that is not finite, has `K = 0` or a negative delay or lag gives an
+/// unstable result; a negative `K` is checked as it is (positive gains then make it unstable).
 pub fn check_loop(p: &FopidParams, m: &SoptdModel, h: f64) -> LoopCheck {
-    let values = [p.kp, p.ki, p.kd, p.lambda, p.mu, m.k, m.l, m.tau1, m.tau2, h];
-    if values.iter().any(|v| !v.is_finite()) || m.k <= 0.0 || m.l < 0.0 || m.tau1 < 0.0 || m.tau2 < 0.0 || h <= 0.0 {
+    let values = [m.k, m.l, m.tau1, m.tau2];
+    if values.iter().any(|v| !v.is_finite()) || m.k == 0.0 || m.l < 0.0 || m.tau1 < 0.0 || m.tau2 < 0.0 {
         return UNSTABLE;
     }
-    check_response(
-        h,
-        m.residence_time().max(h),
-        m.l + 0.5 * h,
-        |w| loop_response(p, m, h, w),
-        |w| loop_bound(p, m, w),
-    )
+    check_loop_on(p, &fmu_plant::Plant::Soptd(*m).process(), h)
 }
 
-/// Checks the loop of `p` with a whole (stable) process, not its SOPTD model: the margins
-/// and Ms a user's tool sees with the real plant.
+/// Checks the loop of `p` (default approximation) with a whole (stable) process, not its
+/// SOPTD model: the margins and Ms a user's tool sees with the real plant.
 pub fn check_loop_on(p: &FopidParams, process: &Process, h: f64) -> LoopCheck {
+    check_realized(p, &Approximation::default(), process, h)
+}
+
+/// Checks the loop of `p` realized with `approximation`, sampled at `h`, on `process`.
+pub fn check_realized(p: &FopidParams, approximation: &Approximation, process: &Process, h: f64) -> LoopCheck {
+    analyze(p, approximation, process, h).map_or(UNSTABLE, |a| a.check)
+}
+
+/// The full analysis of a realized loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopAnalysis {
+    pub check: LoopCheck,
+    /// Closed-loop poles outside the unit circle (the Nyquist count); 0 when stable.
+    pub unstable_poles: i64,
+    /// `min |1 + L|` over the half circle: the distance of the Nyquist curve from -1
+    /// (`1/Ms` for a stable loop), small near the stability boundary.
+    pub distance: f64,
+}
+
+/// The analysis of the loop of `p` realized with `approximation` at `h` on `process`;
+/// None when the loop cannot be built or counted (non-finite values, a step or delay out of
+/// range, an approximation the controller refuses).
+pub fn analyze(p: &FopidParams, approximation: &Approximation, process: &Process, h: f64) -> Option<LoopAnalysis> {
     let values = [p.kp, p.ki, p.kd, p.lambda, p.mu, process.gain, process.delay, h];
-    if values.iter().any(|v| !v.is_finite()) || h <= 0.0 {
-        return UNSTABLE;
+    if values.iter().any(|v| !v.is_finite()) || h <= 0.0 || process.delay < 0.0 || process.gain == 0.0 {
+        return None;
     }
-    let controller = |w: f64| Complex::new(p.kp, 0.0) + jw_pow(w, -p.lambda) * p.ki + jw_pow(w, p.mu) * p.kd;
-    let bound = |w: f64| p.kp.abs() + p.ki.abs() * w.powf(-p.lambda) + p.kd.abs() * w.powf(p.mu);
-    check_response(
-        h,
-        (process.lag_time() + process.delay).max(h),
-        process.delay + 0.5 * h,
-        |w| controller(w) * process.frequency_response(w) * Complex::from_polar(1.0, -0.5 * w * h),
-        |w| bound(w) * process.frequency_response(w).norm(),
-    )
+    let controller = Fopid::new(*p, *approximation, h).ok()?;
+    let plant = SampledProcess::new(process, h);
+    let d = plant.delay_samples();
+    if d > MAX_DELAY_SAMPLES {
+        return None;
+    }
+    let smooth = |z: Complex<f64>| controller.response(z) * plant.response_without_delay(z);
+    count_and_margins(d, smooth)
 }
 
 const UNSTABLE: LoopCheck = LoopCheck {
@@ -147,74 +186,182 @@ const UNSTABLE: LoopCheck = LoopCheck {
     ms: f64::INFINITY,
 };
 
-/// The Nyquist count, margins and Ms of a loop response `response(w)` over
-/// `0 < w <= pi/h`; `bound(w) >= |L(jw)|`, `scale` the plant's time scale and `delay` its
-/// delay including the hold's (both set the grid).
-fn check_response(
-    h: f64,
-    scale: f64,
-    delay: f64,
-    response: impl Fn(f64) -> Complex<f64>,
-    bound: impl Fn(f64) -> f64,
-) -> LoopCheck {
-    let w_hi = std::f64::consts::PI / h;
-    let w_lo = (1e-4 / scale).min(w_hi * 1e-6);
-    // Coarse log grid: where the bound is negligible from some frequency on, stop there.
-    let coarse: Vec<f64> = (0..=400).map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / 400.0)).collect();
-    let mut w_end = w_lo;
-    for &w in coarse.iter().rev() {
-        if bound(w) >= NEGLIGIBLE {
-            w_end = w;
-            break;
-        }
-    }
-    let w_end = (w_end * 1.1).min(w_hi);
-    // Fine grid: log spacing of 0.5 %, and steps short enough for the delay's rotation.
-    let max_rotation = 0.02;
-    let mut crossings = 0i32;
-    let mut gain_margin = f64::INFINITY;
-    let mut phase_margin = f64::INFINITY;
-    let mut ms: f64 = 1.0;
-    let mut w = w_lo;
-    let mut prev = response(w);
-    let mut points = 0usize;
-    while w < w_end && points < 200_000 {
-        points += 1;
-        let dw = (w * 0.005).min(max_rotation / delay).max(w * 1e-6);
-        let w_next = (w + dw).min(w_end);
-        let next = response(w_next);
-        ms = ms.max(1.0 / (Complex::new(1.0, 0.0) + next).norm());
-        // A crossing of the real axis on the negative side.
-        if (prev.im > 0.0) != (next.im > 0.0) {
-            let f = prev.im / (prev.im - next.im);
-            let re = prev.re + f * (next.re - prev.re);
-            if re < -1.0 {
-                // Downwards (Im from + to -) is clockwise about -1.
-                crossings += if prev.im > 0.0 { 1 } else { -1 };
-            } else if re < 0.0 {
-                gain_margin = gain_margin.min(-1.0 / re);
+/// What the walk along the half circle collects.
+struct Walk {
+    previous: Complex<f64>,
+    phase: f64,
+    distance: f64,
+    gain_margin: f64,
+    phase_margin: f64,
+}
+
+impl Walk {
+    /// Moves from the current point to `l = eval(s1)`, the current point being `eval(s0)`:
+    /// a crossing of the negative real axis or of the unit circle is located by bisection
+    /// of `eval`, so the margins do not depend on the walk's step.
+    fn visit(&mut self, eval: &impl Fn(f64) -> Complex<f64>, s0: f64, s1: f64, l: Complex<f64>) {
+        let prev = self.previous;
+        self.phase += ((l + 1.0) / (prev + 1.0)).arg();
+        self.distance = self.distance.min((l + 1.0).norm());
+        let bisect = |inside: &dyn Fn(Complex<f64>) -> bool| {
+            let (mut lo, mut hi) = (s0, s1);
+            let start = inside(prev);
+            for _ in 0..50 {
+                let mid = 0.5 * (lo + hi);
+                if inside(eval(mid)) == start {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            eval(0.5 * (lo + hi))
+        };
+        if (prev.im > 0.0) != (l.im > 0.0) {
+            let at = bisect(&|v| v.im > 0.0);
+            if at.re < 0.0 && at.re > -1.0 {
+                self.gain_margin = self.gain_margin.min(-1.0 / at.re);
             }
         }
-        // A gain crossover.
-        if (prev.norm() >= 1.0) != (next.norm() >= 1.0) {
-            let f = (prev.norm() - 1.0) / (prev.norm() - next.norm());
-            let at = prev + (next - prev) * f;
+        if (prev.norm() >= 1.0) != (l.norm() >= 1.0) {
+            let at = bisect(&|v| v.norm() >= 1.0);
             let pm = 180.0 + at.arg().to_degrees();
             let pm = if pm > 180.0 { pm - 360.0 } else { pm };
-            phase_margin = phase_margin.min(pm);
+            self.phase_margin = self.phase_margin.min(pm);
         }
-        prev = next;
-        w = w_next;
+        self.previous = l;
     }
-    if crossings != 0 || !ms.is_finite() {
-        return UNSTABLE;
+}
+
+/// The Nyquist count and the margins of `L(z) = smooth(z) z^-d` (see the module docs).
+fn count_and_margins(d: usize, smooth: impl Fn(Complex<f64>) -> Complex<f64>) -> Option<LoopAnalysis> {
+    let rho = 1.0 + CONTOUR_MARGIN;
+    let at = |theta: f64| smooth(Complex::from_polar(rho, theta));
+    let pi = std::f64::consts::PI;
+    // The coarse grid: theta = 0, then geometric from a hundredth of the contour's distance
+    // from the integrators' pole to pi, refined where log-linear interpolation is not good
+    // enough (checked at each interval's geometric midpoint).
+    let first = CONTOUR_MARGIN * 1e-2;
+    let ratio: f64 = 1.05;
+    let count = ((pi / first).ln() / ratio.ln()).ceil() as usize;
+    let mut grid: Vec<(f64, Complex<f64>)> = Vec::with_capacity(4 * count);
+    grid.push((0.0, at(0.0)));
+    let mut theta = first;
+    let mut g = at(theta);
+    grid.push((theta, g));
+    for i in 1..=count {
+        let next_theta = if i == count { pi } else { first * ratio.powi(i as i32) };
+        let next_g = at(next_theta);
+        refine(&at, (theta, g), (next_theta, next_g), 0, &mut grid);
+        theta = next_theta;
+        g = next_g;
     }
-    LoopCheck {
-        stable: true,
-        gain_margin,
-        phase_margin,
-        ms,
+    if grid.iter().any(|(_, g)| !(g.re.is_finite() && g.im.is_finite())) {
+        return None;
     }
+    let rho_d = rho.powf(-(d as f64));
+    let delay = |theta: f64| Complex::from_polar(rho_d, -(d as f64) * theta);
+    let l0 = grid[0].1 * delay(0.0);
+    let mut walk = Walk {
+        previous: l0,
+        phase: 0.0,
+        distance: (l0 + 1.0).norm(),
+        gain_margin: f64::INFINITY,
+        phase_margin: f64::INFINITY,
+    };
+    for pair in grid.windows(2) {
+        let ((ta, ga), (tb, gb)) = (pair[0], pair[1]);
+        // L at the fraction s of the interval: ln G interpolated linearly in ln theta (exact
+        // for the power laws of s^r), or in theta on the first interval, which starts at 0;
+        // the delay's rotation exact.
+        let ratio_g = (gb / ga).ln();
+        let eval = |s: f64| -> Complex<f64> {
+            if s >= 1.0 {
+                return gb * delay(tb);
+            }
+            let theta = if ta > 0.0 {
+                ta * (tb / ta).powf(s)
+            } else {
+                ta + (tb - ta) * s
+            };
+            ga * (ratio_g * s).exp() * delay(theta)
+        };
+        let steps = ((d as f64 * (tb - ta) / MAX_ROTATION).ceil() as usize).max(1);
+        for k in 1..=steps {
+            let (s0, s1) = ((k - 1) as f64 / steps as f64, k as f64 / steps as f64);
+            let l = eval(s1);
+            let jump = ((l + 1.0) / (walk.previous + 1.0)).arg().abs();
+            if jump > MAX_PHASE_STEP {
+                // 1 + L passes close to 0: walk this step in finer pieces.
+                let pieces = 64;
+                for q in 1..pieces {
+                    let a = s0 + (s1 - s0) * (q - 1) as f64 / pieces as f64;
+                    let b = s0 + (s1 - s0) * q as f64 / pieces as f64;
+                    walk.visit(&eval, a, b, eval(b));
+                }
+                walk.visit(&eval, s0 + (s1 - s0) * (pieces - 1) as f64 / pieces as f64, s1, l);
+            } else {
+                walk.visit(&eval, s0, s1, l);
+            }
+        }
+    }
+    // At theta = pi, L is real: a value in (-1, 0) there is a phase crossover at the
+    // Nyquist frequency.
+    let last = walk.previous;
+    if last.re < 0.0 && last.re > -1.0 && last.im.abs() <= 1e-9 * last.norm().max(1e-300) {
+        walk.gain_margin = walk.gain_margin.min(-1.0 / last.re);
+    }
+    let winding = walk.phase / pi;
+    let rounded = winding.round();
+    if (winding - rounded).abs() > 0.25 {
+        // Not a whole count: the curve passes too close to -1 to tell (fail safe).
+        return Some(LoopAnalysis {
+            check: UNSTABLE,
+            unstable_poles: -1,
+            distance: walk.distance,
+        });
+    }
+    let unstable_poles = -(rounded as i64);
+    let check = if unstable_poles == 0 {
+        LoopCheck {
+            stable: true,
+            gain_margin: walk.gain_margin,
+            phase_margin: walk.phase_margin,
+            ms: 1.0 / walk.distance,
+        }
+    } else {
+        UNSTABLE
+    };
+    Some(LoopAnalysis {
+        check,
+        unstable_poles,
+        distance: walk.distance,
+    })
+}
+
+/// Appends the grid points after `a` up to and including `b`, splitting the interval while
+/// the log-linear interpolation misses the response at its geometric midpoint.
+fn refine(
+    at: &impl Fn(f64) -> Complex<f64>,
+    a: (f64, Complex<f64>),
+    b: (f64, Complex<f64>),
+    depth: usize,
+    grid: &mut Vec<(f64, Complex<f64>)>,
+) {
+    let mid = (a.0 * b.0).sqrt();
+    if depth < 24 && mid > a.0 && mid < b.0 {
+        let g = at(mid);
+        let guess = a.1 * ((b.1 / a.1).ln() * 0.5).exp();
+        let error = (g - guess).norm() / g.norm().max(guess.norm()).max(1e-300);
+        // Also split where the smooth part turns fast: its phase over the interval must stay
+        // small enough for the principal logarithm to be the right branch.
+        let turn = (b.1 / a.1).arg().abs();
+        if !(error <= GRID_TOLERANCE) || turn > 0.5 {
+            refine(at, a, (mid, g), depth + 1, grid);
+            refine(at, (mid, g), b, depth + 1, grid);
+            return;
+        }
+    }
+    grid.push(b);
 }
 
 /// Skogestad's SIMC rule for a SOPTD model, in the parallel form of eq. 7: `tau_c` is the
@@ -264,37 +411,49 @@ mod tests {
     }
 
     #[test]
-    fn proportional_control_of_a_lag_has_the_textbook_margins() {
-        // L(s) = 1 / (s + 1), no delay, h tiny: never unstable, no phase crossover, Ms = 1.
-        let c = check_loop(&FopidParams::pid(1.0, 0.0, 0.0), &model(1.0, 0.0, 1.0, 0.0), 1e-6);
-        assert!(c.stable);
-        assert!(c.gain_margin.is_infinite());
-        // |L| = 1 only at w = 0: no crossover inside the grid.
-        assert!(c.ms <= 1.0 + 1e-9, "{c:?}");
+    fn proportional_control_of_a_lag_has_the_discrete_margins() {
+        // C = 1, P = 1/(s + 1) sampled at h: L(z) = (1 - q)/(z - q), q = e^-h. No delay, so
+        // the only phase crossover is at the Nyquist frequency, L(-1) = -(1 - q)/(1 + q):
+        // GM = (1 + q)/(1 - q), and |1 + L| is smallest there: Ms = (1 + q)/(2 q).
+        let h = 0.1;
+        let q = (-h as f64).exp();
+        let c = check_loop(&FopidParams::pid(1.0, 0.0, 0.0), &model(1.0, 0.0, 1.0, 0.0), h);
+        assert!(c.stable, "{c:?}");
+        assert!((c.gain_margin / ((1.0 + q) / (1.0 - q)) - 1.0).abs() < 1e-6, "{c:?}");
+        assert!((c.ms / ((1.0 + q) / (2.0 * q)) - 1.0).abs() < 1e-6, "{c:?}");
+        // |L| < 1 everywhere but at z = 1, where it is 1: no gain crossover inside.
+        assert!(c.phase_margin.is_infinite(), "{c:?}");
     }
 
     #[test]
     fn integrating_delay_loop_matches_the_analytic_margins() {
-        // L(s) = k e^{-s} / s (Ki = k, tau1 = tau2 = 0 is not a valid SOPTD, so use a
-        // tiny lag). Phase crossover at w = pi/2: GM = pi/(2k); gain crossover at w = k:
-        // PM = 90 - k * 180/pi degrees.
+        // C = k/s (the exact integrator: h/(z - 1)), P = e^{-s} with a negligible lag
+        // (z^-101 at h = 0.01: the sampled lag adds a sample): L(z) = k h z^-101 / (z - 1).
+        // With z - 1 = 2j sin(theta/2) e^{j theta/2}: arg L = -pi/2 - 101.5 theta,
+        // |L| = k h / (2 sin(theta/2)).
+        let h = 0.01;
         let k = 0.5;
-        let h = 1e-6;
-        let c = check_loop(&FopidParams::pid(0.0, k, 0.0), &model(1.0, 1.0 - 0.5 * h, 1e-9, 0.0), h);
-        assert!(c.stable);
-        assert!((c.gain_margin - std::f64::consts::PI / (2.0 * k)).abs() < 1e-3, "{c:?}");
-        assert!((c.phase_margin - (90.0 - k.to_degrees())).abs() < 0.05, "{c:?}");
-        // Above k = pi/2 the loop is unstable.
-        let c = check_loop(
-            &FopidParams::pid(0.0, 1.7, 0.0),
-            &model(1.0, 1.0 - 0.5 * h, 1e-9, 0.0),
-            h,
-        );
-        assert!(!c.stable, "{c:?}");
+        let plant = model(1.0, 1.0, 1e-9, 0.0);
+        let c = check_loop(&FopidParams::pid(0.0, k, 0.0), &plant, h);
+        assert!(c.stable, "{c:?}");
+        let theta_pc = std::f64::consts::FRAC_PI_2 / 101.5;
+        let gm = 2.0 * (theta_pc / 2.0).sin() / (k * h);
+        assert!((c.gain_margin / gm - 1.0).abs() < 1e-4, "{c:?} vs GM {gm}");
+        let theta_gc = 2.0 * (k * h / 2.0).asin();
+        let pm = 90.0 - (101.5 * theta_gc).to_degrees();
+        assert!((c.phase_margin - pm).abs() < 0.01, "{c:?} vs PM {pm}");
+        // Past the gain margin the loop is unstable.
+        for (factor, stable) in [(0.99, true), (1.01, false)] {
+            let c = check_loop(&FopidParams::pid(0.0, k * gm * factor, 0.0), &plant, h);
+            assert_eq!(c.stable, stable, "x{factor}: {c:?}");
+        }
     }
 
     #[test]
-    fn simc_is_robust_on_typical_models() {
+    fn the_robust_fallback_meets_the_requirements_on_typical_models() {
+        // SIMC itself (tau_c = L + h/2) can miss Ms <= 2 on the realized loop: its filtered
+        // derivative has about twice the ideal gain at the Nyquist frequency. The fallback
+        // detunes until the requirements hold.
         let h = 0.05;
         for m in [
             model(1.0, 0.5, 2.0, 0.5),
@@ -302,7 +461,7 @@ mod tests {
             model(0.3, 0.1, 10.0, 1.0),
             model(5.0, 20.0, 3.0, 0.0),
         ] {
-            let c = check_loop(&simc(&m, h, m.l + 0.5 * h), &m, h);
+            let (_, c) = crate::schedule::robust_fallback(&m, h, &Requirements::default(), &Approximation::default());
             assert!(c.meets(&Requirements::default()), "{m:?}: {c:?}");
         }
     }

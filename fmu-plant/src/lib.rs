@@ -8,10 +8,12 @@ pub mod optim;
 pub mod points;
 pub mod process;
 pub mod reduction;
+pub mod sampled;
 pub mod sim;
 pub mod transfer;
 
 pub use process::{Family, Plant, PlantError, Process, SoptdModel};
 pub use reduction::{reduce, FrequencyGrid, Reduction, ReductionOptions};
+pub use sampled::SampledProcess;
 pub use sim::{step_response, ProcessSimulator};
 pub use transfer::Factor;

@@ -225,6 +225,81 @@ impl DiscreteStateSpace {
     }
 }
 
+impl DiscreteStateSpace {
+    /// The transfer function `D + C (zI - Phi)^-1 Gamma` at a complex `z`: the sampled
+    /// system exactly as `advance`/`output` run it (input held over each step).
+    pub fn response(&self, z: Complex<f64>) -> Complex<f64> {
+        let x = solve_shifted(self.n, &self.phi, z, |i| Complex::new(self.gamma[i], 0.0));
+        self.c.iter().zip(&x).map(|(c, xi)| xi * *c).sum::<Complex<f64>>() + self.d
+    }
+
+    /// `Phi` (row-major), for building larger sampled systems from this one.
+    pub fn phi(&self) -> &[f64] {
+        &self.phi
+    }
+
+    pub fn gamma(&self) -> &[f64] {
+        &self.gamma
+    }
+
+    pub fn feedthrough(&self) -> f64 {
+        self.d
+    }
+}
+
+/// Solves `(z I - Phi) x = rhs` for an `n x n` row-major `Phi`. Block lower triangular
+/// matrices with blocks of at most 2 x 2 (every realization in this project: cascades of
+/// first- and second-order sections) are solved by block forward substitution in O(n^2);
+/// anything else by a dense LU.
+pub fn solve_shifted(n: usize, phi: &[f64], z: Complex<f64>, rhs: impl Fn(usize) -> Complex<f64>) -> Vec<Complex<f64>> {
+    let zero = Complex::new(0.0, 0.0);
+    let at = |i: usize, j: usize| phi[i * n + j];
+    // Block sizes: row i opens a 2 x 2 block when Phi[i][i+1] != 0; nothing else may lie
+    // above the diagonal.
+    let mut blocks = Vec::new();
+    let mut i = 0;
+    let mut structured = true;
+    while i < n {
+        let size = if i + 1 < n && at(i, i + 1) != 0.0 { 2 } else { 1 };
+        for r in i..i + size {
+            if (i + size..n).any(|c| at(r, c) != 0.0) {
+                structured = false;
+            }
+        }
+        blocks.push((i, size));
+        i += size;
+    }
+    if !structured {
+        let m = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+            let diag = if i == j { z } else { zero };
+            diag - Complex::new(at(i, j), 0.0)
+        });
+        let b = nalgebra::DVector::from_fn(n, |i, _| rhs(i));
+        return match m.lu().solve(&b) {
+            Some(x) => x.iter().copied().collect(),
+            None => vec![Complex::new(f64::INFINITY, 0.0); n],
+        };
+    }
+    let mut x = vec![zero; n];
+    for (i, size) in blocks {
+        let mut r = [zero; 2];
+        for (k, rk) in r.iter_mut().enumerate().take(size) {
+            let row = i + k;
+            *rk = rhs(row) + (0..i).map(|j| x[j] * at(row, j)).sum::<Complex<f64>>();
+        }
+        if size == 1 {
+            x[i] = r[0] / (z - at(i, i));
+        } else {
+            // [[z - a, -b], [-c, z - d]] x = r
+            let (a, b, c, d) = (z - at(i, i), -at(i, i + 1), -at(i + 1, i), z - at(i + 1, i + 1));
+            let det = a * d - b * c;
+            x[i] = (r[0] * d - b * r[1]) / det;
+            x[i + 1] = (a * r[1] - c * r[0]) / det;
+        }
+    }
+    x
+}
+
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(p, q)| p * q).sum()
@@ -260,6 +335,39 @@ mod tests {
                 (got - expected).norm() < 1e-10 * expected.norm().max(1.0),
                 "w={w}: {got} vs {expected}"
             );
+        }
+    }
+
+    #[test]
+    fn discrete_response_is_the_z_transform_of_the_impulse_response() {
+        // Sum_k g_k z^-k of the simulated impulse response (u = 1 at k = 0) against
+        // `response`, at |z| = 1.2 where the sum converges fast; a second-order block makes
+        // the structure 2 x 2 blocked, the general path is checked with a full matrix.
+        let lagged = StateSpace::cascade(&[Section::lag(0.7), Section::lead_lag(0.3, 1.0, 2.0)], 1.5);
+        let resonant = StateSpace {
+            a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]),
+            b: vec![0.0, 1.0],
+            c: vec![2.0, 0.5],
+            d: 0.0,
+        };
+        let full = StateSpace {
+            a: DMatrix::from_row_slice(3, 3, &[-1.0, 0.2, 0.3, 0.1, -2.0, 0.5, 0.0, 0.4, -0.7]),
+            b: vec![1.0, 0.0, 0.5],
+            c: vec![0.3, 1.0, -0.2],
+            d: 0.1,
+        };
+        for ss in [lagged, resonant, full] {
+            let d = ss.zoh(0.1);
+            let z = Complex::from_polar(1.2, 0.9);
+            let mut x = vec![0.0; d.order()];
+            let mut sum = Complex::new(0.0, 0.0);
+            for k in 0..400 {
+                let u = if k == 0 { 1.0 } else { 0.0 };
+                sum += d.output(&x, u) * z.powi(-k);
+                d.advance(&mut x, u);
+            }
+            let got = d.response(z);
+            assert!((got - sum).norm() < 1e-10 * sum.norm(), "{got} vs {sum}");
         }
     }
 

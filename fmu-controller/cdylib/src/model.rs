@@ -358,12 +358,14 @@ impl FopidController {
             } else {
                 Network::Map
             };
-            let mut d = self.scheduler.schedule(
+            let approximation = self.approximation();
+            let mut d = self.scheduler.schedule_realized(
                 network,
                 self.settings.fractional,
                 self.settings.supervisor,
                 &m,
                 self.settings.sample_step,
+                &approximation,
             );
             if d.source == Source::Kept {
                 // Nothing to schedule from: the parameters in force stay (the fixed ones
