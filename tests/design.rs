@@ -29,7 +29,8 @@ fn descending(factors: &[Vec<f64>]) -> Vec<f64> {
 /// transfer functions writes them.
 fn bench_as_transfer_functions() -> String {
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
-    let mut text = String::from("name = \"test bench as transfer functions\"\n");
+    // Eq. 8 as published: the shipped test-bench results were tuned with it.
+    let mut text = String::from("name = \"test bench as transfer functions\"\n[design]\ncost = \"paper\"\n");
     for plant in Plant::paper_bench() {
         let Plant::TestBench { family, parameter: p } = plant else {
             unreachable!()
@@ -230,4 +231,89 @@ fn the_example_schedules_well_between_its_points() {
     assert!(pid.median <= report::TARGETS.median, "{pid:?}");
     assert!(pid.max_in_domain <= report::TARGETS.max_in_domain, "{pid:?}");
     assert_eq!(pid.unstable, 0);
+}
+
+/// The example with every process gain times `factor` (u in another unit, or a reverse
+/// sign), designed with the default cost.
+fn example_scaled(factor: f64) -> (file::ProcessFile, design::Design) {
+    let mut f = file::read(&root().join("examples/water-heater.toml")).unwrap();
+    assert_eq!(
+        f.design.cost,
+        fmu_controller::tuning::CostKind::Normalized,
+        "the default cost"
+    );
+    for p in f.points.iter_mut().chain(f.checks.iter_mut()) {
+        p.process.gain *= factor;
+    }
+    let d = design::compute(&f, f.design.seed, true).unwrap();
+    (f, d)
+}
+
+/// The same design in another unit of u (gains x100 and x0.01) gives the same controllers up
+/// to the unit: gains within 1 % (times the unit's factor), orders within 0.01, at every
+/// point, PID and FOPID; the scheduled check points likewise. A reverse-acting copy (gains
+/// x -1) gives the gains of the other sign, each loop the same.
+#[test]
+fn the_default_cost_gives_the_same_controllers_in_any_unit_of_u() {
+    let (_, base) = example_scaled(1.0);
+    for factor in [100.0, 0.01, -1.0] {
+        let (_, d) = example_scaled(factor);
+        let pairs = base.points.iter().zip(&d.points).flat_map(|(a, b)| {
+            [
+                (a.point.name.clone(), a.tuned.pid.params, b.tuned.pid.params),
+                (a.point.name.clone(), a.tuned.fopid.params, b.tuned.fopid.params),
+            ]
+        });
+        let checks = base.checks.iter().zip(&d.checks).flat_map(|(a, b)| {
+            [
+                (a.point.name.clone(), a.pid.params, b.pid.params),
+                (a.point.name.clone(), a.fopid.params, b.fopid.params),
+            ]
+        });
+        for (name, a, b) in pairs.chain(checks) {
+            for (what, x, y) in [("Kp", a.kp, b.kp), ("Ki", a.ki, b.ki), ("Kd", a.kd, b.kd)] {
+                let expected = x / factor;
+                assert!(
+                    (y - expected).abs() <= 0.01 * expected.abs() + 1e-12,
+                    "x{factor} {name}: {what} {y} vs {expected}"
+                );
+            }
+            assert!((a.lambda - b.lambda).abs() <= 0.01, "x{factor} {name}: lambda");
+            assert!((a.mu - b.mu).abs() <= 0.01, "x{factor} {name}: mu");
+        }
+        assert_eq!(d.action, factor.signum());
+    }
+}
+
+/// Small and large gains with the default cost: every tuned and scheduled loop tracks on the
+/// full process (final error within 1 % of the step at the horizon) and is stable, and the
+/// map schedules its own design points without a fallback.
+#[test]
+fn small_and_large_gains_control_with_the_default_cost() {
+    use fmu_controller::tuning::closed_loop;
+    for factor in [0.01, 25.0] {
+        let (f, d) = example_scaled(factor);
+        let cost = &d.tuned.settings.cost;
+        let gains: Vec<f64> = f.points.iter().map(|p| p.process.gain).collect();
+        assert!(
+            gains.iter().all(|k| if factor < 1.0 { *k <= 0.05 } else { *k >= 19.9 }),
+            "{gains:?}"
+        );
+        for (p, t) in f.points.iter().zip(&d.tuned.plants) {
+            let horizon = cost.horizon(&t.model);
+            for c in [t.pid.params, t.fopid.params] {
+                let mut last = None;
+                let mut rec = |s: fmu_controller::tuning::Sample| last = Some(s);
+                let run = closed_loop(&p.process, &c, cost, horizon, Some(&mut rec));
+                assert!(!run.diverged, "x{factor} {}: diverged", p.name);
+                let e = last.unwrap().e;
+                assert!(e.abs() <= 0.01, "x{factor} {}: final error {e} of a unit step", p.name);
+            }
+        }
+        for c in &d.checks {
+            for k in [&c.pid, &c.fopid] {
+                assert!(!k.diverged && k.check.stable, "x{factor} {}", c.point.name);
+            }
+        }
+    }
 }

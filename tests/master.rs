@@ -194,3 +194,37 @@ fn the_default_scenario_gives_the_shipped_results_byte_for_byte() {
         "results/paper-metrics.json differs from what the default scenario measures now"
     );
 }
+
+/// The paper's exact network schedules loops that diverge (scenarios/paper-network.toml);
+/// under the supervisor's check of the realized loop, in the continuous scenario over 100
+/// seeds, every such schedule is caught and falls back: no realization diverges, PID or
+/// FOPID. (With the ideal continuous-time check, 15 of 40 FOPID realizations diverged.)
+#[test]
+fn the_supervisor_catches_every_diverging_schedule_of_the_paper_network() {
+    dist("TestBenchPlant.fmu");
+    dist("FopidController.fmu");
+    let out = scratch("paper-network-supervised");
+    let options = SimulateOptions {
+        compare: vec![Controller::Pid, Controller::Fopid],
+        runs: 100,
+        seed: None,
+        out: out.clone(),
+        quiet: true,
+        sink: quiet(),
+    };
+    let r = master::simulate(&root().join("scenarios/paper-network-supervised.toml"), &options).unwrap();
+    assert_eq!(r.realizations.len(), 100);
+    assert!(r.diverged().is_empty(), "diverged: {:?}", r.diverged());
+    // The network's answers were refused somewhere: the test is of the supervisor, not of a
+    // scenario in which the network happened to behave.
+    let fallbacks = std::fs::read_to_string(out.join("paper-network-supervised-fopid.csv")).unwrap();
+    let header: Vec<&str> = fallbacks.lines().next().unwrap().split(',').collect();
+    let column = header.iter().position(|h| *h == "\"controller.fallback\"").unwrap();
+    assert!(
+        fallbacks
+            .lines()
+            .skip(1)
+            .any(|l| l.split(',').nth(column).is_some_and(|v| v.parse::<f64>() == Ok(1.0))),
+        "no fallback in the last realization's FOPID run"
+    );
+}

@@ -92,8 +92,8 @@ pub enum Source {
     Network,
     /// The supervisor's robust fallback (SIMC) replaced the network's answer.
     Fallback,
-    /// The SOPTD inputs cannot be scheduled (K <= 0, a negative or non-finite value): the
-    /// parameters in force stay.
+    /// The SOPTD inputs cannot be scheduled (K = 0, a negative or non-finite delay or lag):
+    /// the parameters in force stay.
     Kept,
 }
 
@@ -145,6 +145,28 @@ impl Scheduler {
         approximation: &Approximation,
     ) -> Decision {
         let map = if fractional { &self.maps.fopid } else { &self.maps.pid };
+        let valid = [m.k, m.l, m.tau1, m.tau2].iter().all(|v| v.is_finite())
+            && m.l >= 0.0
+            && m.tau1 >= 0.0
+            && m.tau2 >= 0.0
+            && m.l + m.tau1 + m.tau2 > 0.0;
+        if valid && m.k < 0.0 {
+            // The process acts against the controller's action (a sign change at run time, or
+            // a direct-acting process behind a reverse-acting controller): the networks know
+            // positive gains only, and their answer would be positive feedback. SIMC of the
+            // model itself has the right sign; flagged whether or not the supervisor is on.
+            let (params, check) = robust_fallback(m, h, &self.maps.requirements, approximation);
+            return Decision {
+                params,
+                source: Source::Fallback,
+                in_domain: false,
+                check: Some(check),
+                reason: format!(
+                    "the SOPTD gain K = {} is negative: the process's output falls as u rises, against the controller's action (set action = -1, direct acting, for such a process); the SIMC fallback of the right sign is in force",
+                    m.k
+                ),
+            };
+        }
         let Some(out) = map.evaluate(m) else {
             return Decision {
                 params: FopidParams::pid(0.0, 0.0, 0.0),

@@ -355,7 +355,8 @@ fn refine(
         // Also split where the smooth part turns fast: its phase over the interval must stay
         // small enough for the principal logarithm to be the right branch.
         let turn = (b.1 / a.1).arg().abs();
-        if !(error <= GRID_TOLERANCE) || turn > 0.5 {
+        // A NaN error refines too (until the depth runs out), hence not `error > tolerance`.
+        if error.is_nan() || error > GRID_TOLERANCE || turn > 0.5 {
             refine(at, a, (mid, g), depth + 1, grid);
             refine(at, (mid, g), b, depth + 1, grid);
             return;
@@ -415,8 +416,8 @@ mod tests {
         // C = 1, P = 1/(s + 1) sampled at h: L(z) = (1 - q)/(z - q), q = e^-h. No delay, so
         // the only phase crossover is at the Nyquist frequency, L(-1) = -(1 - q)/(1 + q):
         // GM = (1 + q)/(1 - q), and |1 + L| is smallest there: Ms = (1 + q)/(2 q).
-        let h = 0.1;
-        let q = (-h as f64).exp();
+        let h: f64 = 0.1;
+        let q = (-h).exp();
         let c = check_loop(&FopidParams::pid(1.0, 0.0, 0.0), &model(1.0, 0.0, 1.0, 0.0), h);
         assert!(c.stable, "{c:?}");
         assert!((c.gain_margin / ((1.0 + q) / (1.0 - q)) - 1.0).abs() < 1e-6, "{c:?}");

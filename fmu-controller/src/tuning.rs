@@ -27,6 +27,33 @@ pub struct CostSettings {
     pub w1: f64,
     pub w2: f64,
     pub approximation: Approximation,
+    /// Which control penalty: eq. 8's `u^2` (the paper's, the default) or `(K u)^2`.
+    #[serde(default, skip_serializing_if = "CostKind::is_paper")]
+    pub kind: CostKind,
+}
+
+/// The control term of the cost.
+///
+/// Eq. 8's `w2 u^2` has the unit of u squared: with u in % instead of 0-1 it weighs 10^4
+/// times more, so its optimum depends on the unit of u and, for a small process gain K,
+/// is a controller that does not control (the steady state alone costs `T / K^2`).
+/// `Normalized` penalizes `(K u)^2` instead, the control signal in the unit of the output:
+/// scaling u by c scales the optimal gains by exactly 1/c, a negative K gives the same loop
+/// with gains of the other sign, and for K = 1 (the test bench) it is eq. 8 itself.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CostKind {
+    /// Eq. 8: `w1 t |e| + w2 u^2`.
+    #[default]
+    Paper,
+    /// `w1 t |e| + w2 (K u)^2`, K the process's DC gain.
+    Normalized,
+}
+
+impl CostKind {
+    pub fn is_paper(&self) -> bool {
+        *self == CostKind::Paper
+    }
 }
 
 impl Default for CostSettings {
@@ -38,6 +65,7 @@ impl Default for CostSettings {
             w1: 1.0,
             w2: 1.0,
             approximation: Approximation::default(),
+            kind: CostKind::Paper,
         }
     }
 }
@@ -59,8 +87,10 @@ pub struct Cost {
     #[serde(rename = "J")]
     pub j: f64,
     pub itae: f64,
+    /// The integral of the squared control term: `u^2` (eq. 8) or `(K u)^2` (normalized).
     pub isco: f64,
-    /// `isco - T / K^2`: the control effort beyond the steady state's.
+    /// `isco - T / K^2` (eq. 8; `isco - T` normalized): the control effort beyond the
+    /// steady state's.
     pub isco_transient: f64,
     /// The loop diverged (|e| > 1e3) before the horizon: J is then the penalty
     /// `1e12 (2 - t_div / T)`, finite and larger the earlier the divergence, so a GA whose
@@ -105,6 +135,11 @@ pub fn closed_loop(
         return diverged(0, 0.0, 0.0);
     };
     let mut plant = ProcessSimulator::new(process);
+    // The control penalty's scale: 1 for eq. 8, K for the normalized cost.
+    let scale = match settings.kind {
+        CostKind::Paper => 1.0,
+        CostKind::Normalized => process.dc_gain(),
+    };
     let (mut itae, mut isco) = (0.0, 0.0);
     for k in 0..steps {
         let t = k as f64 * h;
@@ -115,7 +150,7 @@ pub fn closed_loop(
         }
         let u = controller.step(e);
         itae += h * t * e.abs();
-        isco += h * u * u;
+        isco += h * (scale * u) * (scale * u);
         if let Some(rec) = record.as_mut() {
             rec(Sample { t, r: 1.0, y, u, e });
         }
@@ -126,7 +161,7 @@ pub fn closed_loop(
         j: settings.w1 * itae + settings.w2 * isco,
         itae,
         isco,
-        isco_transient: isco - steps as f64 * h / (k * k),
+        isco_transient: isco - steps as f64 * h * (scale * scale) / (k * k),
         diverged: false,
     }
 }
@@ -212,6 +247,9 @@ pub fn tune(
     settings: &TuningSettings,
     seed: u64,
 ) -> TunedController {
+    if settings.cost.kind == CostKind::Normalized && model.k != 1.0 {
+        return tune_normalized(model, fractional, seeds, settings, seed);
+    }
     let process = fmu_plant::Plant::Soptd(*model).process();
     let horizon = settings.cost.horizon(model);
     let mut f = |x: &[f64]| closed_loop(&process, &FopidParams::from_slice(x), &settings.cost, horizon, None).j;
@@ -241,6 +279,44 @@ pub fn tune(
         cost: closed_loop(&process, &params, &settings.cost, horizon, None),
         j_full: None,
         evaluations,
+    }
+}
+
+/// The normalized cost's optimum for `model` is `1/K` times its optimum for the same model
+/// with K = 1 (see `CostKind`): tuned there, so the result does not depend on the unit of u
+/// to the last bit of the search, and the gain bounds apply to the gains times K.
+fn tune_normalized(
+    model: &SoptdModel,
+    fractional: bool,
+    seeds: &[Vec<f64>],
+    settings: &TuningSettings,
+    seed: u64,
+) -> TunedController {
+    let k = model.k;
+    let unit = SoptdModel { k: 1.0, ..*model };
+    let unit_seeds: Vec<Vec<f64>> = seeds
+        .iter()
+        .map(|v| {
+            v.iter()
+                .enumerate()
+                .map(|(i, x)| if i < 3 { x * k } else { *x })
+                .collect()
+        })
+        .collect();
+    let found = tune(&unit, fractional, &unit_seeds, settings, seed);
+    let p = found.params;
+    let params = FopidParams {
+        kp: p.kp / k,
+        ki: p.ki / k,
+        kd: p.kd / k,
+        ..p
+    };
+    let process = fmu_plant::Plant::Soptd(*model).process();
+    TunedController {
+        params,
+        cost: closed_loop(&process, &params, &settings.cost, settings.cost.horizon(model), None),
+        j_full: None,
+        evaluations: found.evaluations,
     }
 }
 

@@ -2,10 +2,14 @@
 //! Rust, exported as a C ABI by the `fopid-controller` cdylib.
 //!
 //! Inputs: set-point `r`, measurement `y`, and the supervisor's SOPTD model `K`, `L`,
-//! `tau1`, `tau2`. Outputs: `u`, `e = r - y`, and the parameters in force `Kp`, `Ki`,
-//! `Kd`, `lambda`, `mu`. With `scheduling` on, the RBF networks of `resources/rbf.json`
-//! map the SOPTD inputs to the parameters (the PID network with `controllerType` 0, the
-//! FOPID network with 1); off, the `fixed_*` parameters apply (a PID uses lambda = mu = 1).
+//! `tau1`, `tau2`. Outputs: `u`, `e = r - y`, the parameters in force `Kp`, `Ki`, `Kd`,
+//! `lambda`, `mu`, and the supervisor's `inDomain`, `fallback`, `Ms`, `gainMargin`,
+//! `phaseMargin`. With `scheduling` on, the scheduler (`Scheduler::schedule_realized`: the
+//! generalizing map of `resources/schedule.json` with `network` 0, the paper's RBF network
+//! of `resources/rbf.json` with 1, the PID with `controllerType` 0, the FOPID with 1, under
+//! the supervisor's check of the loop as realized) maps the SOPTD inputs to the parameters;
+//! off, the `fixed_*` parameters apply (a PID uses lambda = mu = 1). `action` = -1 (direct
+//! acting) works on `y - r` and schedules for the model with `-K`.
 //!
 //! Time: a sampled-data controller at its own fixed rate. It samples its inputs at
 //! `s_j = t0 + j * sampleStep` (t0 the start time, never accumulated) and holds u between
@@ -170,6 +174,10 @@ fmi2_slave::variables! {
         SUPERVISOR = 38 => Variable::named("supervisor", Boolean, Parameter, Fixed)
             .start(1.0)
             .describe("Check every schedule (domain, stability, margins, Ms) and fall back to a robust SIMC controller when it fails"),
+        ACTION = 39 => Variable::named("action", Integer, Parameter, Fixed)
+            .start(1.0)
+            .range(-1.0, 1.0)
+            .describe("1 = reverse acting (u rises while y is below r: a process whose output rises with u, K > 0), -1 = direct acting (a process whose output falls as u rises, K < 0: cooling, a valve that closes on signal)"),
     }
 }
 
@@ -214,6 +222,14 @@ struct Settings {
     network: i32,
     #[serde(default = "yes")]
     supervisor: bool,
+    /// 1 reverse acting, -1 direct acting (the controller works on `action (r - y)` and
+    /// schedules for the model `action K`, so a direct-acting design reads K < 0).
+    #[serde(default = "reverse")]
+    action: i32,
+}
+
+fn reverse() -> i32 {
+    1
 }
 
 fn yes() -> bool {
@@ -315,6 +331,7 @@ impl FopidController {
                 sample_step: start(vr::SAMPLE_STEP),
                 network: start(vr::NETWORK) as i32,
                 supervisor: start(vr::SUPERVISOR) != 0.0,
+                action: start(vr::ACTION) as i32,
             },
             fixed: FopidParams {
                 kp: start(vr::FIXED_KP),
@@ -352,6 +369,9 @@ impl FopidController {
         let fresh = !matches!(&self.scheduled, Some((key, _)) if *key == self.soptd);
         if fresh {
             let [k, l, tau1, tau2] = self.soptd;
+            // The model as the controller's error sees it: a direct-acting controller
+            // negates the error, which is the loop of the process with -K.
+            let k = k * self.settings.action as f64;
             let m = SoptdModel { k, l, tau1, tau2 };
             let network = if self.settings.network == 1 {
                 Network::Paper
@@ -458,10 +478,15 @@ impl FopidController {
             .map_err(|e| e.to_string())
     }
 
+    /// The error the controller works on: `r - y` reverse acting, `y - r` direct acting.
+    fn acting_error(&self) -> f64 {
+        self.settings.action as f64 * (self.r - self.y)
+    }
+
     /// Brings the controller's parameters up to date with the inputs.
     fn refresh(&mut self) -> Result<&mut Fopid, String> {
         let target = self.target_params();
-        let e = self.r - self.y;
+        let e = self.acting_error();
         let bumpless = self.settings.bumpless;
         let c = self
             .controller
@@ -478,7 +503,7 @@ impl FopidController {
     }
 
     fn output(&mut self, vr: u32) -> ModelResult<f64> {
-        let e = self.r - self.y;
+        let e = self.acting_error();
         let at_sample = self.clock.at_sample(self.settings.sample_step);
         let held = self.clock.held_u;
         let c = self.refresh()?;
@@ -489,7 +514,7 @@ impl FopidController {
                 self.u_cache = Some(u);
                 u
             }
-            vr::E => e,
+            vr::E => self.r - self.y,
             vr::KP => p.kp,
             vr::KI => p.ki,
             vr::KD => p.kd,
@@ -587,6 +612,11 @@ impl CoSimulation for FopidController {
             vr::SAMPLE_STEP => self.settings.sample_step = positive("sampleStep")?,
             _ => return Err(format!("Real variable {vr} cannot be set").into()),
         }
+        if matches!(vr, vr::W_LOW | vr::W_HIGH | vr::GL_MEMORY | vr::SAMPLE_STEP) {
+            // The supervisor checks the loop as realized: a new band, memory or sample step is
+            // a new realization, so the decision is made again.
+            self.scheduled = None;
+        }
         Ok(())
     }
 
@@ -596,6 +626,7 @@ impl CoSimulation for FopidController {
             vr::APPROXIMATION => Ok(self.settings.approximation),
             vr::OUSTALOUP_N => Ok(self.settings.oustaloup_n),
             vr::NETWORK => Ok(self.settings.network),
+            vr::ACTION => Ok(self.settings.action),
             _ => Err(format!("no Integer variable {vr}").into()),
         }
     }
@@ -608,6 +639,13 @@ impl CoSimulation for FopidController {
             vr::OUSTALOUP_N if (1..=20).contains(&value) => self.settings.oustaloup_n = value,
             vr::NETWORK if (0..=1).contains(&value) => self.settings.network = value,
             vr::NETWORK => return Err(format!("network must be 0 (map) or 1 (paper), got {value}").into()),
+            vr::ACTION if value == 1 || value == -1 => self.settings.action = value,
+            vr::ACTION => {
+                return Err(format!(
+                    "action must be 1 (reverse acting, for a process whose output rises with u) or -1 (direct acting, for one whose output falls), got {value}"
+                )
+                .into())
+            }
             vr::CONTROLLER_TYPE => {
                 return Err(format!("controllerType must be 0 (PID) or 1 (FOPID), got {value}").into())
             }
@@ -665,7 +703,7 @@ impl CoSimulation for FopidController {
             ).into());
         }
         // The inputs are held over the step: every sample in it sees the same error.
-        let e = self.r - self.y;
+        let e = self.acting_error();
         let n = samples as u64;
         // The held u of the last sample is read only when the step ends between samples
         // (at a sample instant u is computed afresh), so it is computed only then.

@@ -5,9 +5,12 @@
 //! (MATLAB's zpk), `gain`/`lags`/`leads` (time-constant form), `fopdt`, `soptd`, or a
 //! test-bench member `bench = "P2:0.35"`; `delay` goes with the first three. The paper's
 //! method (eq. 1's SOPTD template, eq. 8's unit-step loop) assumes stable, strictly proper
-//! processes with a positive gain, and the map needs enough points to fit and to judge.
+//! processes; a negative gain (a direct-acting process: cooling, a valve that closes on
+//! signal) is designed like a positive one and its controller runs with `action` = -1. The
+//! map needs enough points to fit and to judge.
 
 use anyhow::{bail, Result};
+use fmu_controller::tuning::CostKind;
 use fmu_plant::transfer::{self, format_root, Factor};
 use fmu_plant::{Plant, Process, SoptdModel};
 use nalgebra::Complex;
@@ -53,15 +56,26 @@ pub struct DesignSpec {
     /// Seed of the reductions and the GA.
     #[serde(default = "one")]
     pub seed: u64,
+    /// The tuning cost: "normalized" (the default: `t |e| + (K u)^2`, the same controllers
+    /// in any unit of u) or "paper" (eq. 8 as published, `t |e| + u^2`).
+    #[serde(default = "normalized")]
+    pub cost: CostKind,
 }
 
 fn one() -> u64 {
     1
 }
 
+fn normalized() -> CostKind {
+    CostKind::Normalized
+}
+
 impl Default for DesignSpec {
     fn default() -> Self {
-        DesignSpec { seed: 1 }
+        DesignSpec {
+            seed: 1,
+            cost: CostKind::Normalized,
+        }
     }
 }
 
@@ -165,6 +179,25 @@ pub fn parse(text: &str) -> Result<ProcessFile> {
             );
         }
     }
+    let first = &points[0];
+    if let Some(p) = points
+        .iter()
+        .chain(&checks)
+        .find(|p| (p.process.gain < 0.0) != (first.process.gain < 0.0))
+    {
+        bail!(
+            "'{}' has a DC gain of {}, of the other sign than '{}' ({}): one controller action cannot serve a \
+             process whose gain changes sign; design the direct-acting (K < 0) and reverse-acting (K > 0) ranges \
+             apart",
+            p.name,
+            p.process.gain,
+            first.name,
+            first.process.gain
+        );
+    }
+    if spec.design.cost == CostKind::Paper {
+        check_paper_cost_gains(points.iter().chain(&checks))?;
+    }
     Ok(ProcessFile {
         name: spec.name,
         description: spec.description,
@@ -183,10 +216,26 @@ fn check_set(specs: &[PointSpec], table: &str) -> Result<Vec<OperatingPoint>> {
             Some(n) => format!("[[{table}]] {} ('{n}')", i + 1),
             None => format!("[[{table}]] {}", i + 1),
         };
+        if let Some(name) = &spec.name {
+            if name.trim().is_empty() || name.chars().any(char::is_control) {
+                bail!(
+                    "[[{table}]] {}: the name {name:?} is empty or holds a control character (a newline, a tab): give a \
+                     plain one-line name (it names files, plots and the scenario)",
+                    i + 1
+                );
+            }
+        }
         let point = check_point(spec, i).map_err(|e| anyhow::anyhow!("{label}: {e:#}"))?;
         if let Some(prev) = out.iter().find(|p| p.name == point.name) {
             bail!(
                 "{label}: the name '{}' is used twice; give each point its own name",
+                prev.name
+            );
+        }
+        if let (Some(at), Some(prev)) = (point.at, out.iter().find(|p| p.at.is_some() && p.at == point.at)) {
+            bail!(
+                "{label}: at = {at} is also the value of '{}'; each point needs its own value of the scheduling \
+                 variable",
                 prev.name
             );
         }
@@ -297,6 +346,12 @@ fn check_point(spec: &PointSpec, index: usize) -> Result<OperatingPoint> {
     check_gain(process.gain)?;
     let residence = process.lag_time() + process.delay;
     let (lo, hi) = RESIDENCE_RANGE;
+    if process.lag_time() <= 0.0 {
+        bail!(
+            "the leads outweigh the lags: the delay-free part's residence time (sum of lags minus sum of leads) is              {:.4} s, not positive, so the step response overshoots or starts the wrong way before it settles; the              SOPTD template (two lags and a delay) cannot describe such a process in any time unit: check the leads              (a lead larger than all the lags together is unusual for a process)",
+            process.lag_time()
+        );
+    }
     if !(lo..=hi).contains(&residence) {
         bail!(
             "the residence time (lags + delay) is {residence:.4} s, outside the {lo}-{hi} s the design suits (it \
@@ -316,11 +371,27 @@ fn check_gain(gain: f64) -> Result<()> {
     if gain == 0.0 {
         bail!("the DC gain is 0 (a zero at s = 0): the process does not respond to a constant input");
     }
-    if gain < 0.0 {
-        bail!(
-            "the DC gain is {gain}: the design assumes a positive gain (a reverse-acting process: negate its \
-             input or output and the gain)"
-        );
+    Ok(())
+}
+
+/// Under eq. 8 the steady state alone costs `T / K^2` of the `u^2` term; far above the
+/// divergence penalty that J cannot rank loops, and long before, it makes the optimum a
+/// controller that does not control (the steam heater with K = 0.04 degC/%: 23 000 against
+/// some 570 for no control at all).
+fn check_paper_cost_gains<'a>(points: impl Iterator<Item = &'a OperatingPoint>) -> Result<()> {
+    const MAX_STEADY_STATE_COST: f64 = 1e6;
+    for p in points {
+        let horizon = 10.0 * (p.process.lag_time() + p.process.delay);
+        let steady = horizon / (p.process.gain * p.process.gain);
+        if steady > MAX_STEADY_STATE_COST {
+            bail!(
+                "'{}': with cost = \"paper\" (eq. 8's u^2) the steady state alone costs T/K^2 = {steady:.3e} at K = {}, \
+                 more than {MAX_STEADY_STATE_COST:e}: the optimum would not control. Use cost = \"normalized\" (the \
+                 default), or write u in a unit that brings K near 1",
+                p.name,
+                p.process.gain
+            );
+        }
     }
     Ok(())
 }
@@ -397,6 +468,25 @@ fn from_coefficients(spec: &PointSpec, delay: f64) -> Result<Process> {
 
 /// Roots of a zpk list, each complex pair once (Im > 0) and counted twice.
 fn zpk_roots(name: &str, roots: &[Root]) -> Result<(Vec<Complex<f64>>, usize)> {
+    // MATLAB's zpk lists both members of a pair; here each pair is written once and its
+    // conjugate implied, so a list with both would double the pair.
+    for (i, r) in roots.iter().enumerate() {
+        if let Root::Pair([re, im]) = *r {
+            if im != 0.0 {
+                if let Some(j) = roots[i + 1..]
+                    .iter()
+                    .position(|q| matches!(*q, Root::Pair([r2, i2]) if r2 == re && i2 == -im))
+                {
+                    bail!(
+                        "{name}[{i}] and {name}[{}] are the two members of the complex pair {re} ± {}i: write each pair                          once, as [{re}, {}] (its conjugate is implied)",
+                        i + 1 + j,
+                        im.abs(),
+                        im.abs()
+                    );
+                }
+            }
+        }
+    }
     let mut out = Vec::new();
     let mut degree = 0;
     for (i, r) in roots.iter().enumerate() {
@@ -489,6 +579,33 @@ mod tests {
         s
     }
 
+    #[test]
+    fn whole_file_defects_are_refused_with_what_to_fix() {
+        // The same `at` twice.
+        let mut text = String::from("name = \"t\"\n");
+        for i in 1..=6 {
+            text.push_str(&format!(
+                "[[point]]\nat = {}\ngain = 3\nlags = [{}, 1]\n",
+                i.min(5),
+                2 + i
+            ));
+        }
+        assert!(error(&text).contains("at = 5 is also the value of"), "{}", error(&text));
+        // A gain whose steady state swamps eq. 8.
+        let mut text = String::from("name = \"t\"\n[design]\ncost = \"paper\"\n");
+        for i in 1..=6 {
+            text.push_str(&format!("[[point]]\ngain = 1e-12\nlags = [{}, 1]\n", 2 + i));
+        }
+        assert!(
+            error(&text).contains("the optimum would not control"),
+            "{}",
+            error(&text)
+        );
+        // The same file with the default cost is fine, and so is a direct-acting one.
+        assert!(parse(&text.replace("cost = \"paper\"", "")).is_ok());
+        assert!(parse(&text.replace("cost = \"paper\"", "").replace("1e-12", "-2")).is_ok());
+    }
+
     fn error(text: &str) -> String {
         format!("{:#}", parse(text).unwrap_err())
     }
@@ -544,7 +661,19 @@ mod tests {
             ("gain = 1\nlags = [2]\nnum = [1]\nden = [1, 1]", "more than one model"),
             ("name = 'x'", "no model"),
             ("bench = 'P9:1'", "unknown process family"),
-            ("gain = -2\nlags = [2]", "positive gain"),
+            (
+                "gain = -2\nlags = [2]",
+                "one controller action cannot serve a process whose gain changes sign",
+            ),
+            (
+                "zeros = []\npoles = [[-1, 2], [-1, -2], -3]\nk = 5",
+                "poles[0] and poles[1] are the two members of the complex pair -1 ± 2i",
+            ),
+            ("name = \"a\\nb\"\ngain = 1\nlags = [2]", "holds a control character"),
+            (
+                "gain = 1\nlags = [2, 1]\nleads = [9]\ndelay = 1",
+                "the leads outweigh the lags",
+            ),
             ("gain = 1\nlags = [200]", "outside the 0.5-60 s"),
             ("gain = 3\nlags = [3, 1]\ndelay = 0.5", "the same process as 'point 1'"),
             (
@@ -555,7 +684,7 @@ mod tests {
         for (extra, message) in cases {
             let e = error(&six(extra));
             assert!(e.contains(message), "{extra}: {e}");
-            if !extra.contains("colour") {
+            if !extra.contains("colour") && !extra.contains("gain = -2") {
                 assert!(e.contains("[[point]] 6"), "the point is named: {e}");
             }
         }

@@ -11,12 +11,14 @@ use crate::mapfit;
 use crate::pipeline::{self, ReducedPlant, Scheduler, TunedFile, TunedPlant};
 use anyhow::{Context, Result};
 use file::{OperatingPoint, ProcessFile};
-use fmu_controller::schedule::{Network, Source};
+use fmu_controller::fopid::FopidParams;
+use fmu_controller::schedule::{Decision, Network, Source};
 use fmu_controller::supervisor::{check_loop_on, LoopCheck};
-use fmu_controller::tuning::{closed_loop, TuningSettings};
+use fmu_controller::tuning::{closed_loop, CostKind, TunedController, TuningSettings};
 use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
 use fmu_plant::process::OPERATING_POINT_FAMILY;
 use fmu_plant::ReductionOptions;
+use fmu_plant::{Process, SoptdModel};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -84,6 +86,10 @@ pub struct Design {
     pub scheduling: Option<file::SchedulingSpec>,
     pub seed: u64,
     pub h: f64,
+    /// The tuning cost the design used.
+    pub cost: CostKind,
+    /// The controller's action: 1 reverse (K > 0), -1 direct (K < 0; `action` = -1 in the FMU).
+    pub action: f64,
     pub points: Vec<PointResult>,
     pub checks: Vec<CheckResult>,
     pub map: mapfit::MapReport,
@@ -93,27 +99,100 @@ pub struct Design {
     pub scheduler: Scheduler,
 }
 
-/// The tuning settings of a design: the paper's, with the gains' upper bound raised for a
-/// DC gain below 1 (Kp K is what the optimum fixes, so Kp grows as 1/K).
-pub fn settings_for(points: &[OperatingPoint]) -> TuningSettings {
+/// The tuning settings of a design. With the normalized cost (the default) the bounds are
+/// the paper's, on the gains times K; with eq. 8 the gains' upper bound is raised for a DC
+/// gain below 1 (Kp K is what the optimum fixes, so Kp grows as 1/K).
+pub fn settings_for(points: &[OperatingPoint], cost: CostKind) -> TuningSettings {
     let mut s = TuningSettings::default();
-    let k_min = points.iter().map(|p| p.process.gain).fold(1.0, f64::min);
-    s.gain_bounds.1 /= k_min;
+    s.cost.kind = cost;
+    if cost == CostKind::Paper {
+        let k_min = points.iter().map(|p| p.process.gain.abs()).fold(1.0, f64::min);
+        s.gain_bounds.1 /= k_min;
+    }
     s
 }
 
+/// +1 for a design of processes with a positive gain (reverse-acting controllers), -1 for
+/// negative gains (direct acting: the controller FMU runs with `action` = -1).
+pub fn action_of(points: &[OperatingPoint]) -> f64 {
+    if points.first().is_some_and(|p| p.process.gain < 0.0) {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+/// The tuned file as a controller with `action` sees it: the models' K and the gains times
+/// the action, so both are positive for either kind of process (what the networks learn).
+fn as_acting(tuned: &TunedFile, action: f64) -> TunedFile {
+    let flip = |c: &TunedController| TunedController {
+        params: FopidParams {
+            kp: c.params.kp * action,
+            ki: c.params.ki * action,
+            kd: c.params.kd * action,
+            ..c.params
+        },
+        ..*c
+    };
+    TunedFile {
+        plants: tuned
+            .plants
+            .iter()
+            .map(|t| TunedPlant {
+                model: SoptdModel {
+                    k: t.model.k * action,
+                    ..t.model
+                },
+                pid: flip(&t.pid),
+                fopid: flip(&t.fopid),
+                ..*t
+            })
+            .collect(),
+        ..tuned.clone()
+    }
+}
+
 fn reduce_points(points: &[OperatingPoint], seed: u64, offset: usize, what: &str, quiet: bool) -> Vec<ReducedPlant> {
-    // A point is family 5, parameter its number 1-N: what the plant FMU selects it by.
+    // A point is family 5, parameter its number 1-N: what the plant FMU selects it by. Each
+    // process is reduced with its DC gain set to 1 and the gain put back after, so the
+    // reduction (and everything after it) does not depend on the unit of u or on the sign.
     let labelled: Vec<_> = points
         .iter()
         .enumerate()
-        .map(|(i, p)| (p.process.clone(), OPERATING_POINT_FAMILY as u8, (i + 1) as f64))
+        .map(|(i, p)| {
+            let unit = Process {
+                gain: 1.0,
+                ..p.process.clone()
+            };
+            (unit, OPERATING_POINT_FAMILY as u8, (i + 1) as f64)
+        })
         .collect();
     let options = ReductionOptions {
         seed,
         ..Default::default()
     };
-    pipeline::reduce_processes(&labelled, &options, offset, what, quiet)
+    let mut reduced = pipeline::reduce_processes(&labelled, &options, offset, what, quiet);
+    for (r, p) in reduced.iter_mut().zip(points) {
+        let gain = p.process.gain;
+        r.model.k *= gain;
+        r.j_nyquist *= gain.abs();
+        r.step_error *= gain.abs();
+    }
+    reduced
+}
+
+/// The scheduler's decision for a user's model, in the user's sign: the networks see the
+/// model and the gains times `action`.
+fn schedule_user(scheduler: &Scheduler, model: &SoptdModel, fractional: bool, h: f64, action: f64) -> Decision {
+    let acting = SoptdModel {
+        k: model.k * action,
+        ..*model
+    };
+    let mut d = scheduler.schedule(Network::Map, fractional, true, &acting, h);
+    d.params.kp *= action;
+    d.params.ki *= action;
+    d.params.kd *= action;
+    d
 }
 
 fn tune_points(
@@ -137,9 +216,10 @@ fn judge(
     ga: &TunedPlant,
     settings: &TuningSettings,
     fractional: bool,
+    action: f64,
 ) -> ControllerCheck {
     let cost = &settings.cost;
-    let d = scheduler.schedule(Network::Map, fractional, true, &reduced.model, cost.h);
+    let d = schedule_user(scheduler, &reduced.model, fractional, cost.h, action);
     let horizon = cost.horizon(&reduced.model);
     let on_full = closed_loop(&point.process, &d.params, cost, horizon, None);
     let ga_params = if fractional { ga.fopid.params } else { ga.pid.params };
@@ -168,15 +248,17 @@ fn full_loop(point: &OperatingPoint, tuned: &TunedPlant, fractional: bool, h: f6
 /// Runs the design of a checked process file (no file is written here).
 pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
     let reduced = reduce_points(&file.points, seed, 0, "reduce", quiet);
-    let settings = settings_for(&file.points);
+    let settings = settings_for(&file.points, file.design.cost);
+    let action = action_of(&file.points);
     let tuned_plants = tune_points(&file.points, &reduced, &settings, seed, 0, "tune", quiet);
     let tuned = TunedFile {
         settings: settings.clone(),
         seed,
         plants: tuned_plants,
     };
-    let paper = pipeline::train(&tuned)?;
-    let (maps, map_report) = mapfit::train_maps(&tuned, quiet)?;
+    let acting = as_acting(&tuned, action);
+    let paper = pipeline::train(&acting)?;
+    let (maps, map_report) = mapfit::train_maps(&acting, quiet)?;
     let scheduler = Scheduler { maps, paper };
     let h = settings.cost.h;
     let points = file
@@ -210,8 +292,8 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
         .map(|((p, r), t)| CheckResult {
             point: p.clone(),
             reduced: *r,
-            pid: judge(&scheduler, p, r, t, &settings, false),
-            fopid: judge(&scheduler, p, r, t, &settings, true),
+            pid: judge(&scheduler, p, r, t, &settings, false, action),
+            fopid: judge(&scheduler, p, r, t, &settings, true, action),
         })
         .collect();
     Ok(Design {
@@ -220,6 +302,8 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
         scheduling: file.scheduling.clone(),
         seed,
         h,
+        cost: file.design.cost,
+        action,
         points,
         checks,
         map: map_report,
@@ -307,7 +391,7 @@ start = {{ family = 5, plantParameter = 1, switchMode = 1 }}
 [[fmu]]
 name = "controller"
 path = "FopidController.fmu"
-start = {{ controllerType = 1, scheduling = true, bumpless = false }}
+start = {{ controllerType = 1, scheduling = true, bumpless = false{action} }}
 
 {wiring}
 [scenario]
@@ -336,6 +420,7 @@ schedule = ["controller.Kp", "controller.Ki", "controller.Kd", "controller.lambd
         h = design.h,
         seed = design.seed,
         wiring = crate::package::LOOP_CONNECTIONS,
+        action = if design.action < 0.0 { ", action = -1" } else { "" },
     )
 }
 
