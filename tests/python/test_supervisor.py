@@ -68,10 +68,25 @@ def test_unschedulable_inputs_keep_the_parameters_in_force(controller_fmu):
     ctrl = Slave(controller_fmu, logging_on=True).instantiate()
     ctrl.initialize(reals={"r": 1.0, "K": 1.0032, "L": 0.455, "tau1": 1.3201, "tau2": 1.3201})
     before = [ctrl.get(n) for n in ("Kp", "Ki", "Kd", "lambda", "mu")]
-    ctrl.set("K", -2.0)  # a negative process gain: nothing to schedule from
+    ctrl.set("L", -1.0)  # a negative delay: nothing to schedule from
     after = [ctrl.get(n) for n in ("Kp", "Ki", "Kd", "lambda", "mu")]
     assert after == before
     assert ctrl.fmu.getBoolean([ctrl.vr["fallback"]])[0]
     w = warnings(ctrl)
     assert len(w) == 1 and "cannot be scheduled" in w[0], w
+    ctrl.close()
+
+
+def test_a_negative_gain_gets_the_fallback_of_the_right_sign(controller_fmu):
+    # The process acts against the controller's action (reverse acting by default): the
+    # networks' positive gains would be positive feedback, the SIMC fallback of the model
+    # itself has negative gains, flagged.
+    ctrl = Slave(controller_fmu, logging_on=True).instantiate()
+    ctrl.initialize(reals={"r": 1.0, "K": 1.0032, "L": 0.455, "tau1": 1.3201, "tau2": 1.3201})
+    ctrl.set("K", -2.0)
+    gains = [ctrl.get(n) for n in ("Kp", "Ki", "Kd")]
+    assert all(g < 0 for g in gains), gains
+    assert ctrl.fmu.getBoolean([ctrl.vr["fallback"]])[0]
+    w = warnings(ctrl)
+    assert len(w) == 1 and "negative" in w[0] and "action = -1" in w[0], w
     ctrl.close()
