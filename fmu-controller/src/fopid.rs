@@ -28,6 +28,17 @@ impl FopidParams {
         }
     }
 
+    /// The same orders with `f` applied to each gain: a change of the unit of u (`g / K`) or of
+    /// the controller's action (`-g`).
+    pub fn map_gains(self, f: impl Fn(f64) -> f64) -> Self {
+        FopidParams {
+            kp: f(self.kp),
+            ki: f(self.ki),
+            kd: f(self.kd),
+            ..self
+        }
+    }
+
     pub fn to_vec(self) -> Vec<f64> {
         vec![self.kp, self.ki, self.kd, self.lambda, self.mu]
     }

@@ -145,12 +145,7 @@ impl Scheduler {
         approximation: &Approximation,
     ) -> Decision {
         let map = if fractional { &self.maps.fopid } else { &self.maps.pid };
-        let valid = [m.k, m.l, m.tau1, m.tau2].iter().all(|v| v.is_finite())
-            && m.l >= 0.0
-            && m.tau1 >= 0.0
-            && m.tau2 >= 0.0
-            && m.l + m.tau1 + m.tau2 > 0.0;
-        if valid && m.k < 0.0 {
+        if m.k < 0.0 && m.validate().is_ok() {
             // The process acts against the controller's action (a sign change at run time, or
             // a direct-acting process behind a reverse-acting controller): the networks know
             // positive gains only, and their answer would be positive feedback. SIMC of the

@@ -293,12 +293,11 @@ fn count_and_margins(d: usize, smooth: impl Fn(Complex<f64>) -> Complex<f64>) ->
             if jump > MAX_PHASE_STEP {
                 // 1 + L passes close to 0: walk this step in finer pieces.
                 let pieces = 64;
-                for q in 1..pieces {
+                for q in 1..=pieces {
                     let a = s0 + (s1 - s0) * (q - 1) as f64 / pieces as f64;
                     let b = s0 + (s1 - s0) * q as f64 / pieces as f64;
-                    walk.visit(&eval, a, b, eval(b));
+                    walk.visit(&eval, a, b, if q == pieces { l } else { eval(b) });
                 }
-                walk.visit(&eval, s0 + (s1 - s0) * (pieces - 1) as f64 / pieces as f64, s1, l);
             } else {
                 walk.visit(&eval, s0, s1, l);
             }

@@ -304,13 +304,7 @@ fn tune_normalized(
         })
         .collect();
     let found = tune(&unit, fractional, &unit_seeds, settings, seed);
-    let p = found.params;
-    let params = FopidParams {
-        kp: p.kp / k,
-        ki: p.ki / k,
-        kd: p.kd / k,
-        ..p
-    };
+    let params = found.params.map_gains(|g| g / k);
     let process = fmu_plant::Plant::Soptd(*model).process();
     TunedController {
         params,

@@ -141,12 +141,7 @@ fn the_gain_margin_is_where_simulation_finds_the_boundary() {
             continue;
         }
         let gm = a.check.gain_margin;
-        let scaled = |f: f64| FopidParams {
-            kp: p.kp * f,
-            ki: p.ki * f,
-            kd: p.kd * f,
-            ..p
-        };
+        let scaled = |f: f64| p.map_gains(|g| g * f);
         for (factor, expect_growth) in [(0.97, false), (1.03, true)] {
             let q = scaled(factor * gm);
             let samples = samples_for(&process) * 3;

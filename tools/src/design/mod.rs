@@ -11,7 +11,6 @@ use crate::mapfit;
 use crate::pipeline::{self, ReducedPlant, Scheduler, TunedFile, TunedPlant};
 use anyhow::{Context, Result};
 use file::{OperatingPoint, ProcessFile};
-use fmu_controller::fopid::FopidParams;
 use fmu_controller::schedule::{Decision, Network, Source};
 use fmu_controller::supervisor::{check_loop_on, LoopCheck};
 use fmu_controller::tuning::{closed_loop, CostKind, TunedController, TuningSettings};
@@ -126,12 +125,7 @@ pub fn action_of(points: &[OperatingPoint]) -> f64 {
 /// the action, so both are positive for either kind of process (what the networks learn).
 fn as_acting(tuned: &TunedFile, action: f64) -> TunedFile {
     let flip = |c: &TunedController| TunedController {
-        params: FopidParams {
-            kp: c.params.kp * action,
-            ki: c.params.ki * action,
-            kd: c.params.kd * action,
-            ..c.params
-        },
+        params: c.params.map_gains(|g| g * action),
         ..*c
     };
     TunedFile {
@@ -189,9 +183,7 @@ fn schedule_user(scheduler: &Scheduler, model: &SoptdModel, fractional: bool, h:
         ..*model
     };
     let mut d = scheduler.schedule(Network::Map, fractional, true, &acting, h);
-    d.params.kp *= action;
-    d.params.ki *= action;
-    d.params.kd *= action;
+    d.params = d.params.map_gains(|g| g * action);
     d
 }
 
