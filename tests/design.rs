@@ -197,9 +197,33 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
     }
 }
 
+/// Every line of a Markdown table in `md` has as many unescaped `|` as its header.
+fn tables_are_well_formed(md: &str) {
+    let cells = |line: &str| line.replace("\\|", "").matches('|').count();
+    let mut header = None;
+    for line in md.lines() {
+        match (line.starts_with('|'), header) {
+            (true, None) => header = Some(cells(line)),
+            (true, Some(n)) => assert_eq!(cells(line), n, "{line}"),
+            (false, _) => header = None,
+        }
+    }
+}
+
+/// The map at its own design points: J within 1.02 of the GA optimum's, no fallback, and
+/// the scheduled loops track (the report's 'The map at its design points').
+fn reproduces_its_points(d: &design::Design, what: &str) {
+    for fractional in [false, true] {
+        let own = report::own_points(d, fractional);
+        assert!(own.reproduces, "{what}: {own:?}");
+    }
+}
+
 #[test]
 fn the_example_schedules_well_between_its_points() {
-    let file = file::read(&root().join("examples/water-heater.toml")).unwrap();
+    let mut file = file::read(&root().join("examples/water-heater.toml")).unwrap();
+    // A name with the table's separator must not break report.md.
+    file.checks[0].name = "0.0625 L/s | low".into();
     assert_eq!(file.points.len(), 6);
     assert!(file.checks.len() >= 5);
     let gains: Vec<f64> = file.points.iter().map(|p| p.process.gain).collect();
@@ -231,6 +255,23 @@ fn the_example_schedules_well_between_its_points() {
     assert!(pid.median <= report::TARGETS.median, "{pid:?}");
     assert!(pid.max_in_domain <= report::TARGETS.max_in_domain, "{pid:?}");
     assert_eq!(pid.unstable, 0);
+    // Judged against the optimum on the full process, which the SOPTD optimum and the
+    // scheduled controller cannot beat.
+    for c in &d.checks {
+        for k in [&c.pid, &c.fopid] {
+            let opt = k.j_opt_full.unwrap();
+            assert!(opt <= k.j_full && opt <= k.j_ga_full, "{}: {k:?}", c.point.name);
+        }
+    }
+    reproduces_its_points(&d, "the example");
+    assert!(
+        report::problems(&d, None).is_empty(),
+        "{:?}",
+        report::problems(&d, None)
+    );
+    let md = report::markdown(&d, None);
+    assert!(md.contains("| 0.0625 L/s \\| low |"), "the name escaped");
+    tables_are_well_formed(&md);
 }
 
 /// The example with every process gain times `factor` (u in another unit, or a reverse
@@ -313,7 +354,53 @@ fn small_and_large_gains_control_with_the_default_cost() {
         for c in &d.checks {
             for k in [&c.pid, &c.fopid] {
                 assert!(!k.diverged && k.check.stable, "x{factor} {}", c.point.name);
+                assert!(k.tracks, "x{factor} {}: final error {}", c.point.name, k.final_error);
             }
         }
+        // The check points meet the scheduling targets against the full-process optimum,
+        // and the map reproduces its own points.
+        for fractional in [false, true] {
+            let q = report::quality(&d.checks, fractional).unwrap();
+            assert!(q.meets_targets, "x{factor} fractional {fractional}: {q:?}");
+        }
+        reproduces_its_points(&d, &format!("x{factor}"));
+        assert!(
+            report::problems(&d, None).is_empty(),
+            "x{factor}: {:?}",
+            report::problems(&d, None)
+        );
     }
+}
+
+/// Eq. 8 on a small-gain family (the steam heater of the design issue: K 0.04-0.24) gives
+/// loops that do not hold their set-point; the design must say so, not pass them. The
+/// same family with the default cost tracks (the test above).
+#[test]
+fn loops_that_do_not_track_are_flagged() {
+    let mut f = file::read(&root().join("examples/water-heater.toml")).unwrap();
+    f.design.cost = fmu_controller::tuning::CostKind::Paper;
+    for p in f.points.iter_mut().chain(f.checks.iter_mut()) {
+        p.process.gain *= 0.05;
+    }
+    let d = design::compute(&f, f.design.seed, true).unwrap();
+    let untracked: Vec<&str> = d
+        .points
+        .iter()
+        .filter(|p| !p.pid.tracks || !p.fopid.tracks)
+        .map(|p| p.point.name.as_str())
+        .collect();
+    assert!(
+        !untracked.is_empty(),
+        "eq. 8 at K = 0.04 gives a controller that does not control"
+    );
+    let problems = report::problems(&d, None);
+    for name in untracked {
+        assert!(
+            problems
+                .iter()
+                .any(|p| p.starts_with(name) && p.contains("does not track")),
+            "{name}: {problems:?}"
+        );
+    }
+    assert!(report::markdown(&d, None).contains("NO TRACKING"));
 }

@@ -314,6 +314,71 @@ fn tune_normalized(
     }
 }
 
+/// The final tracking error of the unit-step loop: `|r - y|` at the horizon's last sample
+/// (NaN for a loop that diverged). A loop can have a finite J and still not control (eq. 8
+/// with a small K makes "do nothing" cheap), so every designed loop is checked for this too.
+pub fn final_error(process: &Process, params: &FopidParams, settings: &CostSettings, horizon: f64) -> f64 {
+    let mut last = f64::NAN;
+    let mut record = |s: Sample| last = s.e;
+    let c = closed_loop(process, params, settings, horizon, Some(&mut record));
+    if c.diverged {
+        f64::NAN
+    } else {
+        last.abs()
+    }
+}
+
+/// The optimum of the cost on `process` itself (a full, higher-order process rather than its
+/// SOPTD model) near `starts`: Nelder-Mead from each start, the best kept. The search runs on
+/// the gains times K for the normalized cost (times the sign of K for eq. 8), where the
+/// tuning bounds apply and the simplex's steps are the same for any unit of u. Used to judge
+/// a scheduled controller against the best one for the process it runs on, not against the
+/// SOPTD optimum, which sits above it by the reduction's error.
+pub fn optimize_on_process(
+    process: &Process,
+    fractional: bool,
+    starts: &[FopidParams],
+    settings: &TuningSettings,
+    horizon: f64,
+    evaluations: usize,
+) -> TunedController {
+    let k = process.dc_gain();
+    let scale = match settings.cost.kind {
+        CostKind::Normalized => k,
+        CostKind::Paper => k.signum(),
+    };
+    let from_z = |z: &[f64]| FopidParams::from_slice(z).map_gains(|g| g / scale);
+    let mut f = |z: &[f64]| closed_loop(process, &from_z(z), &settings.cost, horizon, None).j;
+    let bounds = settings.bounds(fractional);
+    let nm = NelderMead {
+        max_evaluations: evaluations,
+        tolerance: 1e-10,
+        initial_step: 0.02,
+    };
+    let mut best: Option<(Vec<f64>, f64)> = None;
+    let mut used = 0;
+    for start in starts {
+        let mut z = start.map_gains(|g| g * scale).to_vec();
+        if !fractional {
+            z.truncate(3);
+        }
+        bounds.clamp(&mut z);
+        let m = nm.minimize(&mut f, &z, &bounds);
+        used += m.evaluations;
+        if best.as_ref().is_none_or(|b| m.value < b.1) {
+            best = Some((m.x, m.value));
+        }
+    }
+    let (z, _) = best.expect("at least one start");
+    let params = from_z(&z);
+    TunedController {
+        params,
+        cost: closed_loop(process, &params, &settings.cost, horizon, None),
+        j_full: None,
+        evaluations: used,
+    }
+}
+
 /// PID first, then the FOPID seeded with the PID optimum (lambda = mu = 1), so the FOPID's
 /// J is never above the PID's.
 pub fn tune_both(model: &SoptdModel, settings: &TuningSettings, seed: u64) -> (TunedController, TunedController) {

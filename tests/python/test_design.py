@@ -60,6 +60,26 @@ def test_the_report_shows_the_check_points_and_the_margins(design):
     md = (design / "report.md").read_text()
     assert "## Off the design points: the check points" in md and "GM | PM | Ms" in md
     assert report["scenario"]["diverged"] == 0
+    # The verdict: nothing wrong, and the map reproduces its own points.
+    assert report["problems"] == [] and "**Verdict: no problem found.**" in md
+    for c in ("pid", "fopid"):
+        own = report[f"{c}_own_points"]
+        assert own["reproduces"] and own["fallbacks"] == 0 and own["max_ratio"] <= 1.02, own
+    # Check points are judged against the optimum on the full process, which no scheduled
+    # or SOPTD-optimal controller beats.
+    for check in report["design"]["checks"]:
+        for c in ("pid", "fopid"):
+            k = check[c]
+            assert k["J_opt_full"] <= min(k["J_full"], k["J_ga_full"]) and k["ratio"] >= 1.0, k
+            assert k["tracks"] and k["final_error"] <= 0.01, k
+
+
+def test_a_time_limit_refuses_a_design_before_it_starts(tmp_path):
+    out = tmp_path / "out"
+    p = run("design", EXAMPLE, "--out", out, "-q", "--time-limit", "0.5")
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert "(estimated), more than --time-limit 0.5 s" in p.stderr, p.stderr
+    assert not out.exists(), "nothing is written"
 
 
 def test_same_seed_same_bytes(design, tmp_path):

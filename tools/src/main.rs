@@ -100,8 +100,11 @@ formats of data/), processes.json (the plant FMU's points), scenario.toml, figur
 report.md and report.json, and with packaging the two FMUs and scenario/ (the scenario's CSV,
 plots and metrics). Nothing is written when the file has an error.
 
-Exit status: 0 on success, 2 on a bad file or option (the message says what to fix), 3 when a
-tuned, checked or simulated loop diverged.";
+Exit status: 0 on success, 2 on a bad file or option (the message says what to fix), 3 when the
+design has a problem: a tuned, scheduled, checked or simulated loop that diverges, is unstable or
+does not hold its set-point (final error above 1 % of the step at the horizon), or a map that
+does not reproduce its own design points (J above 1.02 of the GA's, or a fallback). report.md
+begins with the list, report.json has it as `problems`.";
 
 #[derive(Args)]
 struct DesignArgs {
@@ -119,6 +122,10 @@ struct DesignArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Refuse to start a design whose estimated run time exceeds this many seconds (the
+    /// estimate times one closed loop per point; it is printed when above 30 s).
+    #[arg(long, value_name = "SECONDS")]
+    time_limit: Option<f64>,
     /// No progress bars.
     #[arg(long, short)]
     quiet: bool,
@@ -871,13 +878,13 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
         seed: a.seed,
         package: !a.no_package,
         quiet: a.quiet,
+        time_limit: a.time_limit,
     };
     let design::DesignRun {
         design: d,
         written,
         scenario,
     } = design::run(&a.process, &options)?;
-    let scenario_diverged = scenario.as_ref().map_or(0, |s| s.diverged);
     if a.json {
         say!("{}", std::fs::read_to_string(a.out.join("report.json"))?);
     } else {
@@ -890,7 +897,7 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
         ] {
             if let Some(q) = q {
                 say!(
-                    "{name:>5} at the {} check points: J / J_GA median {}, p95 {}, max {}, {} unstable: {}",
+                    "{name:>5} at the {} check points: J / J_opt median {}, p95 {}, max {}, {} unstable: {}",
                     q.checks,
                     num(q.median),
                     num(q.p95),
@@ -910,30 +917,12 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
             a.out.join("report.md").display()
         );
     }
-    let mut diverged: Vec<String> = Vec::new();
-    for p in &d.points {
-        for (name, c, full) in [("PID", p.tuned.pid, p.pid), ("FOPID", p.tuned.fopid, p.fopid)] {
-            if tuned_diverged(&c) || !full.check.stable {
-                diverged.push(format!("{} {name}", p.point.name));
-            }
+    let problems = report::problems(&d, scenario.as_ref());
+    if !problems.is_empty() {
+        eprintln!("error: the design has {} problem(s); exit status 3:", problems.len());
+        for p in &problems {
+            eprintln!("  - {p}");
         }
-    }
-    for c in &d.checks {
-        for (name, k) in [("PID", &c.pid), ("FOPID", &c.fopid)] {
-            if k.diverged {
-                diverged.push(format!("check {} {name}", c.point.name));
-            }
-        }
-    }
-    if scenario_diverged > 0 {
-        diverged.push(format!("{scenario_diverged} scenario run(s)"));
-    }
-    if !diverged.is_empty() {
-        eprintln!(
-            "error: {} loop(s) diverged or are unstable on the full process: {}; exit status 3",
-            diverged.len(),
-            diverged.join(", ")
-        );
         return Ok(ExitCode::from(3));
     }
     Ok(ExitCode::SUCCESS)

@@ -23,7 +23,7 @@ pub const RIDGES: [f64; 7] = [1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2];
 pub const SCORE_TOLERANCE: f64 = 2e-4;
 
 /// The score of a diverged loop's ratio.
-const DIVERGED_RATIO: f64 = 1e3;
+pub const DIVERGED_RATIO: f64 = 1e3;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
@@ -36,6 +36,10 @@ pub struct Candidate {
     pub diverged: usize,
 }
 
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LeaveOneOut {
     pub plant: String,
@@ -46,6 +50,9 @@ pub struct LeaveOneOut {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitReport {
     pub chosen: Candidate,
+    /// How many times the grid was widened past an edge (0: the shipped grid held the best).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub widenings: usize,
     pub candidates: Vec<Candidate>,
     pub leave_one_out: Vec<LeaveOneOut>,
 }
@@ -115,41 +122,95 @@ fn summarize(spread: f64, ridge: f64, ratios: &[f64]) -> Candidate {
     }
 }
 
-/// Chooses spread and ridge for one controller and fits the map on the whole set.
-pub fn fit(tuned: &TunedFile, fractional: bool, quiet: bool) -> anyhow::Result<(ScheduleMap, FitReport)> {
-    let grid: Vec<(f64, f64)> = SPREADS
-        .iter()
-        .flat_map(|&s| RIDGES.iter().map(move |&r| (s, r)))
-        .collect();
-    let bar = progress(grid.len(), if fractional { "map FOPID" } else { "map PID" }, quiet);
-    let results: Vec<(Candidate, Vec<f64>)> = grid
-        .par_iter()
-        .progress_with(bar.clone())
-        .map(|&(s, r)| {
-            let ratios = leave_one_out(tuned, fractional, s, r);
-            (summarize(s, r, &ratios), ratios)
-        })
-        .collect();
-    bar.finish_and_clear();
-    // The smoothest candidate whose score is within SCORE_TOLERANCE of the best: the
-    // largest ridge, then the largest spread (the one-standard-error rule's idea: among
-    // fits that schedule equally well, the simplest generalizes best).
+/// How many times the grid may grow past an edge (each time by one spread or ridge step).
+const MAX_WIDENINGS: usize = 6;
+
+/// The smoothest candidate whose score is within SCORE_TOLERANCE of the best: the largest
+/// ridge, then the largest spread (the one-standard-error rule's idea: among fits that
+/// schedule equally well, the simplest generalizes best).
+fn choose(results: &[(Candidate, Vec<f64>)]) -> (usize, usize) {
     let best_score = results.iter().map(|r| r.0.score).fold(f64::INFINITY, f64::min);
     let best = results
         .iter()
-        .filter(|r| r.0.score <= best_score + SCORE_TOLERANCE)
-        .max_by(|a, b| {
+        .position(|r| r.0.score == best_score)
+        .expect("a non-empty grid");
+    let chosen = results
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.0.score <= best_score + SCORE_TOLERANCE)
+        .max_by(|(_, a), (_, b)| {
             (a.0.ridge, a.0.spread)
                 .partial_cmp(&(b.0.ridge, b.0.spread))
                 .expect("finite")
         })
+        .map(|(i, _)| i)
         .expect("a non-empty grid");
+    (best, chosen)
+}
+
+/// The grid one step wider where the best or the chosen candidate sits on its edge (a
+/// spread step is x1.4, a ridge step x10; the ridge stops at 1e-12 and 1, the spread at
+/// 0.05 and 20), or None when both are inside.
+fn widened(spreads: &[f64], ridges: &[f64], at: &[&Candidate]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (mut s, mut r) = (spreads.to_vec(), ridges.to_vec());
+    for c in at {
+        let (s_lo, s_hi) = (s[0], s[s.len() - 1]);
+        let (r_lo, r_hi) = (r[0], r[r.len() - 1]);
+        if c.spread == s_lo && s_lo / 1.4 >= 0.05 {
+            s.insert(0, s_lo / 1.4);
+        } else if c.spread == s_hi && s_hi * 1.4 <= 20.0 {
+            s.push(s_hi * 1.4);
+        }
+        if c.ridge == r_lo && r_lo / 10.0 >= 1e-12 {
+            r.insert(0, r_lo / 10.0);
+        } else if c.ridge == r_hi && r_hi * 10.0 <= 1.0 {
+            r.push(r_hi * 10.0);
+        }
+    }
+    (s.len() > spreads.len() || r.len() > ridges.len()).then_some((s, r))
+}
+
+/// Chooses spread and ridge for one controller and fits the map on the whole set. The
+/// grid starts at `SPREADS` x `RIDGES` and is widened while the best or the chosen
+/// candidate sits on its edge (the optimum may lie beyond it).
+pub fn fit(tuned: &TunedFile, fractional: bool, quiet: bool) -> anyhow::Result<(ScheduleMap, FitReport)> {
+    let (mut spreads, mut ridges) = (SPREADS.to_vec(), RIDGES.to_vec());
+    let mut results: Vec<(Candidate, Vec<f64>)> = Vec::new();
+    let mut widenings = 0;
+    loop {
+        let grid: Vec<(f64, f64)> = spreads
+            .iter()
+            .flat_map(|&s| ridges.iter().map(move |&r| (s, r)))
+            .filter(|&(s, r)| !results.iter().any(|c| c.0.spread == s && c.0.ridge == r))
+            .collect();
+        let bar = progress(grid.len(), if fractional { "map FOPID" } else { "map PID" }, quiet);
+        results.extend(
+            grid.par_iter()
+                .progress_with(bar.clone())
+                .map(|&(s, r)| {
+                    let ratios = leave_one_out(tuned, fractional, s, r);
+                    (summarize(s, r, &ratios), ratios)
+                })
+                .collect::<Vec<_>>(),
+        );
+        bar.finish_and_clear();
+        let (best, chosen) = choose(&results);
+        match widened(&spreads, &ridges, &[&results[best].0, &results[chosen].0]) {
+            Some((s, r)) if widenings < MAX_WIDENINGS => {
+                (spreads, ridges) = (s, r);
+                widenings += 1;
+            }
+            _ => break,
+        }
+    }
+    let best = &results[choose(&results).1];
     let models: Vec<SoptdModel> = tuned.plants.iter().map(|p| p.model).collect();
     let params: Vec<FopidParams> = tuned.plants.iter().map(|p| controller(p, fractional).0).collect();
     let map = ScheduleMap::train(&models, &params, fractional, best.0.spread, best.0.ridge)?;
     let report = FitReport {
         chosen: best.0.clone(),
         candidates: results.iter().map(|r| r.0.clone()).collect(),
+        widenings,
         leave_one_out: tuned
             .plants
             .iter()

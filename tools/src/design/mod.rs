@@ -13,17 +13,32 @@ use anyhow::{Context, Result};
 use file::{OperatingPoint, ProcessFile};
 use fmu_controller::schedule::{Decision, Network, Source};
 use fmu_controller::supervisor::{check_loop_on, LoopCheck};
-use fmu_controller::tuning::{closed_loop, CostKind, TunedController, TuningSettings};
+use fmu_controller::tuning::{
+    closed_loop, final_error, optimize_on_process, CostKind, TunedController, TuningSettings,
+};
 use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
 use fmu_plant::process::OPERATING_POINT_FAMILY;
 use fmu_plant::ReductionOptions;
 use fmu_plant::{Process, SoptdModel};
+use indicatif::ParallelProgressIterator;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// Seeds of the check points' reductions and GA runs start here (the design points use
 /// 0..N), so adding check points changes nothing of the design.
 const CHECK_SEED_OFFSET: usize = 1_000_000;
+
+/// The final error a loop may leave at the horizon, as a fraction of the unit step: a
+/// designed or scheduled loop with more does not hold its set-point (flagged, exit 3).
+pub const TRACKING_TOLERANCE: f64 = 0.01;
+
+/// The map at its own design points: J of the scheduled controller within this factor of
+/// the GA optimum's, on the full process, and no fallback.
+pub const OWN_POINT_RATIO: f64 = 1.02;
+
+/// Nelder-Mead evaluations from each start of the full-process optimum at a check point.
+const FULL_OPTIMUM_EVALUATIONS: usize = 1500;
 
 pub struct DesignOptions {
     pub out: PathBuf,
@@ -32,6 +47,38 @@ pub struct DesignOptions {
     /// Build the FMUs and run the scenario (needs the workspace and cargo).
     pub package: bool,
     pub quiet: bool,
+    /// Refuse to start when `estimate_seconds` exceeds this.
+    pub time_limit: Option<f64>,
+}
+
+/// The closed-loop evaluations a design spends on one design point and on one check point:
+/// the GA and Nelder-Mead for PID and FOPID, the map's cross-validation (each candidate
+/// schedules each point once, per controller), and at a check point the full-process optimum.
+fn evaluations_per_point(settings: &TuningSettings) -> (f64, f64) {
+    let ga = (settings.ga.population * settings.ga.generations + settings.polish_evaluations) as f64;
+    let cv = (mapfit::SPREADS.len() * mapfit::RIDGES.len()) as f64;
+    (2.0 * (ga + cv), 2.0 * (ga + 2.0 * FULL_OPTIMUM_EVALUATIONS as f64))
+}
+
+/// The design's run time in seconds, estimated before it starts: one unit-step loop timed
+/// on each point's process (nearly all the work is such loops), times the evaluations a
+/// point costs (`evaluations_per_point`), over the threads. On this project's 2-core
+/// machine it came to 19 s for the example's 17 s and 58 s for a 40-point design's 53 s
+/// (the reductions and the map's fits, left out, are small beside the loops).
+pub fn estimate_seconds(file: &ProcessFile) -> f64 {
+    let settings = settings_for(&file.points, file.design.cost);
+    let (per_point, per_check) = evaluations_per_point(&settings);
+    let timed = |p: &OperatingPoint| {
+        let horizon =
+            (settings.cost.horizon_factor * (p.process.lag_time() + p.process.delay)).max(settings.cost.min_horizon);
+        let params = fmu_controller::fopid::FopidParams::pid(1.0 / p.process.gain, 0.1 / p.process.gain, 0.0);
+        let started = std::time::Instant::now();
+        closed_loop(&p.process, &params, &settings.cost, horizon, None);
+        started.elapsed().as_secs_f64()
+    };
+    let points: f64 = file.points.iter().map(timed).sum::<f64>() * per_point;
+    let checks: f64 = file.checks.iter().map(timed).sum::<f64>() * per_check;
+    (points + checks) / rayon::current_num_threads() as f64
 }
 
 /// One tuned loop judged on the full process.
@@ -39,6 +86,10 @@ pub struct DesignOptions {
 pub struct FullLoop {
     #[serde(rename = "J_full")]
     pub j_full: f64,
+    /// |r - y| at the horizon on the full process (NaN: diverged).
+    pub final_error: f64,
+    /// The final error is within `TRACKING_TOLERANCE`.
+    pub tracks: bool,
     pub check: LoopCheck,
 }
 
@@ -50,9 +101,13 @@ pub struct PointResult {
     pub tuned: TunedPlant,
     pub pid: FullLoop,
     pub fopid: FullLoop,
+    /// What the map schedules at this point (its own training point), against the GA's
+    /// controller here: `ratio` is J over the GA optimum's J, both on the full process.
+    pub pid_map: ControllerCheck,
+    pub fopid_map: ControllerCheck,
 }
 
-/// The scheduled controller at a check point, against the GA tuned for that point.
+/// The scheduled controller at a point, against the best controller there.
 #[derive(Clone, Debug, Serialize)]
 pub struct ControllerCheck {
     pub source: Source,
@@ -61,10 +116,19 @@ pub struct ControllerCheck {
     /// J of the scheduled controller on the full process.
     #[serde(rename = "J_full")]
     pub j_full: f64,
-    /// J of the GA optimum for this point's reduced model, on the full process.
+    /// J of the GA optimum for this point's SOPTD model, on the full process.
     #[serde(rename = "J_ga_full")]
     pub j_ga_full: f64,
+    /// J of the optimum on the full process itself (check points: Nelder-Mead on the full
+    /// process from the SOPTD optimum and from the scheduled controller). None at a design
+    /// point, where the reference is the GA's controller the map was trained on.
+    #[serde(rename = "J_opt_full", skip_serializing_if = "Option::is_none")]
+    pub j_opt_full: Option<f64>,
+    /// `J_full` over the reference: `J_opt_full` at a check point, `J_ga_full` at a design point.
     pub ratio: f64,
+    /// |r - y| at the horizon on the full process (NaN: diverged).
+    pub final_error: f64,
+    pub tracks: bool,
     pub diverged: bool,
     pub check: LoopCheck,
 }
@@ -121,27 +185,28 @@ pub fn action_of(points: &[OperatingPoint]) -> f64 {
     }
 }
 
-/// The tuned file as a controller with `action` sees it: the models' K and the gains times
-/// the action, so both are positive for either kind of process (what the networks learn).
-fn as_acting(tuned: &TunedFile, action: f64) -> TunedFile {
+/// A tuned point as a controller with `action` sees it: the model's K and the gains times
+/// the action, so both are positive for either kind of process (what the networks learn
+/// and the GA searches). Its own inverse.
+fn acting_plant(t: &TunedPlant, action: f64) -> TunedPlant {
     let flip = |c: &TunedController| TunedController {
         params: c.params.map_gains(|g| g * action),
         ..*c
     };
+    TunedPlant {
+        model: SoptdModel {
+            k: t.model.k * action,
+            ..t.model
+        },
+        pid: flip(&t.pid),
+        fopid: flip(&t.fopid),
+        ..*t
+    }
+}
+
+fn as_acting(tuned: &TunedFile, action: f64) -> TunedFile {
     TunedFile {
-        plants: tuned
-            .plants
-            .iter()
-            .map(|t| TunedPlant {
-                model: SoptdModel {
-                    k: t.model.k * action,
-                    ..t.model
-                },
-                pid: flip(&t.pid),
-                fopid: flip(&t.fopid),
-                ..*t
-            })
-            .collect(),
+        plants: tuned.plants.iter().map(|t| acting_plant(t, action)).collect(),
         ..tuned.clone()
     }
 }
@@ -187,20 +252,47 @@ fn schedule_user(scheduler: &Scheduler, model: &SoptdModel, fractional: bool, h:
     d
 }
 
+/// The GA optima at the points, tuned as the controller acts (K and the gains positive,
+/// the tuning bounds' sign) and returned in the user's sign: each cost is the same for a
+/// loop and its mirror (-K, -gains), so this is exact for eq. 8 and the normalized cost.
+#[allow(clippy::too_many_arguments)]
 fn tune_points(
     points: &[OperatingPoint],
     reduced: &[ReducedPlant],
     settings: &TuningSettings,
+    action: f64,
     seed: u64,
     offset: usize,
     what: &str,
     quiet: bool,
 ) -> Vec<TunedPlant> {
-    let processes: Vec<_> = points.iter().map(|p| p.process.clone()).collect();
-    pipeline::tune_processes(reduced, &processes, settings, seed, offset, what, quiet)
+    let processes: Vec<_> = points
+        .iter()
+        .map(|p| Process {
+            gain: p.process.gain * action,
+            ..p.process.clone()
+        })
+        .collect();
+    let acting: Vec<ReducedPlant> = reduced
+        .iter()
+        .map(|r| ReducedPlant {
+            model: SoptdModel {
+                k: r.model.k * action,
+                ..r.model
+            },
+            ..*r
+        })
+        .collect();
+    pipeline::tune_processes(&acting, &processes, settings, seed, offset, what, quiet)
+        .iter()
+        .map(|t| acting_plant(t, action))
+        .collect()
 }
 
-/// The scheduled controller and the GA's at one check point, both on the full process.
+/// The scheduled controller at a point, on the full process, against the GA's controller
+/// there (`full_optimum` false: a design point) or against the optimum on the full process
+/// (true: a check point; the GA's SOPTD optimum is kept beside it).
+#[allow(clippy::too_many_arguments)]
 fn judge(
     scheduler: &Scheduler,
     point: &OperatingPoint,
@@ -209,6 +301,7 @@ fn judge(
     settings: &TuningSettings,
     fractional: bool,
     action: f64,
+    full_optimum: bool,
 ) -> ControllerCheck {
     let cost = &settings.cost;
     let d = schedule_user(scheduler, &reduced.model, fractional, cost.h, action);
@@ -216,24 +309,42 @@ fn judge(
     let on_full = closed_loop(&point.process, &d.params, cost, horizon, None);
     let ga_params = if fractional { ga.fopid.params } else { ga.pid.params };
     let ga_full = closed_loop(&point.process, &ga_params, cost, horizon, None);
+    let j_opt_full = full_optimum.then(|| {
+        let opt = optimize_on_process(
+            &point.process,
+            fractional,
+            &[ga_params, d.params],
+            settings,
+            horizon,
+            FULL_OPTIMUM_EVALUATIONS,
+        );
+        opt.cost.j.min(ga_full.j).min(on_full.j)
+    });
     let check = check_loop_on(&d.params, &point.process, cost.h);
+    let final_error = final_error(&point.process, &d.params, cost, horizon);
     ControllerCheck {
         source: d.source,
         in_domain: d.in_domain,
         params: d.params,
         j_full: on_full.j,
         j_ga_full: ga_full.j,
-        ratio: on_full.j / ga_full.j,
+        j_opt_full,
+        ratio: on_full.j / j_opt_full.unwrap_or(ga_full.j),
+        final_error,
+        tracks: final_error <= TRACKING_TOLERANCE,
         diverged: on_full.diverged || !check.stable,
         check,
     }
 }
 
-fn full_loop(point: &OperatingPoint, tuned: &TunedPlant, fractional: bool, h: f64) -> FullLoop {
+fn full_loop(point: &OperatingPoint, tuned: &TunedPlant, fractional: bool, settings: &TuningSettings) -> FullLoop {
     let c = if fractional { tuned.fopid } else { tuned.pid };
+    let final_error = final_error(&point.process, &c.params, &settings.cost, tuned.horizon);
     FullLoop {
         j_full: c.j_full.unwrap_or(f64::NAN),
-        check: check_loop_on(&c.params, &point.process, h),
+        final_error,
+        tracks: final_error <= TRACKING_TOLERANCE,
+        check: check_loop_on(&c.params, &point.process, settings.cost.h),
     }
 }
 
@@ -242,7 +353,7 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
     let reduced = reduce_points(&file.points, seed, 0, "reduce", quiet);
     let settings = settings_for(&file.points, file.design.cost);
     let action = action_of(&file.points);
-    let tuned_plants = tune_points(&file.points, &reduced, &settings, seed, 0, "tune", quiet);
+    let tuned_plants = tune_points(&file.points, &reduced, &settings, action, seed, 0, "tune", quiet);
     let tuned = TunedFile {
         settings: settings.clone(),
         seed,
@@ -255,15 +366,17 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
     let h = settings.cost.h;
     let points = file
         .points
-        .iter()
+        .par_iter()
         .zip(&reduced)
         .zip(&tuned.plants)
         .map(|((p, r), t)| PointResult {
             point: p.clone(),
             reduced: *r,
             tuned: *t,
-            pid: full_loop(p, t, false, h),
-            fopid: full_loop(p, t, true, h),
+            pid: full_loop(p, t, false, &settings),
+            fopid: full_loop(p, t, true, &settings),
+            pid_map: judge(&scheduler, p, r, t, &settings, false, action, false),
+            fopid_map: judge(&scheduler, p, r, t, &settings, true, action, false),
         })
         .collect();
     let check_reduced = reduce_points(&file.checks, seed, CHECK_SEED_OFFSET, "check", quiet);
@@ -271,23 +384,27 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
         &file.checks,
         &check_reduced,
         &settings,
+        action,
         seed,
         CHECK_SEED_OFFSET,
         "check GA",
         quiet,
     );
+    let bar = pipeline::progress(file.checks.len(), "check optimum", quiet);
     let checks = file
         .checks
-        .iter()
+        .par_iter()
         .zip(&check_reduced)
         .zip(&check_tuned)
+        .progress_with(bar.clone())
         .map(|((p, r), t)| CheckResult {
             point: p.clone(),
             reduced: *r,
-            pid: judge(&scheduler, p, r, t, &settings, false, action),
-            fopid: judge(&scheduler, p, r, t, &settings, true, action),
+            pid: judge(&scheduler, p, r, t, &settings, false, action, true),
+            fopid: judge(&scheduler, p, r, t, &settings, true, action, true),
         })
         .collect();
+    bar.finish_and_clear();
     Ok(Design {
         name: file.name.clone(),
         description: file.description.clone(),
@@ -427,6 +544,27 @@ pub struct DesignRun {
 
 pub fn run(path: &Path, options: &DesignOptions) -> Result<DesignRun> {
     let file = file::read(path)?;
+    let estimate = estimate_seconds(&file);
+    if let Some(limit) = options.time_limit {
+        anyhow::ensure!(
+            estimate <= limit,
+            "{}: the design of {} points and {} check points would take about {} (estimated), more than \
+             --time-limit {limit} s; remove points, or raise the limit",
+            path.display(),
+            file.points.len(),
+            file.checks.len(),
+            duration(estimate)
+        );
+    }
+    if !options.quiet && estimate > 30.0 {
+        eprintln!(
+            "designing {} points and {} check points: about {} (estimated on this machine's {} threads)",
+            file.points.len(),
+            file.checks.len(),
+            duration(estimate),
+            rayon::current_num_threads()
+        );
+    }
     let seed = options.seed.unwrap_or(file.design.seed);
     let design = compute(&file, seed, options.quiet)?;
     let out = &options.out;
@@ -448,6 +586,14 @@ pub fn run(path: &Path, options: &DesignOptions) -> Result<DesignRun> {
         written,
         scenario: simulation,
     })
+}
+
+fn duration(seconds: f64) -> String {
+    if seconds < 90.0 {
+        format!("{seconds:.0} s")
+    } else {
+        format!("{:.1} min", seconds / 60.0)
+    }
 }
 
 /// What the design's scenario run gave (for the report).
