@@ -13,16 +13,19 @@ import master_loop
 from conftest import FOPID, ROOT
 
 EXAMPLE = ROOT / "examples" / "water-heater.toml"
+# The water heater (reverse-acting controller, K > 0) and the cooler (direct acting, K < 0:
+# the controller FMU runs with action = -1).
+EXAMPLES = ["water-heater", "cooler"]
 
 
 def run(*args):
     return subprocess.run([str(FOPID), *map(str, args)], capture_output=True, text=True)
 
 
-@pytest.fixture(scope="module")
-def design(tmp_path_factory):
-    out = tmp_path_factory.mktemp("design") / "water-heater"
-    p = run("design", EXAMPLE, "--out", out, "-q")
+@pytest.fixture(scope="module", params=EXAMPLES)
+def design(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp("design") / request.param
+    p = run("design", ROOT / "examples" / f"{request.param}.toml", "--out", out, "-q")
     assert p.returncode == 0, p.stderr
     return out
 
@@ -52,6 +55,14 @@ def test_designed_scenario_matches_the_fmpy_loop(design, controller, code):
 def test_the_report_shows_the_check_points_and_the_margins(design):
     report = json.loads((design / "report.json").read_text())
     assert report["fopid_quality"]["meets_targets"] is True
+    assert report["pid_quality"]["meets_targets"] is True
+    # The cooler's gains are negative: its controllers too, and the FMU acts directly.
+    sign = -1 if design.name == "cooler" else 1
+    assert report["design"]["action"] == sign
+    for p in report["design"]["points"]:
+        assert p["reduced"]["K"] * sign > 0
+        for c in ("pid", "fopid"):
+            assert p["tuned"][c]["Kp"] * sign > 0 and p["tuned"][c]["Ki"] * sign > 0
     assert report["fopid_quality"]["unstable"] == 0 and report["pid_quality"]["unstable"] == 0
     for p in report["design"]["points"]:
         for c in ("pid", "fopid"):
@@ -83,7 +94,7 @@ def test_a_time_limit_refuses_a_design_before_it_starts(tmp_path):
 
 
 def test_same_seed_same_bytes(design, tmp_path):
-    p = run("design", EXAMPLE, "--out", tmp_path, "-q", "--no-package")
+    p = run("design", ROOT / "examples" / f"{design.name}.toml", "--out", tmp_path, "-q", "--no-package")
     assert p.returncode == 0, p.stderr
     for name in ["reduced.json", "tuned.json", "rbf.json", "schedule.json", "processes.json", "scenario.toml",
                  "figures/schedule.svg", "figures/steps.svg"]:
