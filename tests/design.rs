@@ -195,6 +195,7 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
     for (kind, limit) in [("network centre", 1e-4), ("paper network J", 1e-6), ("map J", 1e-5)] {
         w.check(kind, limit);
     }
+    reproduces_its_points(&d, "the test bench");
 }
 
 /// Every line of a Markdown table in `md` has as many unescaped `|` as its header.
