@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TestBenchPlant" guid="{6f1d2a3c-58e4-4b7e-9c1a-3b5e0f7d0001}" description="Switchable test bench of higher-order processes P1-P4 (Das et al., 2011) with their reduced SOPTD models" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TestBenchPlant" guid="{d0c499c3-3dd0-77ef-c806-0179c173c173}" description="Switchable test bench of higher-order processes P1-P4 (Das et al., 2011) with their reduced SOPTD models" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TestBenchPlant" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">

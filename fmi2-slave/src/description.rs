@@ -19,17 +19,43 @@ fn number(v: f64, ty: VarType) -> String {
     }
 }
 
+/// The model's GUID: a 128-bit FNV-1a hash of its model description written with an empty
+/// GUID, so any change of the variable table (or of anything else the description says)
+/// gives another GUID, and an FMU whose binary and modelDescription.xml come from different
+/// tables is refused at fmi2Instantiate. (A name for a version, not a security measure.)
+pub fn guid(info: &ModelInfo) -> String {
+    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
+    const PRIME: u128 = 0x0000000001000000000000000000013b;
+    let h = write(info, "")
+        .bytes()
+        .fold(OFFSET, |h, b| (h ^ b as u128).wrapping_mul(PRIME));
+    let x = format!("{h:032x}");
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &x[0..8],
+        &x[8..12],
+        &x[12..16],
+        &x[16..20],
+        &x[20..32]
+    )
+}
+
+/// The model description, with the GUID derived from it (`guid`).
 pub fn model_description(info: &ModelInfo) -> String {
+    write(info, &guid(info))
+}
+
+fn write(info: &ModelInfo, guid: &str) -> String {
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="fopid-fmu {}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
         escape(info.model_name),
-        escape(info.guid),
+        escape(guid),
         escape(info.description),
         escape(info.version),
-        env!("CARGO_PKG_VERSION"),
+        escape(info.generation_tool),
     );
     let _ = writeln!(
         x,

@@ -139,8 +139,9 @@ pub struct Unit {
 pub struct ModelInfo {
     pub model_name: &'static str,
     pub model_identifier: &'static str,
-    pub guid: &'static str,
     pub description: &'static str,
+    /// The model description's `generationTool` (the exporting project, not this layer).
+    pub generation_tool: &'static str,
     pub version: &'static str,
     pub variables: &'static [Variable],
     pub units: &'static [Unit],

@@ -22,8 +22,8 @@ const VARIABLES: &[Variable] = &[
 static INFO: ModelInfo = ModelInfo {
     model_name: "Statuses",
     model_identifier: "Statuses",
-    guid: "{statuses}",
     description: "A model whose calls report what its mode says",
+    generation_tool: "fmi2-slave tests",
     version: "0",
     variables: VARIABLES,
     units: &[],
@@ -93,6 +93,7 @@ fn target() -> Target {
         api: fmi2_exports::api(),
         info: &INFO,
         resources: std::env::temp_dir(),
+        joint: &[],
     }
 }
 
@@ -138,4 +139,96 @@ fn warnings_are_done_discards_fail_the_step_and_leave_the_instance_readable() {
         assert_eq!((api.set_real)(c, &mode, 1, &3.0), fmi2Status_fmi2Error);
         (api.free_instance)(c);
     }
+}
+
+#[test]
+fn a_step_error_leaves_the_instance_in_the_error_state() {
+    let t = target();
+    let api = t.api;
+    let c = t.instantiate(false, false);
+    assert!(!c.is_null());
+    let (mode, y) = (vr::MODE, vr::Y);
+    let mut v = 0.0;
+    // SAFETY: c is a live instance of this model; every buffer holds one value.
+    unsafe {
+        assert_eq!((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status_fmi2OK);
+        assert_eq!((api.enter_initialization_mode)(c), fmi2Status_fmi2OK);
+        assert_eq!((api.exit_initialization_mode)(c), fmi2Status_fmi2OK);
+        assert_eq!((api.do_step)(c, 0.0, 0.1, 1), fmi2Status_fmi2OK);
+        // fmi2CancelStep: there is never an asynchronous step to cancel.
+        assert_eq!((api.cancel_step)(c), fmi2Status_fmi2Error);
+        assert_eq!(
+            (api.do_step)(c, 0.1, 0.1, 1),
+            fmi2Status_fmi2OK,
+            "cancel changed nothing"
+        );
+        let mut saved: crate::fmi2::fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!((api.get_fmu_state)(c, &mut saved), fmi2Status_fmi2OK);
+        // The model's error in a step: fmi2Error, and the Error state (FMI 2.0, 4.2.4),
+        // not StepFailed: no terminate, no setter, no step; getters and reset still answer.
+        assert_eq!((api.set_real)(c, &mode, 1, &3.0), fmi2Status_fmi2Error);
+        assert_eq!((api.do_step)(c, 0.2, 0.1, 1), fmi2Status_fmi2Error);
+        assert_eq!(
+            (api.terminate)(c),
+            fmi2Status_fmi2Error,
+            "terminate is not allowed in Error"
+        );
+        assert_eq!(
+            (api.set_real)(c, &mode, 1, &0.0),
+            fmi2Status_fmi2Error,
+            "no setter in Error"
+        );
+        assert_eq!((api.do_step)(c, 0.2, 0.1, 1), fmi2Status_fmi2Error);
+        assert_eq!(
+            (api.get_real)(c, &y, 1, &mut v),
+            fmi2Status_fmi2OK,
+            "getters for diagnosis"
+        );
+        assert_eq!(v, 2.0, "the failed step was not taken");
+        // A state saved before the error restores the instance (FMI 2.0, 2.1.3).
+        assert_eq!((api.set_fmu_state)(c, saved), fmi2Status_fmi2OK);
+        assert_eq!(
+            (api.do_step)(c, 0.2, 0.1, 1),
+            fmi2Status_fmi2OK,
+            "restored to StepComplete"
+        );
+        assert_eq!((api.free_fmu_state)(c, &mut saved), fmi2Status_fmi2OK);
+        // And after another error, reset leads on.
+        assert_eq!((api.set_real)(c, &mode, 1, &3.0), fmi2Status_fmi2Error);
+        assert_eq!((api.do_step)(c, 0.3, 0.1, 1), fmi2Status_fmi2Error);
+        assert_eq!((api.reset)(c), fmi2Status_fmi2OK);
+        assert_eq!((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status_fmi2OK);
+        (api.free_instance)(c);
+    }
+}
+
+/// The GUID is a hash of the model description: the same table gives the same GUID, and a
+/// change of one variable (a start value, a new variable) gives another, so a binary and a
+/// modelDescription.xml of different tables are told apart at fmi2Instantiate.
+#[test]
+fn the_guid_follows_the_variable_table() {
+    use crate::description::{guid, model_description};
+    let g = guid(&INFO);
+    assert_eq!(g, guid(&INFO));
+    assert!(model_description(&INFO).contains(&format!("guid=\"{g}\"")));
+    assert_eq!(g.len(), 38, "{g}: a braced UUID");
+    static CHANGED_START: [Variable; 2] = [
+        Variable::new("mode", vr::MODE, VarType::Real, Causality::Input, Variability::Discrete)
+            .start(1.0)
+            .describe("What the next call reports: 0 OK, 1 warning, 2 discard, 3 error"),
+        VARIABLES[1],
+    ];
+    static ONE_MORE: [Variable; 3] = [
+        VARIABLES[0],
+        VARIABLES[1],
+        Variable::new("z", 2, VarType::Real, Causality::Output, Variability::Continuous).depends_on(&[]),
+    ];
+    for variables in [&CHANGED_START[..], &ONE_MORE[..], &VARIABLES[..1]] {
+        let other = ModelInfo { variables, ..INFO };
+        assert_ne!(guid(&other), g, "{} variables", variables.len());
+    }
+    // And a binary refuses the XML of another table.
+    let t = target();
+    let c = t.instantiate(true, false);
+    assert!(c.is_null());
 }

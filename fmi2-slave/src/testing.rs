@@ -4,11 +4,12 @@
 //! check.
 //!
 //! Strictness: a call the reference says is legal must return fmi2OK, until the sequence
-//! has given the model a reason to refuse: a value other than a variable's start (except
-//! for continuous inputs, which take any finite value), or an earlier refusal. From then
-//! on the model may check its values when it uses them (the plant validates a family and
-//! its parameter together, at the next step), so a legal call may answer fmi2OK or
-//! fmi2Error; an illegal call must fail always.
+//! has given the model a reason to refuse: an earlier refusal, or a non-start value of one
+//! of the target's `joint` variables, which the model checks together with others when it
+//! uses them (the plant validates a family and its parameter together at the next step;
+//! the controller checks wLow below wHigh at the end of initialization). From then on a
+//! legal call may answer fmi2OK or fmi2Error. A value the model accepted for any other
+//! variable keeps the oracle strict, and an illegal call must fail always.
 
 use crate::ffi::Api;
 use crate::fmi2::*;
@@ -104,8 +105,10 @@ enum S {
     Instantiated,
     Init,
     StepComplete,
-    StepFailed,
     Terminated,
+    /// After a step's fmi2Error. (StepFailed, after fmi2Discard, does not occur: a model
+    /// under this oracle may answer a legal call only with OK or Error.)
+    Error,
 }
 
 /// An FMU under test: its exports, model description and resources.
@@ -113,6 +116,11 @@ pub struct Target {
     pub api: Api,
     pub info: &'static ModelInfo,
     pub resources: std::path::PathBuf,
+    /// Variables the model checks together with others, when it uses them (at the end of
+    /// initialization or at the next step), so an accepted value may still make a later
+    /// legal call fail: setting one of them to a value other than its start taints the
+    /// sequence. Any other accepted set keeps the oracle strict.
+    pub joint: &'static [&'static str],
 }
 
 struct Live {
@@ -149,12 +157,6 @@ fn reference_settable(v: &crate::model::Variable, state: S) -> bool {
     }
 }
 
-/// Whether setting `value` may make the model refuse a later legal call.
-fn may_taint(v: &crate::model::Variable, value: f64) -> bool {
-    let any_value = v.causality == Causality::Input && v.variability == crate::model::Variability::Continuous;
-    !any_value && v.start != Some(value)
-}
-
 fn check(status: fmi2Status, what: &str) -> Result<(), String> {
     if status == fmi2Status_fmi2OK || status == fmi2Status_fmi2Error {
         Ok(())
@@ -180,6 +182,12 @@ fn must_pass(status: fmi2Status, what: &str) -> Result<(), String> {
 }
 
 impl Target {
+    /// Whether an accepted set of `value` may make the model refuse a later legal call: a
+    /// non-start value of a `joint` variable.
+    fn may_taint(&self, v: &crate::model::Variable, value: f64) -> bool {
+        self.joint.contains(&v.name) && v.start != Some(value)
+    }
+
     fn of_type(&self, ty: VarType) -> Vec<&'static crate::model::Variable> {
         self.info.variables.iter().filter(|v| v.ty == ty).collect()
     }
@@ -200,7 +208,8 @@ impl Target {
     /// Instantiates; NULL where the GUID or the location is wrong.
     pub fn instantiate(&self, bad_guid: bool, bad_location: bool) -> fmi2Component {
         let name = c"test";
-        let guid = CString::new(if bad_guid { "{not-the-guid}" } else { self.info.guid }).expect("guid");
+        let own = crate::description::guid(self.info);
+        let guid = CString::new(if bad_guid { "{not-the-guid}" } else { own.as_str() }).expect("guid");
         let location = if bad_location {
             CString::new("file:///no/such/place").expect("static")
         } else {
@@ -443,7 +452,8 @@ impl Target {
                             if s == fmi2Status_fmi2OK {
                                 l.time = t + h;
                             } else {
-                                l.state = S::StepFailed;
+                                // A step's fmi2Error: the Error state (FMI 2.0, 4.2.4).
+                                l.state = S::Error;
                             }
                         } else {
                             must_fail(s, &what)?;
@@ -457,7 +467,7 @@ impl Target {
                         } else {
                             // The model may refuse a value (a negative sample step).
                             check(s, &what)?;
-                            l.tainted |= s != fmi2Status_fmi2OK || may_taint(var, *value);
+                            l.tainted |= s != fmi2Status_fmi2OK || self.may_taint(var, *value);
                         }
                     }
                     (Call::GetReal { index }, Some(l)) => {
@@ -481,7 +491,7 @@ impl Target {
                             must_fail(s, &what)?;
                         } else {
                             check(s, &what)?;
-                            l.tainted |= s != fmi2Status_fmi2OK || may_taint(var, *value as f64);
+                            l.tainted |= s != fmi2Status_fmi2OK || self.may_taint(var, *value as f64);
                         }
                     }
                     (Call::UnknownReference, Some(l)) => {
@@ -506,7 +516,7 @@ impl Target {
                     }
                     (Call::Terminate, Some(l)) => {
                         let s = (api.terminate)(l.c);
-                        if matches!(l.state, S::StepComplete | S::StepFailed) {
+                        if l.state == S::StepComplete {
                             must_pass(s, &what)?;
                             l.state = S::Terminated;
                         } else {
@@ -530,7 +540,7 @@ impl Target {
                                 // save_restore left the FMU 0.4 s on.
                                 l.time += 0.4;
                             } else {
-                                l.state = S::StepFailed;
+                                l.state = S::Error;
                             }
                         }
                     }
@@ -614,18 +624,19 @@ pub fn check_generated_files(info: &ModelInfo, workspace: &std::path::Path) -> R
 /// checks (`check_generated_files`, the workspace root two folders up).
 #[macro_export]
 macro_rules! fmu_crate_tests {
-    ($model:ty, $resources:literal) => {
+    ($model:ty, $resources:literal, joint = [$($joint:literal),* $(,)?]) => {
         fn target() -> $crate::testing::Target {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join($resources);
             $crate::testing::Target {
                 api: super::fmi2_exports::api(),
                 info: <$model as $crate::CoSimulation>::info(),
                 resources: dir.canonicalize().expect("the resources folder exists"),
+                joint: &[$($joint),*],
             }
         }
 
         proptest::proptest! {
-            #![proptest_config(proptest::prelude::ProptestConfig { cases: 200, ..Default::default() })]
+            #![proptest_config(proptest::prelude::ProptestConfig { cases: 1000, ..Default::default() })]
             #[test]
             fn random_call_sequences_keep_the_contract(calls in proptest::collection::vec($crate::testing::call(), 1..60)) {
                 proptest::prop_assert_eq!(target().run(&calls), Ok(()));

@@ -431,8 +431,11 @@ pub fn snap_order(order: f64) -> f64 {
     }
 }
 
+/// The largest |order| an operator realizes.
+pub const MAX_ORDER: f64 = 3.0;
+
 fn check_order(order: f64) -> Result<f64, FoError> {
-    if order.is_finite() && (-3.0..=3.0).contains(&order) {
+    if order.is_finite() && (-MAX_ORDER..=MAX_ORDER).contains(&order) {
         Ok(snap_order(order))
     } else {
         Err(FoError::BadOrder(order))

@@ -211,6 +211,21 @@ def test_discard_stops_the_run_and_keeps_the_results(tmp_path, lag_fmu):
     assert len(rust) == 41
 
 
+def test_after_fatal_the_master_calls_the_fmu_no_more(tmp_path):
+    """FMI 2.0 (2.1.3): after fmi2Fatal no call of the instance is allowed, not even
+    fmi2FreeInstance. This lag variant ends the process with status 99 on any later call."""
+    fatal = build_lag(tmp_path / "fatal" / "Lag.fmu", cflags=("-DLAG_FATAL",))
+    system = lag_system(tmp_path, fatal)
+    text = system.read_text().replace("start = { T = 0.7, k = 1.5 }", "start = { T = 0.7, k = 1.5, failAt = 2.0 }")
+    system.write_text(text)
+    out = simulate(system, "--out", tmp_path, check=False)
+    assert "called after fmi2Fatal" not in out.stderr, out.stderr
+    assert out.returncode == 1, (out.returncode, out.stderr)
+    assert "lag: fmi2DoStep returned Fatal at t = 2 s" in out.stderr, out.stderr
+    names, rust = read_csv(tmp_path / "lag.csv")
+    assert len(rust) == 41 and rust[-1, 0] == pytest.approx(2.0, abs=1e-12)
+
+
 # --- bad input: exit status 2 and a message that says what to fix ------------------------------
 
 

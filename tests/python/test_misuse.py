@@ -138,25 +138,45 @@ def test_an_fmu_state_is_not_an_instance(plant_fmu):
     s.close()
 
 
-@pytest.mark.parametrize("missing", ["struct", "logger", "allocateMemory", "freeMemory"])
-def test_instantiate_refuses_missing_callbacks(controller_fmu, missing):
-    """FMI 2.0 requires the callbacks struct with a logger and both memory functions."""
+def instantiate_without(fmu_path, missing):
+    """fmi2Instantiate with the callbacks struct (or one of its functions, or both memory
+    functions) NULL; returns (the component or None, the slave)."""
     import pathlib
 
-    s = Slave(controller_fmu)
+    s = Slave(fmu_path)
     cb = s.messages.callbacks
-    if missing != "struct":
-        setattr(cb, missing, type(getattr(cb, missing))())  # a NULL function pointer
+    for name in {"memory": ["allocateMemory", "freeMemory"]}.get(missing, [missing]):
+        if missing != "struct":
+            setattr(cb, name, type(getattr(cb, name))())  # a NULL function pointer
     location = pathlib.Path(s.dir, "resources").as_uri().encode()
     f = s.fmu
     c = f.fmi2Instantiate(b"x", fmi2CoSimulation, f.guid.encode(), location, None if missing == "struct" else cb, 0, 0)
+    return c, s
+
+
+@pytest.mark.parametrize("missing", ["struct", "logger"])
+def test_instantiate_refuses_missing_callbacks(controller_fmu, missing):
+    """FMI 2.0 (2.1.5) requires the callbacks struct and its logger."""
+    c, s = instantiate_without(controller_fmu, missing)
     assert c is None, missing
-    if missing in ("allocateMemory", "freeMemory"):
-        assert "requires both" in s.messages.text()
-    # With everything present the same call succeeds.
-    ok = Slave(controller_fmu)
-    c = ok.fmu.fmi2Instantiate(b"y", fmi2CoSimulation, ok.fmu.guid.encode(), location, ok.messages.callbacks, 0, 0)
-    assert c is not None
-    ok.fmu.fmi2FreeInstance(c)
     shutil.rmtree(s.dir, ignore_errors=True)
-    shutil.rmtree(ok.dir, ignore_errors=True)
+
+
+@pytest.mark.parametrize("missing", ["allocateMemory", "freeMemory", "memory"])
+def test_instantiate_accepts_null_memory_functions(controller_fmu, plant_fmu, missing):
+    """With canNotUseMemoryManagementFunctions = true, FMI 2.0 (2.1.5) lets the importer pass
+    NULL memory functions ("a void pointer can be provided"), as fmusim 0.8 does: the FMU
+    instantiates and steps as with them."""
+    for path in (controller_fmu, plant_fmu):
+        c, s = instantiate_without(path, missing)
+        assert c is not None, (path, missing, s.messages.text())
+        f = s.fmu
+        f.component = c
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        for k in range(10):
+            f.doStep(0.1 * k, 0.1)
+        f.terminate()
+        f.freeInstance()
+        shutil.rmtree(s.dir, ignore_errors=True)

@@ -51,17 +51,16 @@ pub unsafe fn instantiate<M: CoSimulation>(
             );
             std::ptr::null_mut()
         };
-        // FMI 2.0 (2.1.5) requires the callbacks struct with a logger and the memory
-        // functions, even where the FMU does not allocate through them; the Reference FMUs
-        // refuse a missing struct too. Without a logger the message reaches no one, but the
-        // NULL return says it.
+        // FMI 2.0 (2.1.5) requires the callbacks struct and its logger. The memory functions
+        // it lets go: with canNotUseMemoryManagementFunctions = true (every FMU of this layer
+        // declares it) "allocateMemory is not used in the FMU and a void pointer can be
+        // provided", and an importer such as fmusim 0.8 passes NULL for both. They are
+        // never called here. Without a logger the message reaches no one, but the NULL
+        // return says it.
         match callbacks {
             None => return fail("functions (fmi2CallbackFunctions) is NULL; FMI 2.0 requires it".into()),
             Some(f) if f.logger.is_none() => {
                 return fail("functions->logger is NULL; FMI 2.0 requires a logger".into())
-            }
-            Some(f) if f.allocateMemory.is_none() || f.freeMemory.is_none() => {
-                return fail("functions->allocateMemory or functions->freeMemory is NULL; FMI 2.0 requires both".into())
             }
             Some(_) => {}
         }
@@ -74,14 +73,13 @@ pub unsafe fn instantiate<M: CoSimulation>(
                 info.model_identifier
             ));
         }
+        let own_guid = crate::description::guid(info);
         match to_string(guid) {
-            Some(g) if g == info.guid => {}
-            Some(g) => {
-                return fail(format!(
-                    "GUID '{g}' does not match this FMU's '{}': the modelDescription.xml and the binary come from different builds",
-                    info.guid
-                ))
-            }
+            Some(g) if g == own_guid => {}
+            Some(g) => return fail(format!(
+                "GUID '{g}' does not match this FMU's '{own_guid}': the modelDescription.xml was not generated from \
+                     this binary's variable table (the GUID is a hash of it); rebuild the FMU so the two match"
+            )),
             None => return fail("fmuGUID is NULL".into()),
         }
         let resources = match to_string(resource_location) {
@@ -572,11 +570,18 @@ pub unsafe fn do_step<M: CoSimulation>(
                 );
             }
             let result = inst.model.do_step(t, h);
+            let failed = matches!(result, Err(ModelError::Error(_)));
             let (done, status) = inst.outcome("fmi2DoStep", result);
             if done {
                 // The importer's t_k + h is the new time: no drift from summing steps here.
                 inst.time = t + h;
+            } else if failed {
+                // FMI 2.0 (4.2.4, the state machine): a step that returns fmi2Error leaves
+                // the slave in the error state, from which only fmi2Reset, fmi2SetFMUstate,
+                // fmi2FreeInstance and the getters (for diagnosis) lead on.
+                inst.state = State::Error;
             } else {
+                // fmi2Discard: stepFailed, where the master asks the status functions.
                 inst.state = State::StepFailed;
             }
             status
@@ -585,10 +590,22 @@ pub unsafe fn do_step<M: CoSimulation>(
 }
 
 /// # Safety
-/// FMI 2.0 contract. Steps never run asynchronously, so there is nothing to cancel.
+/// FMI 2.0 contract.
+///
+/// FMI 2.0 (4.2.3) allows fmi2CancelStep only after fmi2DoStep returned fmi2Pending. These
+/// FMUs' steps are synchronous (`canRunAsynchronuously = false`), so that never happens and
+/// every call is a call out of order: fmi2Error with a message, the instance untouched.
 pub unsafe fn cancel_step<M: CoSimulation>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `with_instance` finds `c` in the registry before using it.
-    unsafe { with_instance::<M>(c, "fmi2CancelStep", 0, |_| fmi2Status_fmi2Error) }
+    unsafe {
+        with_instance::<M>(c, "fmi2CancelStep", mask::CANCEL_STEP, |inst| {
+            inst.error(
+                "fmi2CancelStep",
+                "allowed only after fmi2DoStep returned fmi2Pending; this FMU's steps are synchronous \
+                 (canRunAsynchronuously = false), so there is no step to cancel",
+            )
+        })
+    }
 }
 
 /// # Safety
@@ -861,7 +878,7 @@ pub(crate) fn serialize<M: CoSimulation>(s: &SavedState<M>) -> Result<Vec<u8>, S
     let info = M::info();
     let doc = SerializedState {
         model_identifier: info.model_identifier.to_string(),
-        guid: info.guid.to_string(),
+        guid: crate::description::guid(info),
         state: s.state.name().to_string(),
         time: s.time,
         start_time: s.start_time,
@@ -964,7 +981,7 @@ pub unsafe fn deserialize_fmu_state<M: CoSimulation>(
                 }
             };
             let info = M::info();
-            if doc.model_identifier != info.model_identifier || doc.guid != info.guid {
+            if doc.model_identifier != info.model_identifier || doc.guid != crate::description::guid(info) {
                 return inst.error(
                     "fmi2DeSerializeFMUstate",
                     &format!(

@@ -49,4 +49,6 @@ pub mod mask {
     pub const SET_FMU_STATE: u32 = INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR;
     pub const DO_STEP: u32 = STEP_COMPLETE;
     pub const GET_STATUS: u32 = STEP_COMPLETE | STEP_FAILED | TERMINATED;
+    /// Any state: the function itself answers every call with fmi2Error (see `cancel_step`).
+    pub const CANCEL_STEP: u32 = ANY;
 }

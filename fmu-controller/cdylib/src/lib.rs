@@ -5,7 +5,14 @@ fmi2_slave::export_fmi2!(model::FopidController);
 
 #[cfg(test)]
 mod tests {
-    fmi2_slave::fmu_crate_tests!(crate::model::FopidController, "../../data");
+    // The fractional operators' settings are checked together when the controller is built
+    // (Oustaloup's wHigh >= 10 wLow, with wHigh = 0 meaning 2/sampleStep; GL's memory >=
+    // sampleStep), at the end of initialization.
+    fmi2_slave::fmu_crate_tests!(
+        crate::model::FopidController,
+        "../../data",
+        joint = ["wLow", "wHigh", "sampleStep", "glMemory"]
+    );
 
     #[test]
     fn instances_on_threads_are_independent() {

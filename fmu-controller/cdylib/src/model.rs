@@ -35,7 +35,7 @@ use fmi2_slave::{
     Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, ModelResult, Unit, VarType, Variability,
     Variable,
 };
-use fmu_controller::fo::Approximation;
+use fmu_controller::fo::{Approximation, MAX_ORDER};
 use fmu_controller::fopid::{Fopid, FopidParams, Limits};
 use fmu_controller::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmu_plant::SoptdModel;
@@ -181,14 +181,12 @@ fmi2_slave::variables! {
     }
 }
 
-pub const GUID: &str = "{3b0c7e52-9a41-4d2f-8e6b-2c9f5a1d0001}";
-
 pub const INFO: ModelInfo = ModelInfo {
     model_name: "FopidController",
     model_identifier: "FopidController",
-    guid: GUID,
     description: "RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)",
     version: env!("CARGO_PKG_VERSION"),
+    generation_tool: concat!("fopid-fmu ", env!("CARGO_PKG_VERSION")),
     variables: VARIABLES,
     units: &[
         Unit { name: "s", s: 1 },
@@ -218,22 +216,11 @@ struct Settings {
     u_max: f64,
     bumpless: bool,
     sample_step: f64,
-    #[serde(default)]
     network: i32,
-    #[serde(default = "yes")]
     supervisor: bool,
     /// 1 reverse acting, -1 direct acting (the controller works on `action (r - y)` and
     /// schedules for the model `action K`, so a direct-acting design reads K < 0).
-    #[serde(default = "reverse")]
     action: i32,
-}
-
-fn reverse() -> i32 {
-    1
-}
-
-fn yes() -> bool {
-    true
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -588,6 +575,15 @@ impl CoSimulation for FopidController {
 
     fn set_real(&mut self, vr: u32, value: f64) -> ModelResult<()> {
         self.u_cache = None;
+        let realizable_order = |name: &str, order: f64| {
+            if (-MAX_ORDER..=MAX_ORDER).contains(&order) {
+                Ok(order)
+            } else {
+                Err(format!(
+                    "{name} must be within [-{MAX_ORDER}, {MAX_ORDER}] (the orders the fractional operators realize), got {order}"
+                ))
+            }
+        };
         let positive = |name: &str| {
             if value > 0.0 {
                 Ok(value)
@@ -602,8 +598,11 @@ impl CoSimulation for FopidController {
             vr::FIXED_KP => self.fixed.kp = value,
             vr::FIXED_KI => self.fixed.ki = value,
             vr::FIXED_KD => self.fixed.kd = value,
-            vr::FIXED_LAMBDA => self.fixed.lambda = value,
-            vr::FIXED_MU => self.fixed.mu = value,
+            // Refused here, not when the parameters are first used (at the end of
+            // initialization, or at a fallback that keeps them): an order the operators
+            // cannot realize is this variable's error alone.
+            vr::FIXED_LAMBDA => self.fixed.lambda = realizable_order("fixed_lambda", value)?,
+            vr::FIXED_MU => self.fixed.mu = realizable_order("fixed_mu", value)?,
             vr::W_LOW => self.settings.w_low = positive("wLow")?,
             vr::W_HIGH => self.settings.w_high = value.max(0.0),
             vr::GL_MEMORY => self.settings.gl_memory = positive("glMemory")?,

@@ -5,7 +5,21 @@ fmi2_slave::export_fmi2!(model::TestBenchPlant);
 
 #[cfg(test)]
 mod tests {
-    fmi2_slave::fmu_crate_tests!(crate::model::TestBenchPlant, "../../data");
+    // The process is checked as a whole when it is (re)built, at the end of initialization
+    // and at the next step after a change: a family with its parameter, or family 0's
+    // SOPTD model.
+    fmi2_slave::fmu_crate_tests!(
+        crate::model::TestBenchPlant,
+        "../../data",
+        joint = [
+            "family",
+            "plantParameter",
+            "soptd_K",
+            "soptd_L",
+            "soptd_tau1",
+            "soptd_tau2"
+        ]
+    );
 
     #[test]
     fn save_restore_continues_bit_for_bit_after_a_switch() {

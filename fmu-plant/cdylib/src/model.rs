@@ -85,15 +85,13 @@ fmi2_slave::variables! {
     }
 }
 
-pub const GUID: &str = "{6f1d2a3c-58e4-4b7e-9c1a-3b5e0f7d0001}";
-
 pub const INFO: ModelInfo = ModelInfo {
     model_name: "TestBenchPlant",
     model_identifier: "TestBenchPlant",
-    guid: GUID,
     description:
         "Switchable test bench of higher-order processes P1-P4 (Das et al., 2011) with their reduced SOPTD models",
     version: env!("CARGO_PKG_VERSION"),
+    generation_tool: concat!("fopid-fmu ", env!("CARGO_PKG_VERSION")),
     variables: VARIABLES,
     units: &[Unit { name: "s", s: 1 }],
     log_categories: &[

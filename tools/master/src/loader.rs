@@ -392,6 +392,7 @@ impl Fmu {
             fmu: Arc::clone(self),
             component,
             name: name.to_string(),
+            fatal: false,
             _callbacks: callbacks,
             _target: target,
         })
@@ -417,6 +418,10 @@ pub struct Instance {
     fmu: Arc<Fmu>,
     component: ffi::fmi2Component,
     pub name: String,
+    /// A call returned fmi2Fatal: FMI 2.0 (2.1.3) allows no further call of the instance,
+    /// not even fmi2FreeInstance, so every method answers Fatal without calling, and the
+    /// instance is leaked rather than freed.
+    fatal: bool,
     _callbacks: Box<ffi::fmi2CallbackFunctions>,
     _target: Box<LogTarget>,
 }
@@ -425,11 +430,28 @@ pub struct Instance {
 unsafe impl Send for Instance {}
 
 impl Instance {
+    /// Calls the FMU unless an earlier call returned fmi2Fatal; remembers a Fatal.
+    #[inline]
+    fn call(&mut self, f: impl FnOnce(ffi::fmi2Component) -> ffi::fmi2Status) -> Status {
+        if self.fatal {
+            return Status::Fatal;
+        }
+        let status = Status::from_raw(f(self.component));
+        self.fatal = status == Status::Fatal;
+        status
+    }
+
+    /// An earlier call returned fmi2Fatal; the instance takes no further call.
+    pub fn is_fatal(&self) -> bool {
+        self.fatal
+    }
+
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
+        let f = self.fmu.functions.setup_experiment;
         // SAFETY: component is live (freed only in Drop).
-        Status::from_raw(unsafe {
-            (self.fmu.functions.setup_experiment)(
-                self.component,
+        self.call(|c| unsafe {
+            f(
+                c,
                 0,
                 0.0,
                 start,
@@ -440,84 +462,87 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> Status {
+        let f = self.fmu.functions.enter_initialization_mode;
         // SAFETY: component is live.
-        Status::from_raw(unsafe { (self.fmu.functions.enter_initialization_mode)(self.component) })
+        self.call(|c| unsafe { f(c) })
     }
 
     pub fn exit_initialization_mode(&mut self) -> Status {
+        let f = self.fmu.functions.exit_initialization_mode;
         // SAFETY: component is live.
-        Status::from_raw(unsafe { (self.fmu.functions.exit_initialization_mode)(self.component) })
+        self.call(|c| unsafe { f(c) })
     }
 
     pub fn terminate(&mut self) -> Status {
+        let f = self.fmu.functions.terminate;
         // SAFETY: component is live.
-        Status::from_raw(unsafe { (self.fmu.functions.terminate)(self.component) })
+        self.call(|c| unsafe { f(c) })
     }
 
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
         assert_eq!(vrs.len(), values.len());
+        let f = self.fmu.functions.get_real;
         // SAFETY: both slices have vrs.len() elements.
-        Status::from_raw(unsafe {
-            (self.fmu.functions.get_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
-        })
+        self.call(|c| unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) })
     }
 
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         assert_eq!(vrs.len(), values.len());
+        let f = self.fmu.functions.set_real;
         // SAFETY: both slices have vrs.len() elements.
-        Status::from_raw(unsafe {
-            (self.fmu.functions.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
+        self.call(|c| unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) })
     }
 
     #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
         assert_eq!(vrs.len(), values.len());
+        let f = self.fmu.functions.get_integer;
         // SAFETY: both slices have vrs.len() elements.
-        Status::from_raw(unsafe {
-            (self.fmu.functions.get_integer)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
-        })
+        self.call(|c| unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) })
     }
 
     #[inline]
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         assert_eq!(vrs.len(), values.len());
+        let f = self.fmu.functions.set_integer;
         // SAFETY: both slices have vrs.len() elements.
-        Status::from_raw(unsafe {
-            (self.fmu.functions.set_integer)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
+        self.call(|c| unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) })
     }
 
     /// fmi2Boolean is a C int.
     #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
         assert_eq!(vrs.len(), values.len());
+        let f = self.fmu.functions.get_boolean;
         // SAFETY: both slices have vrs.len() elements.
-        Status::from_raw(unsafe {
-            (self.fmu.functions.get_boolean)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
-        })
+        self.call(|c| unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) })
     }
 
     #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         assert_eq!(vrs.len(), values.len());
+        let f = self.fmu.functions.set_boolean;
         // SAFETY: both slices have vrs.len() elements.
-        Status::from_raw(unsafe {
-            (self.fmu.functions.set_boolean)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        })
+        self.call(|c| unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) })
     }
 
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        let f = self.fmu.functions.do_step;
         // SAFETY: component is live.
-        Status::from_raw(unsafe { (self.fmu.functions.do_step)(self.component, t, h, 1) })
+        self.call(|c| unsafe { f(c, t, h, 1) })
     }
 }
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if self.fatal {
+            // FMI 2.0 (2.1.3): after fmi2Fatal "no further function call is allowed",
+            // fmi2FreeInstance included; the instance's memory is the FMU's to lose.
+            return;
+        }
         // SAFETY: component came from fmi2Instantiate and is freed exactly once, here.
         unsafe { (self.fmu.functions.free_instance)(self.component) }
     }
