@@ -163,9 +163,12 @@ fn same_seed_same_bytes_and_fopid_metrics_are_reported() {
     let real = r.realization.as_ref().unwrap();
     let cmp = r.comparison.as_ref().unwrap();
     assert_eq!(cmp.switches, real.switch_steps().len());
+    // Holds of at most 120 s put set-point changes, and with them switches, before 120,
+    // 240, 360 and 480 s: at least 4 in 600 s.
     assert!(
-        cmp.switches >= 3,
-        "600 s with holds of 60-120 s has at least 4 switches"
+        cmp.switches >= 4,
+        "600 s with holds of 60-120 s has at least 4 switches, got {}",
+        cmp.switches
     );
     for run in &r.runs {
         assert!(run.stopped.is_none());

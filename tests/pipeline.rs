@@ -48,20 +48,23 @@ fn each_reduction_is_the_best_fit_of_eq1() {
     }
 }
 
+/// The paper's finding on the shipped optima: the FOPID improves on the PID. The GA seeds the
+/// FOPID with the PID optimum (`tune_both`), so "no worse" holds by construction; what this
+/// checks is that the fractional orders buy something: J at least 0.1 % lower at 35 of the
+/// 38 plants and 1 % lower at 25 (measured: 35 and 25, median ratio 0.982). The numbers are
+/// the code's, not only the file's: `shipped_tuning_is_what_tune_writes` re-runs the GA and
+/// compares the bytes.
 #[test]
-fn fopid_never_worse_than_pid_on_all_38() {
+fn the_shipped_fopid_optima_improve_on_the_pid_optima() {
     let (_, tuned, _) = shipped();
     assert_eq!(tuned.plants.len(), 38);
-    for p in &tuned.plants {
-        assert!(
-            p.fopid.cost.j <= p.pid.cost.j,
-            "{}:{} FOPID {} > PID {}",
-            p.family,
-            p.parameter,
-            p.fopid.cost.j,
-            p.pid.cost.j
-        );
+    let ratios: Vec<f64> = tuned.plants.iter().map(|p| p.fopid.cost.j / p.pid.cost.j).collect();
+    for (p, r) in tuned.plants.iter().zip(&ratios) {
+        assert!(*r <= 1.0, "{}:{} FOPID/PID J = {r}", p.family, p.parameter);
     }
+    let better = |by: f64| ratios.iter().filter(|&&r| r < 1.0 - by).count();
+    assert!(better(1e-3) >= 35, "FOPID 0.1 % better at {} plants", better(1e-3));
+    assert!(better(1e-2) >= 25, "FOPID 1 % better at {} plants", better(1e-2));
 }
 
 #[test]

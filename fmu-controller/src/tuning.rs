@@ -430,7 +430,10 @@ mod tests {
     }
 
     #[test]
-    fn fopid_never_worse_than_pid_and_deterministic() {
+    /// `tune_both` seeds the FOPID's GA with the PID optimum, so the FOPID never ends above
+    /// it: this checks the seeding is there (without it a 10-generation FOPID run on this
+    /// model ends above the PID), and that a seed reproduces the run.
+    fn tune_both_seeds_the_fopid_with_the_pid_optimum_and_is_deterministic() {
         let settings = TuningSettings {
             ga: GaSettings {
                 generations: 10,

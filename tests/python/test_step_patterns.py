@@ -14,6 +14,8 @@ import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
 PATTERNS = ["a", "a2", "b", "c", "d", "e", "f", "g"]
+# The patterns with a step below 1e-6 s (b's last step is what is left of t += 0.2).
+TINY_STEPS = ["c", "d"]
 
 
 @functools.lru_cache(maxsize=None)
@@ -33,9 +35,13 @@ def run(pattern, approximation):
 @pytest.mark.parametrize("pattern", PATTERNS)
 def test_pattern_is_harmless(pattern, approximation):
     r = run(pattern, approximation)
-    base = run("a", approximation)
+    # Each pattern against a constant-step run other than itself: (a) itself against (a2),
+    # the 0.2 s steps, so no bound holds by construction.
+    base = run("a2" if pattern == "a" else "a", approximation)
     assert r["finite"]
     assert r["max_abs_u"] <= 3 * base["max_abs_u"], (r["max_abs_u"], base["max_abs_u"])
+    if pattern in TINY_STEPS:
+        assert r["tiny_step_du"], f"pattern {pattern} has a step below 1e-6 s to check"
     assert all(du <= 1e-6 for du in r["tiny_step_du"]), r["tiny_step_du"]
 
 
