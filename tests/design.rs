@@ -75,6 +75,7 @@ impl Worst {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
     let file = file::parse(&bench_as_transfer_functions()).unwrap();
     assert_eq!(file.points.len(), 38);
@@ -221,6 +222,7 @@ fn reproduces_its_points(d: &design::Design, what: &str) {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn the_example_schedules_well_between_its_points() {
     let mut file = file::read(&root().join("examples/water-heater.toml")).unwrap();
     // A name with the table's separator must not break report.md.
@@ -296,6 +298,7 @@ fn example_scaled(factor: f64) -> (file::ProcessFile, design::Design) {
 /// point, PID and FOPID; the scheduled check points likewise. A reverse-acting copy (gains
 /// x -1) gives the gains of the other sign, each loop the same.
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn the_default_cost_gives_the_same_controllers_in_any_unit_of_u() {
     let (_, base) = example_scaled(1.0);
     for factor in [100.0, 0.01, -1.0] {
@@ -331,6 +334,7 @@ fn the_default_cost_gives_the_same_controllers_in_any_unit_of_u() {
 /// full process (final error within 1 % of the step at the horizon) and is stable, and the
 /// map schedules its own design points without a fallback.
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn small_and_large_gains_control_with_the_default_cost() {
     use fmu_controller::tuning::closed_loop;
     for factor in [0.01, 25.0] {
@@ -377,6 +381,7 @@ fn small_and_large_gains_control_with_the_default_cost() {
 /// loops that do not hold their set-point; the design must say so, not pass them. The
 /// same family with the default cost tracks (the test above).
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn loops_that_do_not_track_are_flagged() {
     let mut f = file::read(&root().join("examples/water-heater.toml")).unwrap();
     f.design.cost = fmu_controller::tuning::CostKind::Paper;

@@ -177,6 +177,7 @@ fn same_seed_same_bytes_and_fopid_metrics_are_reported() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn the_default_scenario_gives_the_shipped_results_byte_for_byte() {
     // The golden files of `tools/run-main.sh`'s first run: a redesign must keep them.
     let out = scratch("golden");
@@ -203,6 +204,7 @@ fn the_default_scenario_gives_the_shipped_results_byte_for_byte() {
 /// seeds, every such schedule is caught and falls back: no realization diverges, PID or
 /// FOPID. (With the ideal continuous-time check, 15 of 40 FOPID realizations diverged.)
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn the_supervisor_catches_every_diverging_schedule_of_the_paper_network() {
     dist("TestBenchPlant.fmu");
     dist("FopidController.fmu");

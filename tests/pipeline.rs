@@ -15,6 +15,7 @@ fn shipped() -> (Vec<ReducedPlant>, TunedFile, RbfScheduler) {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn shipped_reduction_is_what_reduce_writes() {
     let (reduced, _, _) = shipped();
     let fresh = pipeline::reduce_all(&Plant::paper_bench(), &ReductionOptions::default(), true);
@@ -26,6 +27,7 @@ fn shipped_reduction_is_what_reduce_writes() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn each_reduction_is_the_best_fit_of_eq1() {
     // A search ten times longer (10x samples and starts, other seeds) finds nothing
     // better by more than 1e-6 relative, on a sample of plants from every family.
@@ -108,6 +110,7 @@ fn rbf_is_exact_at_the_training_points() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn same_seed_same_bytes() {
     let (reduced, tuned, _) = shipped();
     let sample: Vec<ReducedPlant> = reduced.iter().copied().step_by(9).collect();
@@ -119,6 +122,7 @@ fn same_seed_same_bytes() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn shipped_tuning_is_what_tune_writes() {
     // The whole GA + polish on all 38 plants again (about 15 s on two cores in release).
     let (reduced, tuned, _) = shipped();
@@ -131,6 +135,7 @@ fn shipped_tuning_is_what_tune_writes() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn shipped_figures_are_what_figures_draws() {
     // figures/*.svg (Figs. 3-10 and the step responses) are golden files: `fopid figures`
     // must draw them byte for byte from the shipped data.

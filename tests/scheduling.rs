@@ -20,6 +20,7 @@ fn training() -> TunedFile {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn shipped_training_set_and_maps_are_what_the_pipeline_writes() {
     // Reduction, GA + polish on the 94 training plants (about 90 s on two cores in
     // release) and the cross-validated fit of both maps, compared byte for byte.
@@ -48,6 +49,7 @@ fn shipped_training_set_and_maps_are_what_the_pipeline_writes() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn off_grid_plants_gain_changes_and_small_input_changes() {
     // 64 random plants (16 per family, none a training point), each reduced and GA-tuned.
     let r = offgrid::run(&scheduler(), &training(), 16, 7, true);
@@ -75,6 +77,7 @@ fn off_grid_plants_gain_changes_and_small_input_changes() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn leave_one_out_penalty_is_small() {
     let report: MapReport = pipeline::read_json(&data("schedule-report.json")).unwrap();
     for (name, r) in [("PID", &report.pid), ("FOPID", &report.fopid)] {
@@ -87,6 +90,7 @@ fn leave_one_out_penalty_is_small() {
 }
 
 #[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn continuous_scenario_never_diverges() {
     for fmu in ["TestBenchPlant.fmu", "FopidController.fmu"] {
         dist(fmu);

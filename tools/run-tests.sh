@@ -9,6 +9,6 @@ bash tools/setup.sh
 echo "building fopid and the FMUs in release mode (a first build takes about 2 minutes on 2 cores; cargo shows its progress)"
 cargo build --release --bin fopid
 target/release/fopid package --out dist
-cargo test --release --workspace
+cargo test --release --workspace -- --include-ignored
 bash tests/leak/run.sh
 .venv/bin/python -m pytest -q tests/python

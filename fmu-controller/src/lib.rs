@@ -8,6 +8,7 @@ pub mod fopid;
 pub mod ga;
 pub mod map;
 pub mod rbf;
+pub mod sampling;
 pub mod schedule;
 pub mod supervisor;
 pub mod tuning;

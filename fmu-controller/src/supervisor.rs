@@ -374,6 +374,11 @@ pub fn simc(m: &SoptdModel, h: f64, tau_c: f64) -> FopidParams {
         (m.tau2, m.tau1)
     };
     let l = m.l + 0.5 * h;
+    if tau1 == 0.0 {
+        // A pure delay (tau1 = tau2 = 0): SIMC's integral controller, Ki = 1 / (K (tau_c +
+        // L)), the limit of Kc / Ti as tau1 -> 0 (the general formula gives 0 / 0).
+        return FopidParams::pid(0.0, 1.0 / (m.k * (tau_c + l)), 0.0);
+    }
     let kc = tau1 / (m.k * (tau_c + l));
     let ti = tau1.min(4.0 * (tau_c + l));
     let td = tau2;
@@ -386,6 +391,24 @@ mod tests {
 
     fn model(k: f64, l: f64, tau1: f64, tau2: f64) -> SoptdModel {
         SoptdModel { k, l, tau1, tau2 }
+    }
+
+    /// A pure delay (the random call sequences found tau1 = tau2 = 0 giving NaN gains): the
+    /// fallback is SIMC's integral controller, finite, stable, and the limit of the general
+    /// formula as the lags vanish.
+    #[test]
+    fn the_fallback_for_a_pure_delay_is_an_integral_controller() {
+        let h = 0.05;
+        let m = model(1.5, 2.0, 0.0, 0.0);
+        let (p, c) = crate::schedule::robust_fallback(&m, h, &Requirements::default(), &Approximation::default());
+        assert!(p.kp == 0.0 && p.kd == 0.0 && p.ki > 0.0 && p.ki.is_finite(), "{p:?}");
+        assert!(c.stable, "{c:?}");
+        let near = simc(&model(1.5, 2.0, 1e-9, 0.0), h, 2.0 + 0.5 * h);
+        let at = simc(&m, h, 2.0 + 0.5 * h);
+        assert!(
+            (near.ki - at.ki).abs() <= 1e-6 * at.ki && near.kp < 1e-6,
+            "{near:?} vs {at:?}"
+        );
     }
 
     #[test]

@@ -83,15 +83,15 @@ fn analysis(p: &FopidParams, approximation: Approximation, process: &Process) ->
     analyze(p, &approximation, process, H).expect("a checkable loop")
 }
 
-/// 2 000 random controllers (gains over three decades, both orders over [0, 2]) on random
-/// SOPTD models and test-bench plants, both approximations: the check's verdict is the
-/// simulation's, outside the boundary band.
-#[test]
-fn stable_means_bounded_and_unstable_means_growing() {
-    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+/// `loops` random controllers (gains over three decades, both orders over [0, 2]) on
+/// random SOPTD models and test-bench plants, both approximations: the check's verdict must
+/// be the simulation's for every loop outside the boundary band, and the sample must hold
+/// stable and unstable loops in numbers (at least 15 % each), or it tests nothing.
+fn check_agrees_with_simulation(loops: usize, seed: u64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut agree, mut banded, mut stable_count) = (0, 0, 0);
     let mut wrong = Vec::new();
-    for i in 0..2000 {
+    for i in 0..loops {
         let plant = random_plant(&mut rng);
         let process = plant.process();
         let p = random_controller(&mut rng, process.gain);
@@ -118,12 +118,25 @@ fn stable_means_bounded_and_unstable_means_growing() {
     }
     eprintln!("{agree} agree ({stable_count} stable), {banded} in the boundary band");
     assert!(wrong.is_empty(), "{} disagreements:\n{}", wrong.len(), wrong.join("\n"));
-    // The sample must hold both kinds in numbers, or it tests nothing.
+    let enough = (0.15 * loops as f64) as usize;
     assert!(
-        stable_count > 300 && agree - stable_count > 300,
+        stable_count > enough && agree - stable_count > enough,
         "{stable_count} stable of {agree}"
     );
-    assert!(banded < 200, "{banded} in the band");
+    assert!(banded < loops / 10, "{banded} in the band");
+}
+
+/// The default run's sample: 150 loops (a few seconds unoptimized).
+#[test]
+fn stable_means_bounded_and_unstable_means_growing() {
+    check_agrees_with_simulation(150, 11);
+}
+
+/// The full sample: 2 000 loops (measured: 1 840 agree, 865 of them stable, 160 in the band).
+#[test]
+#[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
+fn stable_means_bounded_and_unstable_means_growing_over_2000_loops() {
+    check_agrees_with_simulation(2000, 2024);
 }
 
 /// Scaling the gains by 0.97 x the gain margin keeps the loop bounded, by 1.03 x makes it

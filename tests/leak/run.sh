@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
 # Valgrind's leak check over repeated instantiate / run / free of both FMU libraries.
-# Skips (saying so) where valgrind is not installed; tools/setup.sh installs it.
+# Fails when valgrind is missing (tools/setup.sh installs it), so a passed check always ran;
+# FOPID_SKIP_LEAK_CHECK=1 skips it on purpose, and says so.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-if ! command -v valgrind >/dev/null; then
-  echo "leak check: valgrind not installed, skipped"
+if [ "${FOPID_SKIP_LEAK_CHECK:-}" = "1" ]; then
+  echo "leak check: SKIPPED (FOPID_SKIP_LEAK_CHECK=1)"
   exit 0
+fi
+if ! command -v valgrind >/dev/null; then
+  echo "leak check: valgrind is not installed; run tools/setup.sh (or set FOPID_SKIP_LEAK_CHECK=1 to skip on purpose)" >&2
+  exit 1
 fi
 out=target/leak
 mkdir -p "$out"

@@ -76,10 +76,12 @@ pub unsafe fn instantiate<M: CoSimulation>(
         let own_guid = crate::description::guid(info);
         match to_string(guid) {
             Some(g) if g == own_guid => {}
-            Some(g) => return fail(format!(
+            Some(g) => {
+                return fail(format!(
                 "GUID '{g}' does not match this FMU's '{own_guid}': the modelDescription.xml was not generated from \
                      this binary's variable table (the GUID is a hash of it); rebuild the FMU so the two match"
-            )),
+            ))
+            }
             None => return fail("fmuGUID is NULL".into()),
         }
         let resources = match to_string(resource_location) {

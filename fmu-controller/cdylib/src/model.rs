@@ -11,10 +11,11 @@
 //! off, the `fixed_*` parameters apply (a PID uses lambda = mu = 1). `action` = -1 (direct
 //! acting) works on `y - r` and schedules for the model with `-K`.
 //!
-//! Time: a sampled-data controller at its own fixed rate. It samples its inputs at
+//! Time: a sampled-data controller at its own fixed rate (`fmu_controller::sampling`,
+//! where these semantics are implemented and unit-tested). It samples its inputs at
 //! `s_j = t0 + j * sampleStep` (t0 the start time, never accumulated) and holds u between
 //! samples, whatever communication steps the importer makes:
-//! - at a communication point that is a sample instant (within `SAMPLE_TOLERANCE` of
+//! - at a communication point that is a sample instant (within `SAMPLE_TOLERANCE` times
 //!   `sampleStep`), u has direct feedthrough: it is computed from the controller's memory
 //!   and the inputs as they are when it is read (so a master that sets y and then reads u
 //!   gets this step's u);
@@ -37,6 +38,7 @@ use fmi2_slave::{
 };
 use fmu_controller::fo::{Approximation, MAX_ORDER};
 use fmu_controller::fopid::{Fopid, FopidParams, Limits};
+use fmu_controller::sampling::SampleClock;
 use fmu_controller::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmu_plant::SoptdModel;
 use serde::{Deserialize, Serialize};
@@ -233,51 +235,6 @@ pub struct ControllerState {
     clock: SampleClock,
     /// The parameters in force and the controller's memory, once initialized.
     running: Option<(FopidParams, Vec<f64>, Vec<f64>)>,
-}
-
-/// Communication points within this fraction of `sampleStep` of a sample instant are that
-/// instant: an importer's accumulated time (t += h lands 7e-14 s short of 30 s) or fmpy's
-/// 1e-17 wobble must not make a sample of their own.
-pub const SAMPLE_TOLERANCE: f64 = 1e-6;
-
-/// At most this many samples in one fmi2DoStep (about 0.6 s of work): a step of 1e4 s at a
-/// sampleStep of 1e-9 s is refused with a message instead of hanging the importer.
-pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
-
-/// Where the controller is in time: the communication time, the start, the next sample
-/// not yet taken and the output held since the last one.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-struct SampleClock {
-    start: f64,
-    time: f64,
-    next_sample: u64,
-    held_u: f64,
-}
-
-impl SampleClock {
-    fn new(start: f64) -> Self {
-        SampleClock {
-            start,
-            time: start,
-            next_sample: 0,
-            held_u: 0.0,
-        }
-    }
-
-    fn sample_time(&self, j: u64, ts: f64) -> f64 {
-        self.start + j as f64 * ts
-    }
-
-    /// The communication time is the next sample instant.
-    fn at_sample(&self, ts: f64) -> bool {
-        (self.time - self.sample_time(self.next_sample, ts)).abs() <= SAMPLE_TOLERANCE * ts
-    }
-
-    /// The samples to take in a step to `end`: those before `end` less the tolerance.
-    fn samples_before(&self, end: f64, ts: f64) -> f64 {
-        let last = ((end - self.start) / ts - SAMPLE_TOLERANCE).ceil();
-        (last - self.next_sample as f64).max(0.0)
-    }
 }
 
 pub struct FopidController {
@@ -491,13 +448,12 @@ impl FopidController {
 
     fn output(&mut self, vr: u32) -> ModelResult<f64> {
         let e = self.acting_error();
-        let at_sample = self.clock.at_sample(self.settings.sample_step);
-        let held = self.clock.held_u;
+        let (clock, ts) = (self.clock, self.settings.sample_step);
         let c = self.refresh()?;
         let p = c.params();
         Ok(match vr {
             vr::U => {
-                let u = if at_sample { c.output(e) } else { held };
+                let u = clock.output(c, e, ts);
                 self.u_cache = Some(u);
                 u
             }
@@ -694,37 +650,15 @@ impl CoSimulation for FopidController {
     fn do_step(&mut self, t: f64, h: f64) -> ModelResult<()> {
         self.u_cache = None;
         let ts = self.settings.sample_step;
+        // Refused before anything moves (the sampled-data semantics: `SampleClock`).
         self.clock.time = t;
-        let samples = self.clock.samples_before(t + h, ts);
-        if samples > MAX_SAMPLES_PER_STEP {
-            return Err(format!(
-                "a step of {h} s spans {samples:e} samples of sampleStep = {ts} s, more than {MAX_SAMPLES_PER_STEP:e}: use shorter communication steps or a longer sampleStep"
-            ).into());
-        }
+        self.clock.samples_in(t, h, ts).map_err(|e| e.to_string())?;
         // The inputs are held over the step: every sample in it sees the same error.
         let e = self.acting_error();
-        let n = samples as u64;
-        // The held u of the last sample is read only when the step ends between samples
-        // (at a sample instant u is computed afresh), so it is computed only then.
-        let ends_between = {
-            let after = SampleClock {
-                time: t + h,
-                next_sample: self.clock.next_sample + n,
-                ..self.clock
-            };
-            !after.at_sample(ts)
-        };
-        let mut held = self.clock.held_u;
+        let mut clock = self.clock;
         let c = self.refresh()?;
-        for i in 0..n {
-            if ends_between && i + 1 == n {
-                held = c.output(e);
-            }
-            c.advance(e);
-        }
-        self.clock.held_u = held;
-        self.clock.next_sample += n;
-        self.clock.time = t + h;
+        clock.step(c, e, t, h, ts).map_err(|e| e.to_string())?;
+        self.clock = clock;
         Ok(())
     }
 
