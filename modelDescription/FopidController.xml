@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{d695b736-28da-eafb-09e4-836a4d960c53}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{32ab750d-f0f1-b025-bbc6-8dd0c014ff91}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FopidController" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -130,7 +130,7 @@
       <Real unit="rad/s" start="0.001"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="wHigh" valueReference="30" causality="parameter" variability="fixed" description="Oustaloup: upper band edge; 0 = 2/h">
+    <ScalarVariable name="wHigh" valueReference="30" causality="parameter" variability="fixed" description="Oustaloup: upper band edge; 0 = 2/sampleStep">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 30 -->

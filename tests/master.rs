@@ -185,7 +185,7 @@ fn the_default_scenario_gives_the_shipped_results_byte_for_byte() {
     let shipped = root().join("results");
     assert!(
         std::fs::read(out.join("paper.svg")).unwrap() == std::fs::read(shipped.join("paper.svg")).unwrap(),
-        "results/paper.svg differs from what the default scenario draws now"
+        "results/paper.svg differs from what the default scenario draws now: run `bash tools/bless.sh`"
     );
     // The metrics JSON names the system file and the files it wrote as given (run-main.sh
     // runs from the root with relative paths; this test passes absolute ones).
@@ -195,7 +195,7 @@ fn the_default_scenario_gives_the_shipped_results_byte_for_byte() {
         .replace(&format!("{}/", root().display()), "");
     assert!(
         written == std::fs::read_to_string(shipped.join("paper-metrics.json")).unwrap(),
-        "results/paper-metrics.json differs from what the default scenario measures now"
+        "results/paper-metrics.json differs from what the default scenario measures now: run `bash tools/bless.sh`"
     );
 }
 

@@ -22,7 +22,7 @@ fn shipped_reduction_is_what_reduce_writes() {
     assert_eq!(
         serde_json::to_string(&fresh).unwrap(),
         serde_json::to_string(&reduced).unwrap(),
-        "data/reduced.json is stale: run `fopid reduce`"
+        "data/reduced.json is stale: run `bash tools/bless.sh` (or `fopid reduce` for this file alone)"
     );
 }
 
@@ -93,7 +93,7 @@ fn rbf_is_exact_at_the_training_points() {
     assert_eq!(
         rbf,
         pipeline::train(&tuned).unwrap(),
-        "data/rbf.json is stale: run `fopid train`"
+        "data/rbf.json is stale: run `bash tools/bless.sh` (or `fopid train --network paper`)"
     );
     for p in &tuned.plants {
         let got = rbf.fopid_params(&p.model).to_vec();
@@ -130,7 +130,7 @@ fn shipped_tuning_is_what_tune_writes() {
     assert_eq!(
         serde_json::to_string(&fresh).unwrap(),
         serde_json::to_string(&tuned).unwrap(),
-        "data/tuned.json is stale: run `fopid tune`"
+        "data/tuned.json is stale: run `bash tools/bless.sh` (or `fopid tune`)"
     );
 }
 
@@ -150,7 +150,7 @@ fn shipped_figures_are_what_figures_draws() {
         let shipped = fopid_tests::root().join("figures").join(name);
         assert!(
             std::fs::read(&path).unwrap() == std::fs::read(&shipped).unwrap(),
-            "{} differs from what `fopid figures` draws now",
+            "{} differs from what `fopid figures` draws now: run `bash tools/bless.sh`",
             shipped.display()
         );
     }

@@ -17,6 +17,6 @@ fn readme_table_is_the_shipped_data() {
     let table = markdown_table(&reduced, &tuned);
     assert!(
         readme().contains(&table),
-        "README.md's table differs from `fopid table`; paste its output"
+        "README.md's table differs from `fopid table`: run `bash tools/bless.sh`"
     );
 }

@@ -29,22 +29,25 @@ fn shipped_training_set_and_maps_are_what_the_pipeline_writes() {
     assert_eq!(
         serde_json::to_string(&fresh).unwrap(),
         serde_json::to_string(&reduced).unwrap(),
-        "data/training-reduced.json is stale: run `fopid reduce --set training`"
+        "data/training-reduced.json is stale: run `bash tools/bless.sh` (or `fopid reduce --set training`)"
     );
     let tuned = training();
     let again = pipeline::tune_all(&reduced, &tuned.settings, tuned.seed, true).unwrap();
     assert_eq!(
         serde_json::to_string(&again).unwrap(),
         serde_json::to_string(&tuned).unwrap(),
-        "data/training-tuned.json is stale: run `fopid tune --set training`"
+        "data/training-tuned.json is stale: run `bash tools/bless.sh` (or `fopid tune --set training`)"
     );
     let shipped: MapScheduler = pipeline::read_json(&data("schedule.json")).unwrap();
     let (maps, report) = mapfit::train_maps(&tuned, true).unwrap();
-    assert_eq!(shipped, maps, "data/schedule.json is stale: run `fopid train`");
+    assert_eq!(
+        shipped, maps,
+        "data/schedule.json is stale: run `bash tools/bless.sh` (or `fopid train`)"
+    );
     let shipped_report: MapReport = pipeline::read_json(&data("schedule-report.json")).unwrap();
     assert_eq!(
         shipped_report, report,
-        "data/schedule-report.json is stale: run `fopid train`"
+        "data/schedule-report.json is stale: run `bash tools/bless.sh` (or `fopid train`)"
     );
 }
 

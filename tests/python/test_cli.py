@@ -49,10 +49,10 @@ def test_a_diverged_evaluation_is_flagged_in_text_json_and_status():
     # The paper's network without the supervisor on P1(12): mu = 2, the loop blows up.
     args = ["evaluate", "--plant", "P1:12", "--network", "paper", "--no-supervisor"]
     out = run(*args)
-    assert out.returncode == 1, out
+    assert out.returncode == 3, out
     assert "DIVERGED" in out.stdout and "diverged" in out.stderr
     out = run(*args, "--json")
-    assert out.returncode == 1
+    assert out.returncode == 3
     report = json.loads(out.stdout)
     assert report["diverged"] is True and report["diverged_full"] is True
     # The default map with its supervisor on the same plant: stable, status 0.
@@ -150,3 +150,22 @@ def test_an_unknown_family_says_what_to_write():
     out = run("evaluate", "--plant", "P9:1")
     assert out.returncode == 2
     assert "use P1, P2, P3 or P4" in out.stderr and "0 = SOPTD" not in out.stderr
+
+
+def test_one_exit_status_convention():
+    """0 success, 1 a run an FMU stopped, 2 bad input, 3 a result that must not pass: stated
+    in the top-level help, and the same for each subcommand (1 is test_master.py's Discard
+    and Fatal runs; 3 is tested for evaluate and simulate above and for design in
+    tests/design.rs, whose problems list decides it)."""
+    help_text = run("--help").stdout
+    assert "Exit status (every subcommand): 0 success; 1 a run an FMU stopped" in help_text
+    assert run("evaluate", "--plant", "P1:12").returncode == 0
+    for bad in (
+        ["evaluate", "--soptd", "1,2,3"],
+        ["evaluate", "--plant", "P9:1"],
+        ["tune", "--plant", "P1:0"],
+        ["simulate", "no-such-file.toml"],
+        ["design", "no-such-file.toml", "--out", "x"],
+        ["no-such-command"],
+    ):
+        assert run(*bad).returncode == 2, bad

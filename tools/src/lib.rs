@@ -3,6 +3,7 @@
 #![forbid(unsafe_code)]
 
 pub mod design;
+pub mod exit;
 pub mod figures;
 pub mod mapfit;
 pub mod master;

@@ -7,6 +7,7 @@ use fmu_controller::fopid::FopidParams;
 use fmu_controller::schedule::{Network, Source};
 use fmu_controller::tuning::{closed_loop, TuningSettings};
 use fmu_plant::{Plant, ReductionOptions};
+use fopid_tools::exit;
 use fopid_tools::out::trimmed as num;
 use fopid_tools::pipeline::{self, ReducedPlant, TunedFile};
 use fopid_tools::say;
@@ -17,7 +18,8 @@ use std::process::ExitCode;
 #[command(
     name = "fopid",
     version,
-    about = "Gain and order scheduling of optimal FOPID controllers with an RBF network (Das et al., 2011)"
+    about = "Gain and order scheduling of optimal FOPID controllers with an RBF network (Das et al., 2011)",
+    after_help = fopid_tools::exit::HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -464,7 +466,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            ExitCode::from(exit::BAD_INPUT)
         }
     }
 }
@@ -667,8 +669,8 @@ fn parse_params(text: &str) -> Result<FopidParams> {
     Ok(FopidParams::from_slice(&v))
 }
 
-/// Exit status of `evaluate` when a loop diverges.
-const EXIT_DIVERGED: u8 = 1;
+/// Exit status of `tune` and `evaluate` when a loop diverges.
+const EXIT_DIVERGED: u8 = exit::BAD_RESULT;
 
 fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
     let (plant, reduced) = a.process.resolve(ReductionOptions::default().seed)?;
@@ -796,7 +798,7 @@ fn simulate(a: SimulateArgs) -> ExitCode {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
-            return ExitCode::from(2);
+            return ExitCode::from(exit::BAD_INPUT);
         }
     };
     // --quiet silences the FMUs' chatter, never their errors: a run that stops on an error
@@ -824,7 +826,7 @@ fn simulate(a: SimulateArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
-            return ExitCode::from(2);
+            return ExitCode::from(exit::BAD_INPUT);
         }
     };
     if a.json {
@@ -842,14 +844,15 @@ fn simulate(a: SimulateArgs) -> ExitCode {
     let diverged = report.diverged();
     if !diverged.is_empty() {
         eprintln!(
-            "error: {} run(s) diverged (see the summary or the metrics JSON); exit status 3",
-            diverged.len()
+            "error: {} run(s) diverged (see the summary or the metrics JSON); exit status {}",
+            diverged.len(),
+            exit::BAD_RESULT
         );
     }
     if !stopped.is_empty() {
-        ExitCode::from(1)
+        ExitCode::from(exit::RUN_STOPPED)
     } else if !diverged.is_empty() {
-        ExitCode::from(3)
+        ExitCode::from(exit::BAD_RESULT)
     } else {
         ExitCode::SUCCESS
     }
@@ -919,11 +922,15 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
     }
     let problems = report::problems(&d, scenario.as_ref());
     if !problems.is_empty() {
-        eprintln!("error: the design has {} problem(s); exit status 3:", problems.len());
+        eprintln!(
+            "error: the design has {} problem(s); exit status {}:",
+            problems.len(),
+            exit::BAD_RESULT
+        );
         for p in &problems {
             eprintln!("  - {p}");
         }
-        return Ok(ExitCode::from(3));
+        return Ok(ExitCode::from(exit::BAD_RESULT));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,6 @@
 //! The FMI 2.0 C ABI: every exported `fmi2*` function of both FMUs is one of these generic
-//! functions, instantiated for a model by `export_fmi2!`. This is the one place with
-//! `unsafe` on the FMU side. Each function
+//! functions, instantiated for a model by `export_fmi2!`. With the layer's C-ABI test
+//! drivers (`testing`), this is where the FMU side's `unsafe` lives. Each function
 //! - finds its instance in a registry of live instances (so a freed or foreign pointer is
 //!   answered with fmi2Error, not dereferenced),
 //! - checks the call against the mask of states it is allowed in,

@@ -148,7 +148,7 @@ fmi2_slave::variables! {
         W_HIGH = 30 => Variable::named("wHigh", Real, Parameter, Fixed)
             .start(0.0)
             .unit("rad/s")
-            .describe("Oustaloup: upper band edge; 0 = 2/h"),
+            .describe("Oustaloup: upper band edge; 0 = 2/sampleStep"),
         GL_MEMORY = 31 => Variable::named("glMemory", Real, Parameter, Fixed)
             .start(10.0)
             .unit("s")

@@ -132,6 +132,7 @@ pub struct PlantState {
     x: Vec<f64>,
     initial_input: f64,
     history: Vec<(f64, f64)>,
+    time: f64,
 }
 
 pub struct TestBenchPlant {
@@ -149,6 +150,9 @@ pub struct TestBenchPlant {
     reduced: SoptdModel,
     sim: Option<ProcessSimulator>,
     messages: Vec<LogMessage>,
+    /// The communication time (the start until the first step): a switch applied by a
+    /// getter between steps is logged with it.
+    time: f64,
 }
 
 impl TestBenchPlant {
@@ -179,6 +183,7 @@ impl TestBenchPlant {
             },
             sim: None,
             messages: Vec::new(),
+            time: 0.0,
         })
     }
 
@@ -322,7 +327,7 @@ impl CoSimulation for TestBenchPlant {
 
     fn get_real(&mut self, vr: u32) -> ModelResult<f64> {
         if matches!(vr, vr::Y | vr::K | vr::L | vr::TAU1 | vr::TAU2) {
-            self.apply(f64::NAN)?;
+            self.apply(self.time)?;
         }
         Ok(match vr {
             vr::U => self.u,
@@ -389,6 +394,7 @@ impl CoSimulation for TestBenchPlant {
     }
 
     fn exit_initialization(&mut self, start_time: f64) -> ModelResult<()> {
+        self.time = start_time;
         self.apply(start_time)
     }
 
@@ -404,6 +410,7 @@ impl CoSimulation for TestBenchPlant {
             ).into());
         }
         sim.advance(t, self.u, h);
+        self.time = t + h;
         Ok(())
     }
 
@@ -432,6 +439,7 @@ impl CoSimulation for TestBenchPlant {
             x: self.sim.as_ref().map_or(vec![], |s| s.state().to_vec()),
             initial_input,
             history,
+            time: self.time,
         }
     }
 
@@ -461,6 +469,7 @@ impl CoSimulation for TestBenchPlant {
         self.active = s.active;
         let [k, l, tau1, tau2] = s.reduced;
         self.reduced = SoptdModel { k, l, tau1, tau2 };
+        self.time = s.time;
         Ok(())
     }
 
