@@ -7,7 +7,7 @@ use fmu_controller::fopid::FopidParams;
 use fmu_controller::tuning::{closed_loop, CostSettings};
 use fmu_plant::{Plant, SoptdModel};
 use fopid_tests::{dist, root};
-use fopid_tools::master::{self, loader, system::System, Controller, SimulateOptions};
+use fopid_tools::simulate::{self, loader, system::System, Controller, SimulateOptions};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -91,9 +91,9 @@ fn master_closed_loop_reproduces_the_library_cost() {
     )
     .unwrap();
     let system = System::load(&file, &[]).unwrap();
-    let traj = master::run::run(
+    let traj = simulate::run::run(
         &system,
-        master::run::RunOptions {
+        simulate::run::RunOptions {
             overrides: vec![],
             events: vec![],
             sink: quiet(),
@@ -120,7 +120,7 @@ fn master_closed_loop_reproduces_the_library_cost() {
     }
 }
 
-fn simulate(out: &Path, seed: u64) -> master::SimulateReport {
+fn simulate(out: &Path, seed: u64) -> simulate::SimulateReport {
     let options = SimulateOptions {
         compare: vec![Controller::Pid, Controller::Fopid],
         runs: 1,
@@ -131,7 +131,7 @@ fn simulate(out: &Path, seed: u64) -> master::SimulateReport {
     };
     dist("TestBenchPlant.fmu");
     dist("FopidController.fmu");
-    master::simulate(&root().join("scenarios/paper.toml"), &options).unwrap()
+    simulate::simulate(&root().join("scenarios/paper.toml"), &options).unwrap()
 }
 
 #[test]
@@ -217,7 +217,7 @@ fn the_supervisor_catches_every_diverging_schedule_of_the_paper_network() {
         quiet: true,
         sink: quiet(),
     };
-    let r = master::simulate(&root().join("scenarios/paper-network-supervised.toml"), &options).unwrap();
+    let r = simulate::simulate(&root().join("scenarios/paper-network-supervised.toml"), &options).unwrap();
     assert_eq!(r.realizations.len(), 100);
     assert!(r.diverged().is_empty(), "diverged: {:?}", r.diverged());
     // The network's answers were refused somewhere: the test is of the supervisor, not of a

@@ -6,7 +6,7 @@
 use fmu_plant::{Plant, ReductionOptions};
 use fopid_tests::{data, dist, root};
 use fopid_tools::mapfit::{self, MapReport};
-use fopid_tools::master::{self, loader, Controller, SimulateOptions};
+use fopid_tools::simulate::{self, loader, Controller, SimulateOptions};
 use fopid_tools::offgrid;
 use fopid_tools::pipeline::{self, MapScheduler, ReducedPlant, TunedFile};
 use std::sync::Arc;
@@ -107,7 +107,7 @@ fn continuous_scenario_never_diverges() {
         quiet: true,
         sink: Arc::new(|_: &loader::LogRecord| {}),
     };
-    let report = master::simulate(&root().join("scenarios/paper-continuous.toml"), &options).unwrap();
+    let report = simulate::simulate(&root().join("scenarios/paper-continuous.toml"), &options).unwrap();
     assert_eq!(report.realizations.len(), 100);
     assert!(report.stopped().is_empty());
     assert_eq!(report.diverged(), vec![], "diverged runs");

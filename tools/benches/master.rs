@@ -8,9 +8,9 @@
 //!
 //! Prints its figures; asserts nothing.
 
-use fopid_tools::master::loader::{self, Fmu, Instance};
-use fopid_tools::master::run::{run, RunOptions};
-use fopid_tools::master::system::System;
+use fopid_tools::simulate::loader::{self, Fmu, Instance};
+use fopid_tools::simulate::run::{run, RunOptions};
+use fopid_tools::simulate::system::System;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;

@@ -2,5 +2,5 @@
 // variadic function, so a tiny C shim formats the message and hands it to Rust.
 fn main() {
     println!("cargo:rerun-if-changed=src/logger.c");
-    cc::Build::new().file("src/logger.c").compile("fopid_master_logger");
+    cc::Build::new().file("src/logger.c").compile("fmi_master_logger");
 }

@@ -6,7 +6,7 @@ pub mod design;
 pub mod exit;
 pub mod figures;
 pub mod mapfit;
-pub mod master;
+pub mod simulate;
 pub mod offgrid;
 pub mod out;
 pub mod package;

@@ -792,7 +792,7 @@ fn respond(a: RespondArgs) -> Result<()> {
 }
 
 fn simulate(a: SimulateArgs) -> ExitCode {
-    use fopid_tools::master::{self, Controller, SimulateOptions};
+    use fopid_tools::simulate::{self, Controller, SimulateOptions};
     let compare: Result<Vec<Controller>, _> = a.compare.iter().map(|c| Controller::parse(c)).collect();
     let compare = match compare {
         Ok(c) => c,
@@ -803,16 +803,16 @@ fn simulate(a: SimulateArgs) -> ExitCode {
     };
     // --quiet silences the FMUs' chatter, never their errors: a run that stops on an error
     // points at the messages that say why.
-    let sink: master::loader::LogSink = if a.quiet {
-        let all = master::loader::stderr_sink();
-        std::sync::Arc::new(move |r: &master::loader::LogRecord| {
-            use master::loader::Status;
+    let sink: simulate::loader::LogSink = if a.quiet {
+        let all = simulate::loader::stderr_sink();
+        std::sync::Arc::new(move |r: &simulate::loader::LogRecord| {
+            use simulate::loader::Status;
             if matches!(r.status, Status::Error | Status::Fatal | Status::Discard) {
                 all(r)
             }
         })
     } else {
-        master::loader::stderr_sink()
+        simulate::loader::stderr_sink()
     };
     let options = SimulateOptions {
         compare,
@@ -822,7 +822,7 @@ fn simulate(a: SimulateArgs) -> ExitCode {
         quiet: a.quiet,
         sink,
     };
-    let report = match master::simulate(&a.system, &options) {
+    let report = match simulate::simulate(&a.system, &options) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -835,7 +835,7 @@ fn simulate(a: SimulateArgs) -> ExitCode {
             Err(e) => eprintln!("error: {e}"),
         }
     } else {
-        fopid_tools::out::emit(&fopid_tools::master::summary(&report));
+        fopid_tools::out::emit(&fopid_tools::simulate::summary(&report));
     }
     let stopped = report.stopped();
     for s in &stopped {

@@ -4,7 +4,7 @@ use fmi::fmi2::schema::{Causality, Fmi2ModelDescription, ScalarVariableElement, 
 use std::collections::HashMap;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum VarType {
+pub enum ValueType {
     Real,
     Integer,
     Boolean,
@@ -12,14 +12,14 @@ pub enum VarType {
     Enumeration,
 }
 
-impl VarType {
+impl ValueType {
     pub fn name(self) -> &'static str {
         match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-            VarType::Enumeration => "Enumeration",
+            ValueType::Real => "Real",
+            ValueType::Integer => "Integer",
+            ValueType::Boolean => "Boolean",
+            ValueType::String => "String",
+            ValueType::Enumeration => "Enumeration",
         }
     }
 }
@@ -28,7 +28,7 @@ impl VarType {
 pub struct VarInfo {
     pub name: String,
     pub vr: u32,
-    pub ty: VarType,
+    pub ty: ValueType,
     pub causality: Causality,
     pub variability: Variability,
     /// For outputs: the indices (into `variables`) of the inputs it depends on directly.
@@ -37,17 +37,17 @@ pub struct VarInfo {
 }
 
 #[derive(Clone, Debug)]
-pub struct ModelInfo {
+pub struct ModelDescription {
     pub model_name: String,
     pub variables: Vec<VarInfo>,
     by_name: HashMap<String, usize>,
 }
 
-impl ModelInfo {
+impl ModelDescription {
     /// `xml` is the raw modelDescription.xml: the parsed schema folds an absent `dependencies`
     /// attribute (depends on all) and an empty one (depends on none) together, so the
     /// ModelStructure is read from the text.
-    pub fn from_description(md: &Fmi2ModelDescription, xml: &str) -> Result<ModelInfo, String> {
+    pub fn from_description(md: &Fmi2ModelDescription, xml: &str) -> Result<ModelDescription, String> {
         let mut variables: Vec<VarInfo> = md
             .model_variables
             .variables
@@ -56,11 +56,11 @@ impl ModelInfo {
                 name: v.name.clone(),
                 vr: v.value_reference,
                 ty: match v.elem {
-                    ScalarVariableElement::Real(_) => VarType::Real,
-                    ScalarVariableElement::Integer(_) => VarType::Integer,
-                    ScalarVariableElement::Boolean(_) => VarType::Boolean,
-                    ScalarVariableElement::String => VarType::String,
-                    ScalarVariableElement::Enumeration => VarType::Enumeration,
+                    ScalarVariableElement::Real(_) => ValueType::Real,
+                    ScalarVariableElement::Integer(_) => ValueType::Integer,
+                    ScalarVariableElement::Boolean(_) => ValueType::Boolean,
+                    ScalarVariableElement::String => ValueType::String,
+                    ScalarVariableElement::Enumeration => ValueType::Enumeration,
                 },
                 causality: v.causality.clone(),
                 variability: v.variability.unwrap_or(Variability::Continuous),
@@ -101,7 +101,7 @@ impl ModelInfo {
             }
         }
         let by_name = variables.iter().enumerate().map(|(i, v)| (v.name.clone(), i)).collect();
-        Ok(ModelInfo {
+        Ok(ModelDescription {
             model_name: md.model_name.clone(),
             variables,
             by_name,

@@ -8,7 +8,7 @@
 
 #![allow(unsafe_code)]
 
-use crate::description::ModelInfo;
+use crate::description::ModelDescription;
 use crate::MasterError;
 use fmi::fmi2::binding as ffi;
 use fmi::fmi2::import::Fmi2Import;
@@ -81,7 +81,7 @@ struct LogTarget {
 }
 
 extern "C" {
-    fn fopid_master_logger(
+    fn fmi_master_logger(
         env: ffi::fmi2ComponentEnvironment,
         instance: ffi::fmi2String,
         status: ffi::fmi2Status,
@@ -170,7 +170,7 @@ struct Functions {
 /// A loaded FMU: its unpacked archive, parsed description and shared library. Instances
 /// share it (`Arc`), so several instances of one FMU, and runs on several threads, load it once.
 pub struct Fmu {
-    pub info: ModelInfo,
+    pub info: ModelDescription,
     pub path: PathBuf,
     /// `canBeInstantiatedOnlyOncePerProcess`: one instance at a time, so no parallel runs.
     pub once_per_process: bool,
@@ -257,7 +257,7 @@ impl Fmu {
         };
         let identifier = cs.model_identifier.clone();
         let once_per_process = cs.can_be_instantiated_only_once_per_process.unwrap_or(false);
-        let info = ModelInfo::from_description(md, &xml).map_err(|e| fail(path, e))?;
+        let info = ModelDescription::from_description(md, &xml).map_err(|e| fail(path, e))?;
         let library = import
             .archive_path()
             .join("binaries/linux64")
@@ -363,7 +363,7 @@ impl Fmu {
         });
         let callbacks = Box::new(ffi::fmi2CallbackFunctions {
             // SAFETY: the shim has the fmi2CallbackLogger signature (variadic, same argument types).
-            logger: Some(fopid_master_logger),
+            logger: Some(fmi_master_logger),
             allocateMemory: Some(libc_calloc),
             freeMemory: Some(libc_free),
             stepFinished: None,

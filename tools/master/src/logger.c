@@ -8,7 +8,7 @@
 extern void fopid_master_log(void *env, const char *instance, int status, const char *category,
                              const char *message);
 
-void fopid_master_logger(void *env, const char *instance, int status, const char *category,
+void fmi_master_logger(void *env, const char *instance, int status, const char *category,
                          const char *format, ...) {
     char small[1024];
     va_list args;

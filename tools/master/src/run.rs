@@ -13,12 +13,11 @@
 //! A Discard, Error or Fatal from any call stops the run; the rows recorded so far are kept and
 //! the reason names the instance, the function, the time and the status.
 
-use crate::description::VarType;
+use crate::description::ValueType;
 use crate::loader::{Instance, LogSink, Status};
 use crate::signals::EventSignal;
 use crate::system::{System, Value, VarRef};
 use crate::MasterError;
-use indicatif::ProgressBar;
 use serde::Serialize;
 
 #[derive(Clone, Debug, Serialize)]
@@ -92,13 +91,18 @@ pub struct RunOptions {
     /// Event signals (the scenario), applied after the CSV input.
     pub events: Vec<EventSignal>,
     pub sink: LogSink,
-    pub progress: Option<ProgressBar>,
+    /// Told how many more steps are done, every few thousand steps and at the end (the
+    /// application draws its own progress).
+    pub progress: Option<Progress>,
 }
+
+/// A progress callback: the number of steps just completed.
+pub type Progress = std::sync::Arc<dyn Fn(u64) + Send + Sync>;
 
 /// A batch of values of one type moved to or from one instance in one call.
 struct Batch {
     instance: usize,
-    ty: VarType,
+    ty: ValueType,
     vrs: Vec<u32>,
     /// For gets and sets of connections: slots in the connection buffer; for records: columns.
     slots: Vec<usize>,
@@ -107,7 +111,7 @@ struct Batch {
 }
 
 impl Batch {
-    fn new(instance: usize, ty: VarType) -> Batch {
+    fn new(instance: usize, ty: ValueType) -> Batch {
         Batch {
             instance,
             ty,
@@ -128,8 +132,8 @@ impl Batch {
     fn get(&mut self, instances: &mut [Instance]) -> Status {
         let inst = &mut instances[self.instance];
         match self.ty {
-            VarType::Real => inst.get_real(&self.vrs, &mut self.real),
-            VarType::Integer => inst.get_integer(&self.vrs, &mut self.int),
+            ValueType::Real => inst.get_real(&self.vrs, &mut self.real),
+            ValueType::Integer => inst.get_integer(&self.vrs, &mut self.int),
             _ => inst.get_boolean(&self.vrs, &mut self.int),
         }
     }
@@ -137,28 +141,28 @@ impl Batch {
     fn set(&mut self, instances: &mut [Instance]) -> Status {
         let inst = &mut instances[self.instance];
         match self.ty {
-            VarType::Real => inst.set_real(&self.vrs, &self.real),
-            VarType::Integer => inst.set_integer(&self.vrs, &self.int),
+            ValueType::Real => inst.set_real(&self.vrs, &self.real),
+            ValueType::Integer => inst.set_integer(&self.vrs, &self.int),
             _ => inst.set_boolean(&self.vrs, &self.int),
         }
     }
 
     fn value(&self, i: usize) -> f64 {
         match self.ty {
-            VarType::Real => self.real[i],
+            ValueType::Real => self.real[i],
             _ => self.int[i] as f64,
         }
     }
 
     fn store(&mut self, i: usize, v: f64) {
         match self.ty {
-            VarType::Real => self.real[i] = v,
+            ValueType::Real => self.real[i] = v,
             _ => self.int[i] = v.round() as i32,
         }
     }
 }
 
-fn group(items: impl IntoIterator<Item = (usize, VarType, u32, usize)>) -> Vec<Batch> {
+fn group(items: impl IntoIterator<Item = (usize, ValueType, u32, usize)>) -> Vec<Batch> {
     let mut batches: Vec<Batch> = Vec::new();
     for (instance, ty, vr, slot) in items {
         match batches.iter_mut().find(|b| b.instance == instance && b.ty == ty) {
@@ -446,14 +450,14 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
         }
         if k % TICK == TICK - 1 {
             if let Some(pb) = &options.progress {
-                pb.inc(TICK as u64);
+                pb(TICK as u64);
                 ticked += TICK;
             }
         }
     }
     if let Some(pb) = &options.progress {
         // The bar counts every run's n steps, also those a stopped run never took.
-        pb.inc((n - ticked) as u64);
+        pb((n - ticked) as u64);
     }
     if stopped.is_none() {
         for (spec, inst) in system.instances.iter().zip(runner.instances.iter_mut()) {

@@ -1,6 +1,6 @@
 //! Signals the master applies to inputs: fmpy-style input CSV files and event lists.
 
-use crate::description::VarType;
+use crate::description::ValueType;
 use crate::system::{InstanceSpec, VarRef};
 use crate::MasterError;
 use fmi::fmi2::schema::{Causality, Variability};
@@ -46,13 +46,13 @@ impl CsvInput {
             if info.causality != Causality::Input {
                 return Err(bad(format!("column {name}: the variable is not an input")));
             }
-            if !matches!(target.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+            if !matches!(target.ty, ValueType::Real | ValueType::Integer | ValueType::Boolean) {
                 return Err(bad(format!(
                     "column {name}: {} inputs are not supported",
                     target.ty.name()
                 )));
             }
-            let interpolate = target.ty == VarType::Real && info.variability == Variability::Continuous;
+            let interpolate = target.ty == ValueType::Real && info.variability == Variability::Continuous;
             columns.push(CsvColumn {
                 target,
                 interpolate,

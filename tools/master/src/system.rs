@@ -25,7 +25,7 @@
 //! [metrics]                               # the application when it loads the file
 //! ```
 
-use crate::description::{ModelInfo, VarType};
+use crate::description::{ModelDescription, ValueType};
 use crate::loader::Fmu;
 use crate::MasterError;
 use fmi::fmi2::schema::{Causality, Variability};
@@ -90,7 +90,7 @@ pub struct VarRef {
     pub instance: usize,
     pub index: usize,
     pub vr: u32,
-    pub ty: VarType,
+    pub ty: ValueType,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -252,7 +252,7 @@ impl System {
                     c.from, c.to, c.to, ti.causality
                 )));
             }
-            if fi.ty != ti.ty || !matches!(fi.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+            if fi.ty != ti.ty || !matches!(fi.ty, ValueType::Real | ValueType::Integer | ValueType::Boolean) {
                 return Err(config(format!(
                     "connection {} -> {}: type mismatch, {} is {} but {} is {}; connect variables of the same \
                      type (Real, Integer or Boolean)",
@@ -273,7 +273,7 @@ impl System {
         let mut record = Vec::new();
         for name in &file.record {
             let v = lookup(name, "recorded variable")?;
-            if !matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+            if !matches!(v.ty, ValueType::Real | ValueType::Integer | ValueType::Boolean) {
                 return Err(config(format!(
                     "{name} is a {} variable; only Real, Integer, Boolean are recorded",
                     v.ty.name()
@@ -286,7 +286,7 @@ impl System {
             for (i, inst) in instances.iter().enumerate() {
                 for (j, v) in inst.fmu.info.variables.iter().enumerate() {
                     if v.causality == Causality::Output
-                        && matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean)
+                        && matches!(v.ty, ValueType::Real | ValueType::Integer | ValueType::Boolean)
                     {
                         record.push(VarRef {
                             instance: i,
@@ -400,7 +400,7 @@ fn resolve_name(
             known.join(", ")
         )));
     };
-    let info: &ModelInfo = &instances[i].fmu.info;
+    let info: &ModelDescription = &instances[i].fmu.info;
     let Some(j) = info.index(var) else {
         return Err(config(format!(
             "{what} {full:?}: {} ({}) has no variable {var:?}{}",
@@ -432,15 +432,15 @@ pub fn did_you_mean<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -
     }
 }
 
-fn toml_value(value: &toml::Value, ty: VarType) -> Result<Value, String> {
+fn toml_value(value: &toml::Value, ty: ValueType) -> Result<Value, String> {
     match (ty, value) {
-        (VarType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
-        (VarType::Real, toml::Value::Integer(x)) => Ok(Value::Real(*x as f64)),
-        (VarType::Integer, toml::Value::Integer(x)) => i32::try_from(*x)
+        (ValueType::Real, toml::Value::Float(x)) => Ok(Value::Real(*x)),
+        (ValueType::Real, toml::Value::Integer(x)) => Ok(Value::Real(*x as f64)),
+        (ValueType::Integer, toml::Value::Integer(x)) => i32::try_from(*x)
             .map(Value::Integer)
             .map_err(|_| format!("{x} does not fit a 32-bit Integer")),
-        (VarType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
-        (VarType::Boolean, toml::Value::Integer(x)) => Err(format!(
+        (ValueType::Boolean, toml::Value::Boolean(b)) => Ok(Value::Boolean(*b)),
+        (ValueType::Boolean, toml::Value::Integer(x)) => Err(format!(
             "type mismatch: the variable is Boolean but the value is the integer {x}: write true or false"
         )),
         (ty, v) => Err(format!(

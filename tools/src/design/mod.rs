@@ -606,10 +606,10 @@ pub struct ScenarioOutcome {
 }
 
 fn run_scenario(scenario: &Path, out: &Path, quiet: bool) -> Result<ScenarioOutcome> {
-    use crate::master::{self, Controller, SimulateOptions};
-    let all = master::loader::stderr_sink();
-    let sink: master::loader::LogSink = std::sync::Arc::new(move |r: &master::loader::LogRecord| {
-        use master::loader::Status;
+    use crate::simulate::{self, Controller, SimulateOptions};
+    let all = simulate::loader::stderr_sink();
+    let sink: simulate::loader::LogSink = std::sync::Arc::new(move |r: &simulate::loader::LogRecord| {
+        use simulate::loader::Status;
         if matches!(r.status, Status::Error | Status::Fatal | Status::Discard) {
             all(r)
         }
@@ -622,13 +622,13 @@ fn run_scenario(scenario: &Path, out: &Path, quiet: bool) -> Result<ScenarioOutc
         quiet,
         sink,
     };
-    let report = master::simulate(scenario, &options).map_err(|e| anyhow::anyhow!("{}: {e}", scenario.display()))?;
+    let report = simulate::simulate(scenario, &options).map_err(|e| anyhow::anyhow!("{}: {e}", scenario.display()))?;
     let mut files: Vec<PathBuf> = std::fs::read_dir(out)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
     files.sort();
     Ok(ScenarioOutcome {
-        summary: master::summary(&report),
+        summary: simulate::summary(&report),
         diverged: report.diverged().len(),
         stopped: report.stopped().len(),
         files,

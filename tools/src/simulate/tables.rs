@@ -3,7 +3,7 @@
 //! parameter `--compare pid,fopid` sets) and `[metrics]` (the loop's signals).
 
 use super::scenario::{Realization, ScenarioConfig};
-use fmi_master::description::VarType;
+use fmi_master::description::ValueType;
 use fmi_master::signals::EventSignal;
 use fmi_master::system::System;
 use fmi_master::MasterError;
@@ -115,11 +115,11 @@ impl PaperTables {
 }
 
 /// The value of `--compare`'s parameter for a controller code, in the variable's type.
-pub fn code_value(ty: VarType, code: i64) -> fmi_master::system::Value {
+pub fn code_value(ty: ValueType, code: i64) -> fmi_master::system::Value {
     use fmi_master::system::Value;
     match ty {
-        VarType::Integer => Value::Integer(code as i32),
-        VarType::Boolean => Value::Boolean(code != 0),
+        ValueType::Integer => Value::Integer(code as i32),
+        ValueType::Boolean => Value::Boolean(code != 0),
         _ => Value::Real(code as f64),
     }
 }

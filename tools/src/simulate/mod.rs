@@ -167,7 +167,10 @@ fn run_realization(
                 overrides,
                 events: events.clone(),
                 sink: sink.clone(),
-                progress: progress.cloned(),
+                progress: progress.map(|pb| {
+                    let pb = pb.clone();
+                    std::sync::Arc::new(move |n: u64| pb.inc(n)) as run::Progress
+                }),
             },
         )?;
         let metrics = tables.metrics.as_ref().map(|m| {
