@@ -583,14 +583,19 @@ fn must_pass_or_state(status: fmi2Status, allowed: bool, what: &str) -> Result<(
 /// `modelDescription/<id>.xml` from the table instead of comparing.
 pub const WRITE_DESCRIPTIONS: &str = "WRITE_MODEL_DESCRIPTIONS";
 
-/// The checks every FMU crate runs on what is generated from its variable table, with the
-/// workspace root `workspace`: `modelDescription/<id>.xml` is the table's description (with
+/// The checks every FMU crate runs on what is generated from its variable table:
+/// `<descriptions>/<id>.xml` is the table's model description (with
 /// `WRITE_MODEL_DESCRIPTIONS=1` it is written instead), value references are unique per
-/// type, every input and parameter has a start value, and README.md has a row
-/// ``| `name` | vr |`` for every variable.
-pub fn check_generated_files(info: &ModelInfo, workspace: &std::path::Path) -> Result<(), String> {
+/// type, every input and parameter has a start value, and, when the crate names a
+/// document (`readme`), it has a row ``| `name` | vr |`` for every variable. Where the
+/// files live is the exporting project's choice, passed in.
+pub fn check_generated_files(
+    info: &ModelInfo,
+    descriptions: &std::path::Path,
+    readme: Option<&std::path::Path>,
+) -> Result<(), String> {
     let id = info.model_identifier;
-    let path = workspace.join("modelDescription").join(format!("{id}.xml"));
+    let path = descriptions.join(format!("{id}.xml"));
     let generated = crate::description::model_description(info);
     if std::env::var(WRITE_DESCRIPTIONS).as_deref() == Ok("1") {
         std::fs::write(&path, &generated).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
@@ -609,10 +614,17 @@ pub fn check_generated_files(info: &ModelInfo, workspace: &std::path::Path) -> R
             return Err(format!("{id}.{} needs a start value", v.name));
         }
     }
-    let readme = std::fs::read_to_string(workspace.join("README.md")).map_err(|e| format!("README.md: {e}"))?;
-    for v in info.variables {
-        if !readme.contains(&format!("| `{}` | {} |", v.name, v.vr)) {
-            return Err(format!("README.md has no row for {} (vr {}) of {id}", v.name, v.vr));
+    if let Some(readme) = readme {
+        let text = std::fs::read_to_string(readme).map_err(|e| format!("{}: {e}", readme.display()))?;
+        for v in info.variables {
+            if !text.contains(&format!("| `{}` | {} |", v.name, v.vr)) {
+                return Err(format!(
+                    "{} has no row for {} (vr {}) of {id}",
+                    readme.display(),
+                    v.name,
+                    v.vr
+                ));
+            }
         }
     }
     Ok(())
@@ -620,11 +632,18 @@ pub fn check_generated_files(info: &ModelInfo, workspace: &std::path::Path) -> R
 
 /// The tests every FMU crate has, in its `#[cfg(test)] mod tests`: `target()` (the crate's
 /// exported functions, its model's table, the resources in `$resources` relative to the
-/// crate), random call sequences against the FMI state machine, and the generated files'
-/// checks (`check_generated_files`, the workspace root two folders up).
+/// crate), random call sequences against the FMI state machine (`joint`: see `Target`),
+/// and the generated files' checks (`check_generated_files`, with the model descriptions'
+/// folder and the document that lists the variables, both relative to the crate).
 #[macro_export]
 macro_rules! fmu_crate_tests {
-    ($model:ty, $resources:literal, joint = [$($joint:literal),* $(,)?]) => {
+    (
+        $model:ty,
+        $resources:literal,
+        joint = [$($joint:literal),* $(,)?],
+        descriptions = $descriptions:literal,
+        readme = $readme:literal $(,)?
+    ) => {
         fn target() -> $crate::testing::Target {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join($resources);
             $crate::testing::Target {
@@ -650,9 +669,12 @@ macro_rules! fmu_crate_tests {
 
         #[test]
         fn generated_files_are_current() {
-            let workspace = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
             let info = <$model as $crate::CoSimulation>::info();
-            assert_eq!($crate::testing::check_generated_files(info, &workspace), Ok(()));
+            assert_eq!(
+                $crate::testing::check_generated_files(info, &dir.join($descriptions), Some(&dir.join($readme))),
+                Ok(())
+            );
         }
     };
 }

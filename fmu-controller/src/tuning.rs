@@ -12,7 +12,7 @@
 use crate::fo::Approximation;
 use crate::fopid::{Fopid, FopidParams};
 use crate::ga::{self, GaSettings};
-use fmu_plant::optim::{Bounds, NelderMead};
+use fmu_plant::numerics::optim::{Bounds, NelderMead};
 use fmu_plant::{Process, ProcessSimulator, SoptdModel};
 use serde::{Deserialize, Serialize};
 

@@ -1,10 +1,10 @@
 //! The plant side of the Das et al. (2011) test bench: the higher-order processes P1-P4
 //! (eqs. 3-6), the SOPTD template (eq. 2), their exact simulation under piecewise-constant
-//! input, and the Nyquist-plane reduction of eq. 1. Plain safe Rust, no FFI.
+//! input, and the Nyquist-plane reduction of eq. 1, on generic numerics (`numerics`). Plain
+//! safe Rust, no FFI.
 #![forbid(unsafe_code)]
 
-pub mod lti;
-pub mod optim;
+pub mod numerics;
 pub mod points;
 pub mod process;
 pub mod reduction;

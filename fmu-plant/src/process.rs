@@ -1,6 +1,6 @@
 //! The test bench of higher-order processes (eqs. 3-6) and the SOPTD template (eq. 2).
 
-use crate::lti::{Section, StateSpace};
+use crate::numerics::lti::{Section, StateSpace};
 use crate::transfer::{self, Factor};
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};

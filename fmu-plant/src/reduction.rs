@@ -3,7 +3,7 @@
 //! w1 = w2 = 1), minimized by a seeded global sampling of the box followed by
 //! Nelder-Mead from the best samples.
 
-use crate::optim::{Bounds, NelderMead};
+use crate::numerics::optim::{Bounds, NelderMead};
 use crate::process::{Process, SoptdModel};
 use crate::sim::step_response;
 use nalgebra::Complex;

@@ -9,7 +9,7 @@
 //! `P(z) = C (zI - Phi)^-1 (Gamma_b + Gamma_a z^-1) z^-d`. This is the modified z-transform
 //! of the process, and exactly what `ProcessSimulator` computes at a constant step.
 
-use crate::lti::{solve_shifted, DiscreteStateSpace};
+use crate::numerics::lti::{solve_shifted, DiscreteStateSpace};
 use crate::process::Process;
 use nalgebra::Complex;
 

@@ -4,7 +4,7 @@
 //! multiple of the step is handled exactly by splitting a step at the instants where the
 //! delayed input changes (sub-interval integration), so no rounding of L to the grid.
 
-use crate::lti::{DiscreteStateSpace, StateSpace};
+use crate::numerics::lti::{DiscreteStateSpace, StateSpace};
 use crate::process::Process;
 use std::collections::VecDeque;
 

@@ -9,7 +9,7 @@
 //! the product of the factors reproduces the polynomial to rounding even where repeated
 //! roots themselves are ill-conditioned).
 
-use crate::lti::StateSpace;
+use crate::numerics::lti::StateSpace;
 use nalgebra::{Complex, DMatrix};
 use serde::{Deserialize, Serialize};
 

@@ -11,7 +11,9 @@ mod tests {
     fmi2_slave::fmu_crate_tests!(
         crate::model::FopidController,
         "../../data",
-        joint = ["wLow", "wHigh", "sampleStep", "glMemory"]
+        joint = ["wLow", "wHigh", "sampleStep", "glMemory"],
+        descriptions = "../../modelDescription",
+        readme = "../../README.md"
     );
 
     #[test]

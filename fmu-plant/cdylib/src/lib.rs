@@ -18,7 +18,9 @@ mod tests {
             "soptd_L",
             "soptd_tau1",
             "soptd_tau2"
-        ]
+        ],
+        descriptions = "../../modelDescription",
+        readme = "../../README.md"
     );
 
     #[test]
