@@ -3,11 +3,11 @@
 //! its points, with the full process in the loop).
 #![forbid(unsafe_code)]
 
-use fmu_plant::{Family, Plant};
 use fopid_tests::{data, root};
 use fopid_tools::design::{self, file, report};
 use fopid_tools::mapfit;
 use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
+use plant_science::{Family, Plant};
 
 /// Descending coefficients of a product of ascending factor lists.
 fn descending(factors: &[Vec<f64>]) -> Vec<f64> {
@@ -108,7 +108,7 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
             let (a, b) = (c.params.to_vec(), e.params.to_vec());
             // mu of a loop whose Kd K / T is below the map's MU_WEIGHT_SCALE does not matter
             // (the map leaves it to the neighbours for that reason), and the GA's is arbitrary.
-            let mu_matters = e.params.kd * r.k / r.residence_time() >= fmu_controller::map::MU_WEIGHT_SCALE;
+            let mu_matters = e.params.kd * r.k / r.residence_time() >= controller_science::map::MU_WEIGHT_SCALE;
             for (k, (x, y)) in a.iter().zip(&b).enumerate() {
                 if k == 4 && !mu_matters {
                     continue;
@@ -161,8 +161,8 @@ fn the_test_bench_as_transfer_functions_gives_the_shipped_results() {
         (maps.fopid.spread, maps.fopid.ridge)
     );
     let cost = &tuned.settings.cost;
-    let j = |p: &fmu_controller::fopid::FopidParams, m: &fmu_plant::SoptdModel| {
-        fmu_controller::tuning::closed_loop(&Plant::Soptd(*m).process(), p, cost, cost.horizon(m), None).j
+    let j = |p: &controller_science::fopid::FopidParams, m: &plant_science::SoptdModel| {
+        controller_science::tuning::closed_loop(&Plant::Soptd(*m).process(), p, cost, cost.horizon(m), None).j
     };
     for r in &reduced {
         let m = r.model;
@@ -283,7 +283,7 @@ fn example_scaled(factor: f64) -> (file::ProcessFile, design::Design) {
     let mut f = file::read(&root().join("examples/water-heater.toml")).unwrap();
     assert_eq!(
         f.design.cost,
-        fmu_controller::tuning::CostKind::Normalized,
+        controller_science::tuning::CostKind::Normalized,
         "the default cost"
     );
     for p in f.points.iter_mut().chain(f.checks.iter_mut()) {
@@ -336,7 +336,7 @@ fn the_default_cost_gives_the_same_controllers_in_any_unit_of_u() {
 #[test]
 #[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn small_and_large_gains_control_with_the_default_cost() {
-    use fmu_controller::tuning::closed_loop;
+    use controller_science::tuning::closed_loop;
     for factor in [0.01, 25.0] {
         let (f, d) = example_scaled(factor);
         let cost = &d.tuned.settings.cost;
@@ -349,7 +349,7 @@ fn small_and_large_gains_control_with_the_default_cost() {
             let horizon = cost.horizon(&t.model);
             for c in [t.pid.params, t.fopid.params] {
                 let mut last = None;
-                let mut rec = |s: fmu_controller::tuning::Sample| last = Some(s);
+                let mut rec = |s: controller_science::tuning::Sample| last = Some(s);
                 let run = closed_loop(&p.process, &c, cost, horizon, Some(&mut rec));
                 assert!(!run.diverged, "x{factor} {}: diverged", p.name);
                 let e = last.unwrap().e;
@@ -384,7 +384,7 @@ fn small_and_large_gains_control_with_the_default_cost() {
 #[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn loops_that_do_not_track_are_flagged() {
     let mut f = file::read(&root().join("examples/water-heater.toml")).unwrap();
-    f.design.cost = fmu_controller::tuning::CostKind::Paper;
+    f.design.cost = controller_science::tuning::CostKind::Paper;
     for p in f.points.iter_mut().chain(f.checks.iter_mut()) {
         p.process.gain *= 0.05;
     }

@@ -3,11 +3,11 @@
 //! delay), and a scenario run is the same bytes for the same seed.
 #![forbid(unsafe_code)]
 
-use fmu_controller::fopid::FopidParams;
-use fmu_controller::tuning::{closed_loop, CostSettings};
-use fmu_plant::{Plant, SoptdModel};
+use controller_science::fopid::FopidParams;
+use controller_science::tuning::{closed_loop, CostSettings};
 use fopid_tests::{dist, root};
 use fopid_tools::simulate::{self, loader, system::System, Controller, SimulateOptions};
+use plant_science::{Plant, SoptdModel};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -1,10 +1,10 @@
 //! The shipped pipeline data against the code that made it.
 #![forbid(unsafe_code)]
 
-use fmu_controller::tuning::closed_loop;
-use fmu_plant::{reduce, Plant, ReductionOptions};
+use controller_science::tuning::closed_loop;
 use fopid_tests::data;
 use fopid_tools::pipeline::{self, RbfScheduler, ReducedPlant, TunedFile};
+use plant_science::{reduce, Plant, ReductionOptions};
 
 fn shipped() -> (Vec<ReducedPlant>, TunedFile, RbfScheduler) {
     (

@@ -3,12 +3,12 @@
 //! continuous scenario; and the shipped training data against the code that made it.
 #![forbid(unsafe_code)]
 
-use fmu_plant::{Plant, ReductionOptions};
 use fopid_tests::{data, dist, root};
 use fopid_tools::mapfit::{self, MapReport};
-use fopid_tools::simulate::{self, loader, Controller, SimulateOptions};
 use fopid_tools::offgrid;
 use fopid_tools::pipeline::{self, MapScheduler, ReducedPlant, TunedFile};
+use fopid_tools::simulate::{self, loader, Controller, SimulateOptions};
+use plant_science::{Plant, ReductionOptions};
 use std::sync::Arc;
 
 fn scheduler() -> pipeline::Scheduler {

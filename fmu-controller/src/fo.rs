@@ -26,8 +26,8 @@
 //! is s^-2 · s^0.9999999): an RBF that schedules λ = 1 ± 1e-9 would then add and remove an
 //! integrator at every switch, with a state that does not carry over.
 
-use fmu_plant::numerics::lti::{DiscreteStateSpace, Section, StateSpace};
 use nalgebra::Complex;
+use plant_science::numerics::lti::{DiscreteStateSpace, Section, StateSpace};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 

@@ -2,7 +2,7 @@
 //! fraction 0.8 (of the children that are not elite, 80% come from crossover and the
 //! other 20% from mutation), elitism. Deterministic for a seed.
 
-use fmu_plant::numerics::optim::Bounds;
+use plant_science::numerics::optim::Bounds;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};

@@ -22,8 +22,8 @@
 //!   point. Outside it the supervisor does not trust the map (see `schedule`).
 
 use crate::fopid::FopidParams;
-use fmu_plant::SoptdModel;
 use nalgebra::{DMatrix, DVector};
+use plant_science::SoptdModel;
 use serde::{Deserialize, Serialize};
 
 /// Number of map inputs (features).

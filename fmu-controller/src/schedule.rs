@@ -10,7 +10,7 @@ use crate::map::ScheduleMap;
 use crate::rbf::RbfNetwork;
 use crate::supervisor::{check_realized, order_failure, simc, LoopCheck, Requirements};
 use crate::tuning::CostSettings;
-use fmu_plant::SoptdModel;
+use plant_science::SoptdModel;
 use serde::{Deserialize, Serialize};
 
 pub const PID_OUTPUTS: [&str; 3] = ["Kp", "Ki", "Kd"];
@@ -183,7 +183,7 @@ impl Scheduler {
             params.lambda = 1.0;
             params.mu = 1.0;
         }
-        let process = fmu_plant::Plant::Soptd(*m).process();
+        let process = plant_science::Plant::Soptd(*m).process();
         let check = check_realized(&params, approximation, &process, h);
         let req = &self.maps.requirements;
         let orders = order_failure(&params);
@@ -226,7 +226,7 @@ pub fn robust_fallback(
     req: &Requirements,
     approximation: &Approximation,
 ) -> (FopidParams, LoopCheck) {
-    let process = fmu_plant::Plant::Soptd(*m).process();
+    let process = plant_science::Plant::Soptd(*m).process();
     let mut tau_c = (m.l + 0.5 * h).max(0.1 * m.tau1.max(m.tau2));
     let mut best = None;
     for _ in 0..6 {

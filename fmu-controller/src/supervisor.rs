@@ -27,8 +27,8 @@
 
 use crate::fo::Approximation;
 use crate::fopid::{Fopid, FopidParams};
-use fmu_plant::{Process, SampledProcess, SoptdModel};
 use nalgebra::Complex;
+use plant_science::{Process, SampledProcess, SoptdModel};
 use serde::{Deserialize, Serialize};
 
 /// What the frequency-domain check found.
@@ -136,7 +136,7 @@ pub fn check_loop(p: &FopidParams, m: &SoptdModel, h: f64) -> LoopCheck {
     if values.iter().any(|v| !v.is_finite()) || m.k == 0.0 || m.l < 0.0 || m.tau1 < 0.0 || m.tau2 < 0.0 {
         return UNSTABLE;
     }
-    check_loop_on(p, &fmu_plant::Plant::Soptd(*m).process(), h)
+    check_loop_on(p, &plant_science::Plant::Soptd(*m).process(), h)
 }
 
 /// Checks the loop of `p` (default approximation) with a whole (stable) process, not its
@@ -422,7 +422,7 @@ mod tests {
             mu: 0.8,
         };
         let a = check_loop(&p, &m, 0.05);
-        let b = check_loop_on(&p, &fmu_plant::Plant::Soptd(m).process(), 0.05);
+        let b = check_loop_on(&p, &plant_science::Plant::Soptd(m).process(), 0.05);
         assert!(a.stable && b.stable);
         for (x, y) in [
             (a.ms, b.ms),

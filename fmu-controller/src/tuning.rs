@@ -12,8 +12,8 @@
 use crate::fo::Approximation;
 use crate::fopid::{Fopid, FopidParams};
 use crate::ga::{self, GaSettings};
-use fmu_plant::numerics::optim::{Bounds, NelderMead};
-use fmu_plant::{Process, ProcessSimulator, SoptdModel};
+use plant_science::numerics::optim::{Bounds, NelderMead};
+use plant_science::{Process, ProcessSimulator, SoptdModel};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -250,7 +250,7 @@ pub fn tune(
     if settings.cost.kind == CostKind::Normalized && model.k != 1.0 {
         return tune_normalized(model, fractional, seeds, settings, seed);
     }
-    let process = fmu_plant::Plant::Soptd(*model).process();
+    let process = plant_science::Plant::Soptd(*model).process();
     let horizon = settings.cost.horizon(model);
     let mut f = |x: &[f64]| closed_loop(&process, &FopidParams::from_slice(x), &settings.cost, horizon, None).j;
     let bounds = settings.bounds(fractional);
@@ -305,7 +305,7 @@ fn tune_normalized(
         .collect();
     let found = tune(&unit, fractional, &unit_seeds, settings, seed);
     let params = found.params.map_gains(|g| g / k);
-    let process = fmu_plant::Plant::Soptd(*model).process();
+    let process = plant_science::Plant::Soptd(*model).process();
     TunedController {
         params,
         cost: closed_loop(&process, &params, &settings.cost, settings.cost.horizon(model), None),
@@ -405,7 +405,7 @@ mod tests {
     #[test]
     fn cost_parts_add_up_and_steady_state_is_reached() {
         let s = CostSettings::default();
-        let p = fmu_plant::Plant::Soptd(model()).process();
+        let p = plant_science::Plant::Soptd(model()).process();
         let mut last = None;
         let mut rec = |x: Sample| last = Some(x);
         let c = closed_loop(
@@ -424,7 +424,7 @@ mod tests {
     #[test]
     fn unstable_loop_costs_infinity() {
         let s = CostSettings::default();
-        let p = fmu_plant::Plant::Soptd(model()).process();
+        let p = plant_science::Plant::Soptd(model()).process();
         let c = closed_loop(&p, &FopidParams::pid(20.0, 20.0, 0.0), &s, s.horizon(&model()), None);
         assert!(c.diverged && c.j >= DIVERGED_COST);
     }
@@ -503,7 +503,7 @@ mod continuity {
             ),
         ];
         for (m, kp, ki, kd, mu) in cases {
-            let process = fmu_plant::Plant::Soptd(m).process();
+            let process = plant_science::Plant::Soptd(m).process();
             let horizon = s.horizon(&m);
             let j = |lambda: f64, mu: f64| {
                 closed_loop(&process, &FopidParams { kp, ki, kd, lambda, mu }, &s, horizon, None).j

@@ -3,10 +3,10 @@
 //! master steps the two FMUs. "Stable" must mean bounded and "unstable" growing, and the gain
 //! margin must be where simulation finds the boundary.
 
-use fmu_controller::fo::Approximation;
-use fmu_controller::fopid::{Fopid, FopidParams};
-use fmu_controller::supervisor::{analyze, check_loop_on, LoopAnalysis};
-use fmu_plant::{Family, Plant, Process, ProcessSimulator, SoptdModel};
+use controller_science::fo::Approximation;
+use controller_science::fopid::{Fopid, FopidParams};
+use controller_science::supervisor::{analyze, check_loop_on, LoopAnalysis};
+use plant_science::{Family, Plant, Process, ProcessSimulator, SoptdModel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

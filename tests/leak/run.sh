@@ -17,7 +17,7 @@ mkdir -p "$out"
 cc -O1 -g -Wall -Werror -o "$out/leak" tests/leak/leak.c -ldl
 data="file://$(pwd)/data"
 guid() { sed -n 's/.*guid="\([^"]*\)".*/\1/p' "modelDescription/$1.xml" | head -n 1; }
-for pair in "FopidController:fopid_controller" "TestBenchPlant:test_bench_plant"; do
+for pair in "FopidController:fopid_controller_fmu" "TestBenchPlant:test_bench_plant_fmu"; do
   model=${pair%%:*}; lib=${pair##*:}
   valgrind -q --leak-check=full --show-possibly-lost=no --errors-for-leak-kinds=definite,indirect --error-exitcode=1 \
     "$out/leak" "target/release/lib$lib.so" "$(guid "$model")" "$data"

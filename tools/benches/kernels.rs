@@ -1,11 +1,11 @@
 //! Per-step costs: one FOPID controller sample, one RBF evaluation, one plant step.
 
+use controller_science::fo::Approximation;
+use controller_science::fopid::{Fopid, FopidParams};
+use controller_science::schedule::Network;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use fmu_controller::fo::Approximation;
-use fmu_controller::fopid::{Fopid, FopidParams};
-use fmu_controller::schedule::Network;
-use fmu_plant::{Plant, ProcessSimulator, SoptdModel};
 use fopid_tools::pipeline::{self, RbfScheduler};
+use plant_science::{Plant, ProcessSimulator, SoptdModel};
 use std::path::Path;
 
 fn rbf() -> RbfScheduler {

@@ -2,8 +2,8 @@
 //! timed once (criterion would repeat a 15 s job dozens of times), and the GA's J against
 //! a search ten times longer on a few plants. Prints its figures; asserts nothing.
 
-use fmu_plant::{Plant, ReductionOptions};
 use fopid_tools::pipeline;
+use plant_science::{Plant, ReductionOptions};
 use std::time::Instant;
 
 fn main() {
@@ -14,7 +14,7 @@ fn main() {
     let start = Instant::now();
     let reduced = pipeline::reduce_all(&Plant::paper_bench(), &ReductionOptions::default(), true);
     let t_reduce = start.elapsed().as_secs_f64();
-    let settings = fmu_controller::tuning::TuningSettings::default();
+    let settings = controller_science::tuning::TuningSettings::default();
     let tuned = pipeline::tune_all(&reduced, &settings, 1, true).expect("tune");
     let t_tune = start.elapsed().as_secs_f64() - t_reduce;
     let _rbf = pipeline::train(&tuned).expect("train");

@@ -4,8 +4,8 @@
 
 use crate::pipeline::{plant_seed, progress, reduce_one, MapScheduler, RbfScheduler, ReducedPlant, TunedFile};
 use anyhow::{Context, Result};
-use fmu_controller::fopid::FopidParams;
-use fmu_plant::{step_response, Family, Plant, ReductionOptions};
+use controller_science::fopid::FopidParams;
+use plant_science::{step_response, Family, Plant, ReductionOptions};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -94,7 +94,7 @@ fn rbf_curves(rbf: &RbfScheduler, maps: &MapScheduler, quiet: bool) -> Result<Ve
         })
         .collect();
     let bar = progress(jobs.len(), "curves", quiet);
-    let models: Vec<(usize, f64, fmu_plant::SoptdModel)> = jobs
+    let models: Vec<(usize, f64, plant_science::SoptdModel)> = jobs
         .par_iter()
         .enumerate()
         .map(|(k, (i, plant))| {

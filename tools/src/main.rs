@@ -3,14 +3,14 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use fmu_controller::fopid::FopidParams;
-use fmu_controller::schedule::{Network, Source};
-use fmu_controller::tuning::{closed_loop, TuningSettings};
-use fmu_plant::{Plant, ReductionOptions};
+use controller_science::fopid::FopidParams;
+use controller_science::schedule::{Network, Source};
+use controller_science::tuning::{closed_loop, TuningSettings};
 use fopid_tools::exit;
 use fopid_tools::out::trimmed as num;
 use fopid_tools::pipeline::{self, ReducedPlant, TunedFile};
 use fopid_tools::say;
+use plant_science::{Plant, ReductionOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -390,7 +390,7 @@ impl ProcessArgs {
             .ok()
             .filter(|v: &Vec<f64>| v.len() == 4)
             .with_context(|| format!("--soptd '{text}': write four numbers K,L,tau1,tau2, e.g. 2.0,0.8,3,0.5"))?;
-        let model = fmu_plant::SoptdModel {
+        let model = plant_science::SoptdModel {
             k: v[0],
             l: v[1],
             tau1: v[2],
@@ -589,10 +589,10 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
 }
 
 /// A tuned controller whose loop diverged on the reduced model or on the full process.
-fn tuned_diverged(c: &fmu_controller::tuning::TunedController) -> bool {
+fn tuned_diverged(c: &controller_science::tuning::TunedController) -> bool {
     c.cost.diverged
         || c.j_full
-            .is_some_and(|j| !j.is_finite() || j >= fmu_controller::tuning::DIVERGED_COST)
+            .is_some_and(|j| !j.is_finite() || j >= controller_science::tuning::DIVERGED_COST)
 }
 
 fn train(a: TrainArgs) -> Result<()> {
@@ -701,7 +701,7 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
     let check = decision
         .as_ref()
         .and_then(|d| d.check)
-        .unwrap_or_else(|| fmu_controller::supervisor::check_loop(&params, &model, cost_settings.h));
+        .unwrap_or_else(|| controller_science::supervisor::check_loop(&params, &model, cost_settings.h));
     let diverged = on_model.diverged || on_full.diverged;
     let report = serde_json::json!({
         "plant": plant.to_string(),
@@ -752,7 +752,7 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
             check.gain_margin,
             check.phase_margin
         );
-        let line = |name: &str, c: &fmu_controller::tuning::Cost| {
+        let line = |name: &str, c: &controller_science::tuning::Cost| {
             if c.diverged {
                 say!("  on {name}: DIVERGED (|e| exceeded 1e3 before the horizon)");
             } else {
@@ -783,7 +783,7 @@ fn respond(a: RespondArgs) -> Result<()> {
         };
         rows.push((parse(0)?, parse(1)?));
     }
-    let mut c = fmu_controller::fopid::Fopid::new(params, Default::default(), a.step)?;
+    let mut c = controller_science::fopid::Fopid::new(params, Default::default(), a.step)?;
     say!("time,u");
     for (t, e) in rows {
         say!("{t:?},{:?}", c.step(e));

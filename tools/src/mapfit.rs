@@ -1,17 +1,17 @@
-//! Fitting the generalizing scheduling map (`fmu_controller::map`) to a tuned training set:
+//! Fitting the generalizing scheduling map (`controller_science::map`) to a tuned training set:
 //! the spread and the ridge are chosen by leave-one-out cross-validation on J. For each
 //! candidate, every training point is scheduled by a map trained without it, and the
 //! candidate's score is the mean of `ln(J_scheduled / J_GA)` over the points (a diverged
 //! loop scores ln 1000). The chosen map's leave-one-out penalties are the report's.
 
 use crate::pipeline::{progress, TunedFile, TunedPlant};
-use fmu_controller::fopid::FopidParams;
-use fmu_controller::map::ScheduleMap;
-use fmu_controller::schedule::MapScheduler;
-use fmu_controller::supervisor::{check_loop, Requirements};
-use fmu_controller::tuning::{closed_loop, CostSettings};
-use fmu_plant::{Plant, SoptdModel};
+use controller_science::fopid::FopidParams;
+use controller_science::map::ScheduleMap;
+use controller_science::schedule::MapScheduler;
+use controller_science::supervisor::{check_loop, Requirements};
+use controller_science::tuning::{closed_loop, CostSettings};
 use indicatif::ParallelProgressIterator;
+use plant_science::{Plant, SoptdModel};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

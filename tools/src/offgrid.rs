@@ -9,12 +9,12 @@
 
 use crate::mapfit::j_ratio;
 use crate::pipeline::{plant_seed, progress, reduce_one, tune_one, Scheduler, TunedFile};
-use fmu_controller::fopid::FopidParams;
-use fmu_controller::schedule::Network;
-use fmu_controller::supervisor::check_loop;
-use fmu_controller::tuning::TuningSettings;
-use fmu_plant::{Family, Plant, ReductionOptions, SoptdModel};
+use controller_science::fopid::FopidParams;
+use controller_science::schedule::Network;
+use controller_science::supervisor::check_loop;
+use controller_science::tuning::TuningSettings;
 use indicatif::ParallelProgressIterator;
+use plant_science::{Family, Plant, ReductionOptions, SoptdModel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -297,7 +297,7 @@ pub fn run(scheduler: &Scheduler, training: &TunedFile, per_family: usize, seed:
             .reduce(|| (0.0, 0, models[0]), |a, b| if b.0 > a.0 { b } else { a });
         Sensitivity {
             value,
-            parameter: fmu_controller::schedule::FOPID_OUTPUTS[i].to_string(),
+            parameter: controller_science::schedule::FOPID_OUTPUTS[i].to_string(),
             model,
         }
     };

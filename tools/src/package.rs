@@ -32,7 +32,7 @@ pub struct FmuSpec {
 pub const FMUS: [FmuSpec; 2] = [
     FmuSpec {
         model_identifier: "FopidController",
-        package: "fopid-controller",
+        package: "fopid-controller-fmu",
         resources: &[
             ("rbf.json", Resource::Data("rbf.json")),
             ("schedule.json", Resource::Data("schedule.json")),
@@ -40,7 +40,7 @@ pub const FMUS: [FmuSpec; 2] = [
     },
     FmuSpec {
         model_identifier: "TestBenchPlant",
-        package: "test-bench-plant",
+        package: "test-bench-plant-fmu",
         resources: &[
             ("reduced.json", Resource::Bench("data/reduced.json")),
             ("processes.json", Resource::OptionalData("processes.json")),

@@ -3,11 +3,13 @@
 //! The results are the JSON files in `data/` that every later command reads.
 
 use anyhow::{bail, Context, Result};
-use fmu_controller::rbf::{RbfNetwork, DEFAULT_SPACING};
-pub use fmu_controller::schedule::{soptd_input, MapScheduler, RbfScheduler, Scheduler, FOPID_OUTPUTS, PID_OUTPUTS};
-use fmu_controller::tuning::{self, closed_loop, TunedController, TuningSettings};
-use fmu_plant::{reduce, Family, Plant, Process, ReductionOptions, SoptdModel};
+use controller_science::rbf::{RbfNetwork, DEFAULT_SPACING};
+pub use controller_science::schedule::{
+    soptd_input, MapScheduler, RbfScheduler, Scheduler, FOPID_OUTPUTS, PID_OUTPUTS,
+};
+use controller_science::tuning::{self, closed_loop, TunedController, TuningSettings};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use plant_science::{reduce, Family, Plant, Process, ReductionOptions, SoptdModel};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;

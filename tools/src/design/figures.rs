@@ -5,7 +5,7 @@
 use super::Design;
 use crate::figures::{legend_strip, plot_err, step_pair};
 use anyhow::{Context, Result};
-use fmu_plant::{step_response, Plant, SoptdModel};
+use plant_science::{step_response, Plant, SoptdModel};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 

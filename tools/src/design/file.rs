@@ -10,10 +10,10 @@
 //! map needs enough points to fit and to judge.
 
 use anyhow::{bail, Result};
-use fmu_controller::tuning::CostKind;
-use fmu_plant::transfer::{self, format_root, Factor};
-use fmu_plant::{Plant, Process, SoptdModel};
+use controller_science::tuning::CostKind;
 use nalgebra::Complex;
+use plant_science::transfer::{self, format_root, Factor};
+use plant_science::{Plant, Process, SoptdModel};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

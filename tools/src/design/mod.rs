@@ -10,17 +10,17 @@ pub mod report;
 use crate::mapfit;
 use crate::pipeline::{self, ReducedPlant, Scheduler, TunedFile, TunedPlant};
 use anyhow::{Context, Result};
-use file::{OperatingPoint, ProcessFile};
-use fmu_controller::schedule::{Decision, Network, Source};
-use fmu_controller::supervisor::{check_loop_on, LoopCheck};
-use fmu_controller::tuning::{
+use controller_science::schedule::{Decision, Network, Source};
+use controller_science::supervisor::{check_loop_on, LoopCheck};
+use controller_science::tuning::{
     closed_loop, final_error, optimize_on_process, CostKind, TunedController, TuningSettings,
 };
-use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
-use fmu_plant::process::OPERATING_POINT_FAMILY;
-use fmu_plant::ReductionOptions;
-use fmu_plant::{Process, SoptdModel};
+use file::{OperatingPoint, ProcessFile};
 use indicatif::ParallelProgressIterator;
+use plant_science::points::{OperatingPointEntry, OperatingPoints};
+use plant_science::process::OPERATING_POINT_FAMILY;
+use plant_science::ReductionOptions;
+use plant_science::{Process, SoptdModel};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -71,7 +71,7 @@ pub fn estimate_seconds(file: &ProcessFile) -> f64 {
     let timed = |p: &OperatingPoint| {
         let horizon =
             (settings.cost.horizon_factor * (p.process.lag_time() + p.process.delay)).max(settings.cost.min_horizon);
-        let params = fmu_controller::fopid::FopidParams::pid(1.0 / p.process.gain, 0.1 / p.process.gain, 0.0);
+        let params = controller_science::fopid::FopidParams::pid(1.0 / p.process.gain, 0.1 / p.process.gain, 0.0);
         let started = std::time::Instant::now();
         closed_loop(&p.process, &params, &settings.cost, horizon, None);
         started.elapsed().as_secs_f64()
@@ -112,7 +112,7 @@ pub struct PointResult {
 pub struct ControllerCheck {
     pub source: Source,
     pub in_domain: bool,
-    pub params: fmu_controller::fopid::FopidParams,
+    pub params: controller_science::fopid::FopidParams,
     /// J of the scheduled controller on the full process.
     #[serde(rename = "J_full")]
     pub j_full: f64,

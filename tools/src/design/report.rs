@@ -72,7 +72,7 @@ pub fn quality(checks: &[CheckResult], fractional: bool) -> Option<Quality> {
         in_domain: all.iter().filter(|c| c.in_domain).count(),
         fallbacks: all
             .iter()
-            .filter(|c| c.source != fmu_controller::schedule::Source::Network)
+            .filter(|c| c.source != controller_science::schedule::Source::Network)
             .count(),
         unstable,
         untracked,
@@ -105,7 +105,7 @@ pub fn own_points(design: &Design, fractional: bool) -> OwnPoints {
     let max_ratio = all.iter().map(|c| c.ratio).fold(f64::NAN, f64::max);
     let fallbacks = all
         .iter()
-        .filter(|c| c.source != fmu_controller::schedule::Source::Network)
+        .filter(|c| c.source != controller_science::schedule::Source::Network)
         .count();
     let untracked = all.iter().filter(|c| !c.tracks).count();
     let unstable = all.iter().filter(|c| c.diverged).count();
@@ -224,7 +224,7 @@ struct ReportJson<'a> {
     scenario: Option<&'a ScenarioOutcome>,
 }
 
-fn margins(c: &fmu_controller::supervisor::LoopCheck) -> String {
+fn margins(c: &controller_science::supervisor::LoopCheck) -> String {
     if !c.stable {
         return "unstable | - | -".into();
     }
@@ -256,10 +256,10 @@ pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
         }
     });
     let cost = match design.cost {
-        fmu_controller::tuning::CostKind::Normalized => {
+        controller_science::tuning::CostKind::Normalized => {
             "the normalized cost (ITAE + the integral of (K u)^2 of a unit set-point step, `[design] cost = \"normalized\"`)"
         }
-        fmu_controller::tuning::CostKind::Paper => "eq. 8 (ITAE + ISCO of a unit set-point step, `[design] cost = \"paper\"`)",
+        controller_science::tuning::CostKind::Paper => "eq. 8 (ITAE + ISCO of a unit set-point step, `[design] cost = \"paper\"`)",
     };
     let _ = writeln!(s, "# Design report: {}\n", design.name);
     if !design.description.is_empty() {

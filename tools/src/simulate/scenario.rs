@@ -1,8 +1,8 @@
 //! The paper's random scenario (Section IV.B): a random set-point and random switching between
 //! the test-bench processes, by default at the moments the set-point changes.
 
-use fmu_plant::process::OPERATING_POINT_FAMILY;
-use fmu_plant::Family;
+use plant_science::process::OPERATING_POINT_FAMILY;
+use plant_science::Family;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};

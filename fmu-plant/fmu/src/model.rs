@@ -21,10 +21,10 @@ use fmi2_slave::{
     Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, ModelResult, Unit, VarType, Variability,
     Variable,
 };
-use fmu_plant::points::{OperatingPointEntry, OperatingPoints};
-use fmu_plant::process::{Family, Plant, Process, SoptdModel, OPERATING_POINT_FAMILY};
-use fmu_plant::reduction::{reduce, ReductionOptions};
-use fmu_plant::sim::ProcessSimulator;
+use plant_science::points::{OperatingPointEntry, OperatingPoints};
+use plant_science::process::{Family, Plant, Process, SoptdModel, OPERATING_POINT_FAMILY};
+use plant_science::reduction::{reduce, ReductionOptions};
+use plant_science::sim::ProcessSimulator;
 use serde::{Deserialize, Serialize};
 
 const SELECTION: &[u32] = &[vr::FAMILY, vr::PARAMETER];

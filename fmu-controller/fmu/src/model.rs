@@ -1,5 +1,5 @@
 //! The `FopidController` co-simulation model behind the FMI layer (`fmi2-slave`): safe
-//! Rust, exported as a C ABI by the `fopid-controller` cdylib.
+//! Rust, exported as a C ABI by the `fopid-controller-fmu` crate (a cdylib).
 //!
 //! Inputs: set-point `r`, measurement `y`, and the supervisor's SOPTD model `K`, `L`,
 //! `tau1`, `tau2`. Outputs: `u`, `e = r - y`, the parameters in force `Kp`, `Ki`, `Kd`,
@@ -11,7 +11,7 @@
 //! off, the `fixed_*` parameters apply (a PID uses lambda = mu = 1). `action` = -1 (direct
 //! acting) works on `y - r` and schedules for the model with `-K`.
 //!
-//! Time: a sampled-data controller at its own fixed rate (`fmu_controller::sampling`,
+//! Time: a sampled-data controller at its own fixed rate (`controller_science::sampling`,
 //! where these semantics are implemented and unit-tested). It samples its inputs at
 //! `s_j = t0 + j * sampleStep` (t0 the start time, never accumulated) and holds u between
 //! samples, whatever communication steps the importer makes:
@@ -32,15 +32,15 @@
 //! step. With `bumpless` on, a change of the parameters moves the integral so that u does
 //! not jump; off (default), the switching transients of the paper's Figs. 11-12 appear.
 
+use controller_science::fo::{Approximation, MAX_ORDER};
+use controller_science::fopid::{Fopid, FopidParams, Limits};
+use controller_science::sampling::SampleClock;
+use controller_science::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmi2_slave::{
     Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, ModelResult, Unit, VarType, Variability,
     Variable,
 };
-use fmu_controller::fo::{Approximation, MAX_ORDER};
-use fmu_controller::fopid::{Fopid, FopidParams, Limits};
-use fmu_controller::sampling::SampleClock;
-use fmu_controller::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
-use fmu_plant::SoptdModel;
+use plant_science::SoptdModel;
 use serde::{Deserialize, Serialize};
 
 const SOPTD_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2];
