@@ -224,9 +224,10 @@ fn reproduces_its_points(d: &design::Design, what: &str) {
 #[test]
 #[ignore = "slow characterization: run by tools/run-tests.sh (cargo test --release -- --include-ignored)"]
 fn the_example_schedules_well_between_its_points() {
-    let mut file = file::read(&root().join("examples/water-heater.toml")).unwrap();
-    // A name with the table's separator must not break report.md.
-    file.checks[0].name = "0.0625 L/s | low".into();
+    let (file, mut d) = example_scaled(1.0);
+    // A name with the table's separator must not break report.md (names reach only the
+    // report, so the design is the example's, renamed after).
+    d.checks[0].point.name = "0.0625 L/s | low".into();
     assert_eq!(file.points.len(), 6);
     assert!(file.checks.len() >= 5);
     let gains: Vec<f64> = file.points.iter().map(|p| p.process.gain).collect();
@@ -234,7 +235,6 @@ fn the_example_schedules_well_between_its_points() {
         gains.iter().any(|&k| k > 2.0) && gains.iter().any(|&k| k < 1.0),
         "{gains:?}"
     );
-    let d = design::compute(&file, file.design.seed, true).unwrap();
     for p in &d.points {
         assert!(p.pid.check.stable && p.fopid.check.stable, "{}", p.point.name);
         assert!(
@@ -278,8 +278,27 @@ fn the_example_schedules_well_between_its_points() {
 }
 
 /// The example with every process gain times `factor` (u in another unit, or a reverse
-/// sign), designed with the default cost.
+/// sign), designed with the default cost; each factor is designed once per test run (the
+/// tests share the designs, as a design takes some seconds).
 fn example_scaled(factor: f64) -> (file::ProcessFile, design::Design) {
+    use std::sync::{Arc, Mutex, OnceLock};
+    type Cell = Arc<OnceLock<(file::ProcessFile, design::Design)>>;
+    static DESIGNS: Mutex<Vec<(u64, Cell)>> = Mutex::new(Vec::new());
+    let cell = {
+        let mut all = DESIGNS.lock().unwrap();
+        match all.iter().find(|(bits, _)| *bits == factor.to_bits()) {
+            Some((_, c)) => c.clone(),
+            None => {
+                let c: Cell = Arc::default();
+                all.push((factor.to_bits(), c.clone()));
+                c
+            }
+        }
+    };
+    cell.get_or_init(|| design_scaled(factor)).clone()
+}
+
+fn design_scaled(factor: f64) -> (file::ProcessFile, design::Design) {
     let mut f = file::read(&root().join("examples/water-heater.toml")).unwrap();
     assert_eq!(
         f.design.cost,

@@ -97,19 +97,28 @@ fn target() -> Target {
     }
 }
 
-#[test]
-fn warnings_are_done_discards_fail_the_step_and_leave_the_instance_readable() {
+/// A live instance of the test model, initialized at t = 0 (stepping).
+fn stepping() -> (crate::ffi::Api, crate::fmi2::fmi2Component) {
     let t = target();
     let api = t.api;
     let c = t.instantiate(false, false);
     assert!(!c.is_null());
-    let (mode, y) = (vr::MODE, vr::Y);
-    let mut v = 0.0;
-    // SAFETY: c is a live instance of this model; every buffer holds one value.
+    // SAFETY: c is a live instance of this model.
     unsafe {
         assert_eq!((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status_fmi2OK);
         assert_eq!((api.enter_initialization_mode)(c), fmi2Status_fmi2OK);
         assert_eq!((api.exit_initialization_mode)(c), fmi2Status_fmi2OK);
+    }
+    (api, c)
+}
+
+#[test]
+fn warnings_are_done_discards_fail_the_step_and_leave_the_instance_readable() {
+    let (api, c) = stepping();
+    let (mode, y) = (vr::MODE, vr::Y);
+    let mut v = 0.0;
+    // SAFETY: c is a live instance of this model; every buffer holds one value.
+    unsafe {
         // A setter's warning: the value is set, the status says so.
         assert_eq!((api.set_real)(c, &mode, 1, &1.0), fmi2Status_fmi2Warning);
         assert_eq!((api.get_real)(c, &mode, 1, &mut v), fmi2Status_fmi2OK);
@@ -143,17 +152,11 @@ fn warnings_are_done_discards_fail_the_step_and_leave_the_instance_readable() {
 
 #[test]
 fn a_step_error_leaves_the_instance_in_the_error_state() {
-    let t = target();
-    let api = t.api;
-    let c = t.instantiate(false, false);
-    assert!(!c.is_null());
+    let (api, c) = stepping();
     let (mode, y) = (vr::MODE, vr::Y);
     let mut v = 0.0;
     // SAFETY: c is a live instance of this model; every buffer holds one value.
     unsafe {
-        assert_eq!((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status_fmi2OK);
-        assert_eq!((api.enter_initialization_mode)(c), fmi2Status_fmi2OK);
-        assert_eq!((api.exit_initialization_mode)(c), fmi2Status_fmi2OK);
         assert_eq!((api.do_step)(c, 0.0, 0.1, 1), fmi2Status_fmi2OK);
         // fmi2CancelStep: there is never an asynchronous step to cancel.
         assert_eq!((api.cancel_step)(c), fmi2Status_fmi2Error);

@@ -169,3 +169,107 @@ def test_one_exit_status_convention():
         ["no-such-command"],
     ):
         assert run(*bad).returncode == 2, bad
+
+
+ODD = [
+    (["offgrid", "--per-family", "0"], "0 is not in 1.."),
+    (["tune", "--soptd=-2,0.8,3,0.5"], "K must be > 0"),
+    (["tune", "--soptd", "-2,0.8,3,0.5"], "K must be > 0"),  # a negative number needs no '='
+    (["tune", "--soptd", "0,0.8,3,0.5"], "K must be > 0"),
+    (["tune", "--soptd", "1,-1,3,0.5"], "must be >= 0"),
+    (["tune", "--soptd", "1,1,1,0", "--generations", "0"], "0 is not in 1.."),
+    (["tune", "--soptd", "1,1,1,0", "--step", "10"], "samples over the 20 s horizon"),
+    (["tune", "--json"], "--json prints the result of one plant"),
+    (["evaluate", "--soptd", "-2,0.8,3,0.5", "--controller", "-1,-0.5,0"], None),  # parsed, then judged
+    (["simulate", "{system}", "--seed", "3", "-q"], "nothing in the run is random"),
+    (["simulate", ROOT / "scenarios/paper.toml", "--compare", "pid,pid", "-q"], "names pid twice"),
+]
+
+
+@pytest.mark.parametrize("args,message", ODD, ids=[" ".join(map(str, a))[:60] for a, _ in ODD])
+def test_odd_input_is_refused_with_what_to_fix(tmp_path, args, message):
+    """Each odd input of the CLI issue: exit 2 and a message that says what to fix, before
+    any work (the tune cases would otherwise run the GA or rewrite data/tuned.json)."""
+    system = diverging_system(tmp_path)
+    args = [str(a).replace("{system}", str(system)) for a in args]
+    out = run(*args, "--out", tmp_path / "o") if args[0] == "simulate" else run(*args)
+    if message is None:
+        assert "unexpected argument" not in out.stderr, out.stderr
+        assert out.returncode in (0, 3), out
+        return
+    assert out.returncode == 2, out
+    assert message in out.stderr, out.stderr
+    assert "panicked" not in out.stderr
+
+
+def test_simulate_does_not_write_into_the_shipped_results_by_default(tmp_path):
+    """Without --out, `simulate` writes into ./out, never over the shipped results/."""
+    system = diverging_system(tmp_path)
+    shipped = {p: p.read_bytes() for p in (ROOT / "results").glob("*.*")}
+    out = run("simulate", system, "-q", cwd=tmp_path)
+    assert out.returncode in (0, 3), out
+    assert (tmp_path / "out" / "loop-metrics.json").is_file(), sorted(tmp_path.rglob("*"))
+    assert {p: p.read_bytes() for p in (ROOT / "results").glob("*.*")} == shipped
+
+
+def respond(tmp_path, text, *extra):
+    path = tmp_path / "e.csv"
+    path.write_text(text)
+    return run("respond", "--controller", "0.8,0.4,0.3,0.97,0.6", "--input", path, *extra)
+
+
+def parse_u(out):
+    rows = [line.split(",") for line in out.stdout.split()[1:]]
+    return [float(t) for t, _ in rows], [float(u) for _, u in rows]
+
+
+def test_respond_holds_e_from_each_time_to_the_next(tmp_path):
+    """e given only where it changes (sparse) and at every sample (dense) give the same u at
+    every sample instant: e = 1 at t = 0 and t = 2 is 41 samples, not two."""
+    sparse = respond(tmp_path, "time,e\n0,1\n2,1\n")
+    assert sparse.returncode == 0, sparse.stderr
+    dense = respond(tmp_path, "time,e\n" + "".join(f"{k * 0.05!r},1\n" for k in range(41)))
+    t, u = parse_u(sparse)
+    assert len(t) == 41 and t[-1] == pytest.approx(2.0)
+    assert (t, u) == parse_u(dense)
+    changed = respond(tmp_path, "time,e\n0,1\n1,-0.5\n2,0\n")
+    _, v = parse_u(changed)
+    assert v[:20] == u[:20] and v[20] != u[20], "the change at t = 1 acts from sample 20 on"
+
+
+def test_respond_gives_back_evaluates_control_signal(tmp_path):
+    """`evaluate --trajectory` writes the closed loop's e and u; `respond` on that e alone
+    reproduces u at every sample."""
+    traj = tmp_path / "loop.csv"
+    ev = run("evaluate", "--plant", "P2:0.35", "--controller", "0.8,0.4,0.3,0.97,0.6", "--trajectory", traj)
+    assert ev.returncode == 0, ev.stderr
+    rows = [line.split(",") for line in traj.read_text().split()[1:]]
+    e_csv = "time,e\n" + "".join(f"{r[0]},{r[4]}\n" for r in rows)
+    t, u = parse_u(respond(tmp_path, e_csv))
+    assert len(u) == len(rows) > 100
+    assert max(abs(a - float(r[3])) for a, r in zip(u, rows)) < 1e-12
+
+
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        ("t,err\n0,1\n", "the header must be `time,e`"),
+        ("time,e\n0,1,3\n", "expected two columns"),
+        ("time,e\n0,1\n0.1,1\n0.05,1\n", "times must increase"),
+        ("time,e\n0,1\n0.07,1\n", "is not a sample instant"),
+        ("time,e\n0,nan\n", "e must be a finite number"),
+        ("time,e\n", "no rows"),
+    ],
+)
+def test_respond_refuses_what_it_cannot_mean(tmp_path, text, message):
+    out = respond(tmp_path, text)
+    assert out.returncode == 2, out
+    assert message in out.stderr, out.stderr
+
+
+def test_a_missing_project_fmu_comes_with_how_to_build_it(tmp_path):
+    scenario = tmp_path / "scenario.toml"
+    scenario.write_text((ROOT / "examples" / "water-heater" / "scenario.toml").read_text())
+    out = run("simulate", scenario, "--out", tmp_path / "o", "-q")
+    assert out.returncode == 2, out
+    assert "no such file" in out.stderr and "hint: build the project's FMUs there with `fopid package" in out.stderr

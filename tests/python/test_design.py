@@ -93,15 +93,14 @@ def test_a_time_limit_refuses_a_design_before_it_starts(tmp_path):
     assert not out.exists(), "nothing is written"
 
 
-def test_same_seed_same_bytes(design, tmp_path):
-    p = run("design", ROOT / "examples" / f"{design.name}.toml", "--out", tmp_path, "-q", "--no-package")
-    assert p.returncode == 0, p.stderr
+def test_same_seed_same_bytes(design):
+    """The shipped example folder was written by another run (tools/bless.sh): the same file
+    and seed give the same bytes, and the golden files are current."""
     shipped = ROOT / "examples" / design.name
     for name in ["reduced.json", "tuned.json", "rbf.json", "schedule.json", "schedule-report.json",
-                 "processes.json", "scenario.toml", "figures/schedule.svg", "figures/steps.svg"]:
-        assert (tmp_path / name).read_bytes() == (design / name).read_bytes(), name
-        # The shipped example is this output: golden files.
-        assert (tmp_path / name).read_bytes() == (shipped / name).read_bytes(), (
+                 "processes.json", "scenario.toml", "figures/schedule.svg", "figures/steps.svg",
+                 "scenario/scenario.svg"]:
+        assert (design / name).read_bytes() == (shipped / name).read_bytes(), (
             f"examples/{design.name}/{name} differs from what `fopid design` writes now: run `bash tools/bless.sh`"
         )
 

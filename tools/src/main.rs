@@ -28,11 +28,14 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Reduce the 38 test-bench plants to SOPTD models by the Nyquist fit of eq. 1.
+    /// Reduce test-bench plants to SOPTD models by the Nyquist fit of eq. 1: the paper's 38,
+    /// or the map's 94-plant training grid with --set training.
     Reduce(ReduceArgs),
-    /// Tune a PID and a FOPID on each reduced plant by the GA on eq. 8.
+    /// Tune a PID and a FOPID by the GA on eq. 8: on each reduced plant of a set (the 38, or
+    /// the 94 with --set training), or on one plant (--plant, --soptd).
     Tune(TuneArgs),
-    /// Train the PID and FOPID RBF networks on the tuned set.
+    /// Train the scheduling networks on a tuned set: the generalizing map on the 94 (the
+    /// default), or the paper's exact RBF network on the 38 (--network paper).
     Train(TrainArgs),
     /// Write SVG figures like the paper's Figs. 3-10 and full-vs-reduced step responses.
     Figures(FiguresArgs),
@@ -40,7 +43,8 @@ enum Command {
     Evaluate(EvaluateArgs),
     /// Build the FMUs: dist/FopidController.fmu and dist/TestBenchPlant.fmu.
     Package(PackageArgs),
-    /// Run one controller on an error signal (CSV: time,e) and print u as CSV.
+    /// Run one controller on an error signal (CSV: time,e, held from each time to the next)
+    /// and print u at every sample as CSV.
     Respond(RespondArgs),
     /// Co-simulate FMI 2.0 co-simulation FMUs from a system file (TOML); with the paper's
     /// scenario, compare the RBF-scheduled PID and FOPID under random switching (Figs. 11-12).
@@ -60,9 +64,9 @@ enum Command {
 
 #[derive(Args)]
 struct OffgridArgs {
-    /// Random plants per family (none a training point).
-    #[arg(long, default_value_t = 20)]
-    per_family: usize,
+    /// Random plants per family (none a training point), at least 1.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u16).range(1..))]
+    per_family: u16,
     /// Seed of the draw, the reductions and the GA.
     #[arg(long, default_value_t = 7)]
     seed: u64,
@@ -115,7 +119,8 @@ struct DesignArgs {
     /// The output folder.
     #[arg(long)]
     out: PathBuf,
-    /// Seed of the reductions, the GA and the scenario (overrides `[design] seed`).
+    /// Seed of the reductions, the GA and the scenario (overrides `[design] seed`, whose
+    /// default is 1).
     #[arg(long)]
     seed: Option<u64>,
     /// Write the data, figures and report only: no FMUs, no scenario run (no cargo needed).
@@ -181,8 +186,9 @@ struct SimulateArgs {
     /// Seed of the scenario (overrides `seed` of `[scenario]`).
     #[arg(long)]
     seed: Option<u64>,
-    /// Directory for the CSV, SVG and metrics JSON.
-    #[arg(long, default_value = "results")]
+    /// Directory for the CSV, SVG and metrics JSON (not results/, which holds the shipped
+    /// results: tools/run-main.sh writes there on purpose).
+    #[arg(long, default_value = "out")]
     out: PathBuf,
     /// Print the report as JSON on stdout.
     #[arg(long)]
@@ -195,12 +201,14 @@ struct SimulateArgs {
 #[derive(Args)]
 struct RespondArgs {
     /// Kp,Ki,Kd (PID) or Kp,Ki,Kd,lambda,mu (FOPID).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     controller: String,
-    /// CSV with a header and columns time,e; e is held from each time to the next.
+    /// CSV with the header `time,e` and two columns: e from each time on, held until the
+    /// next (times increasing, each a sample instant t0 + k step; give them densely or only
+    /// where e changes).
     #[arg(long)]
     input: PathBuf,
-    /// The controller's sample step (s); the input's times must be multiples of it.
+    /// The controller's sample step (s).
     #[arg(long, default_value_t = 0.05)]
     step: f64,
 }
@@ -273,11 +281,13 @@ struct TuneArgs {
     /// data/training-tuned.json with --set training].
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Tune one plant, any parameter in range, reduced on the fly: FAMILY:PARAMETER, e.g. P2:0.35.
+    /// Tune one plant, reduced on the fly: FAMILY:PARAMETER, e.g. P2:0.35, with P1:n (an
+    /// integer 1-40), P2:alpha (0.01-1), P3:T (0.001-20 s) or P4:alpha (0-1.5).
     #[arg(long, conflicts_with = "soptd")]
     plant: Option<String>,
-    /// Tune one SOPTD model K,L,tau1,tau2 as it is, e.g. 2.0,0.8,3,0.5.
-    #[arg(long, value_name = "K,L,TAU1,TAU2")]
+    /// Tune one SOPTD model K,L,tau1,tau2 as it is, e.g. 2.0,0.8,3,0.5 (K > 0: the GA
+    /// searches positive gains; a direct-acting process is designed with `fopid design`).
+    #[arg(long, value_name = "K,L,TAU1,TAU2", allow_hyphen_values = true)]
     soptd: Option<String>,
     /// Seed of the GA.
     #[arg(long, default_value_t = 1)]
@@ -285,9 +295,9 @@ struct TuneArgs {
     /// Controller sample step h (s), the FMU's sampleStep [default: 0.05].
     #[arg(long)]
     step: Option<f64>,
-    /// GA generations (upper bound; the stall rule may stop earlier) [default: 100].
-    #[arg(long)]
-    generations: Option<usize>,
+    /// GA generations, at least 1 (upper bound; the stall rule may stop earlier) [default: 100].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    generations: Option<u32>,
     /// Skip the Nelder-Mead polish after the GA (a paper-only run).
     #[arg(long)]
     no_polish: bool,
@@ -363,11 +373,13 @@ struct FiguresArgs {
 #[derive(Args)]
 #[group(required = true, multiple = false)]
 struct ProcessArgs {
-    /// A test-bench member FAMILY:PARAMETER, e.g. P2:0.35 (reduced on the fly by eq. 1).
+    /// A test-bench member FAMILY:PARAMETER, e.g. P2:0.35 (reduced on the fly by eq. 1):
+    /// P1:n (an integer 1-40), P2:alpha (0.01-1), P3:T (0.001-20 s) or P4:alpha (0-1.5).
     #[arg(long)]
     plant: Option<String>,
-    /// A SOPTD model K,L,tau1,tau2, e.g. 2.0,0.8,3,0.5 (used as it is, no reduction).
-    #[arg(long, value_name = "K,L,TAU1,TAU2")]
+    /// A SOPTD model K,L,tau1,tau2, e.g. 2.0,0.8,3,0.5 (used as it is, no reduction; K in
+    /// the unit of y per unit of u, L, tau1, tau2 in seconds).
+    #[arg(long, value_name = "K,L,TAU1,TAU2", allow_hyphen_values = true)]
     soptd: Option<String>,
 }
 
@@ -414,7 +426,7 @@ struct EvaluateArgs {
     process: ProcessArgs,
     /// rbf-fopid or rbf-pid (scheduled, as the controller FMU does), or explicit
     /// parameters `Kp,Ki,Kd[,lambda,mu]`.
-    #[arg(long, default_value = "rbf-fopid")]
+    #[arg(long, default_value = "rbf-fopid", allow_hyphen_values = true)]
     controller: String,
     /// The scheduling network for rbf-fopid and rbf-pid.
     #[arg(long, value_enum, default_value_t = NetworkArg::Map)]
@@ -429,6 +441,10 @@ struct EvaluateArgs {
     /// The paper's RBF network.
     #[arg(long, default_value = "data/rbf.json")]
     rbf: PathBuf,
+    /// Write the loop on the full process, sample by sample, as CSV (time,r,y,u,e): its
+    /// e column given to `fopid respond` gives back its u.
+    #[arg(long, value_name = "CSV")]
+    trajectory: Option<PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -496,20 +512,56 @@ fn tuning_settings(a: &TuneArgs) -> Result<TuningSettings> {
         s.cost.h = h;
     }
     if let Some(g) = a.generations {
-        s.ga.generations = g;
+        s.ga.generations = g as usize;
     }
     s.polish = !a.no_polish;
     Ok(s)
 }
 
+/// The fewest samples a tuning horizon may have: with fewer, eq. 8's sum is no integral.
+const MIN_HORIZON_SAMPLES: f64 = 50.0;
+
+fn check_horizon(settings: &TuningSettings, model: &plant_science::SoptdModel, what: &str) -> Result<()> {
+    let horizon = settings.cost.horizon(model);
+    let samples = horizon / settings.cost.h;
+    if samples < MIN_HORIZON_SAMPLES {
+        bail!(
+            "--step {} gives {samples:.0} samples over the {} s horizon of {what}; use a step of at most {} s",
+            settings.cost.h,
+            num(horizon),
+            num(horizon / MIN_HORIZON_SAMPLES)
+        );
+    }
+    Ok(())
+}
+
 fn tune(a: TuneArgs) -> Result<ExitCode> {
     let settings = tuning_settings(&a)?;
+    if a.json && a.plant.is_none() && a.soptd.is_none() {
+        bail!(
+            "--json prints the result of one plant: give --plant or --soptd (without them `tune` re-tunes the \
+             whole set and writes it to --out)"
+        );
+    }
     if a.plant.is_some() || a.soptd.is_some() {
         let process = ProcessArgs {
             plant: a.plant.clone(),
             soptd: a.soptd.clone(),
         };
         let (plant, reduced) = process.resolve(a.seed)?;
+        if a.soptd.is_some() {
+            let m = reduced.model;
+            m.validate().map_err(|e| anyhow::anyhow!("--soptd: {e}"))?;
+            if m.k <= 0.0 {
+                bail!(
+                    "--soptd: K = {}: the GA searches the positive gains of a reverse-acting controller, so K must be \
+                     > 0; for a process whose output falls as u rises, tune the model with -K and run the controller \
+                     FMU with action = -1 (or design it with `fopid design`, which takes either sign)",
+                    m.k
+                );
+            }
+        }
+        check_horizon(&settings, &reduced.model, &plant.to_string())?;
         let tuned = pipeline::tune_one(&reduced, Some(&plant.process()), &settings, a.seed);
         let diverged: Vec<&str> = [("PID", tuned.pid), ("FOPID", tuned.fopid)]
             .iter()
@@ -562,6 +614,9 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
     let reduced_path = a.reduced.clone().unwrap_or_else(|| reduced_default.into());
     let out = a.out.clone().unwrap_or_else(|| out_default.into());
     let reduced: Vec<ReducedPlant> = pipeline::read_json(&reduced_path)?;
+    for r in &reduced {
+        check_horizon(&settings, &r.model, &format!("P{}({})", r.family, r.parameter))?;
+    }
     let tuned = pipeline::tune_all(&reduced, &settings, a.seed, a.quiet)?;
     pipeline::write_json(&out, &tuned)?;
     if !a.quiet {
@@ -696,7 +751,16 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
     let horizon = cost_settings.horizon(&model);
     let soptd = Plant::Soptd(model).process();
     let on_model = closed_loop(&soptd, &params, &cost_settings, horizon, None);
-    let on_full = closed_loop(&plant.process(), &params, &cost_settings, horizon, None);
+    let mut samples = Vec::new();
+    let mut record = |x: controller_science::tuning::Sample| samples.push(x);
+    let on_full = closed_loop(&plant.process(), &params, &cost_settings, horizon, Some(&mut record));
+    if let Some(path) = &a.trajectory {
+        let mut csv = String::from("time,r,y,u,e\n");
+        for x in &samples {
+            csv.push_str(&format!("{:?},{:?},{:?},{:?},{:?}\n", x.t, x.r, x.y, x.u, x.e));
+        }
+        std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
+    }
     // The scheduler checked the parameters it chose; explicit ones are checked here.
     let check = decision
         .as_ref()
@@ -763,31 +827,87 @@ fn evaluate(a: EvaluateArgs) -> Result<ExitCode> {
         line("the full process", &on_full);
     }
     if diverged {
-        eprintln!("error: the closed loop diverged (see above); exit status {EXIT_DIVERGED}");
+        eprintln!(
+            "error: the closed loop diverged (on the {}); exit status {EXIT_DIVERGED}",
+            match (on_model.diverged, on_full.diverged) {
+                (true, true) => "SOPTD model and on the full process",
+                (true, false) => "SOPTD model",
+                _ => "full process",
+            }
+        );
         return Ok(ExitCode::from(EXIT_DIVERGED));
     }
     Ok(ExitCode::SUCCESS)
 }
 
+/// The most samples `respond` computes (the input's time span over the step).
+const MAX_RESPOND_SAMPLES: f64 = 1e7;
+
 fn respond(a: RespondArgs) -> Result<()> {
+    use controller_science::sampling::SAMPLE_TOLERANCE;
     let params = parse_params(&a.controller)?;
-    let text = std::fs::read_to_string(&a.input).with_context(|| format!("cannot read {}", a.input.display()))?;
-    let mut rows = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
+    let h = a.step;
+    if !(h.is_finite() && h > 0.0) {
+        bail!("--step must be a positive number of seconds, got {h}");
+    }
+    let file = a.input.display();
+    let text = std::fs::read_to_string(&a.input).with_context(|| format!("cannot read {file}"))?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let header = lines.next().map(|(_, l)| l.replace(' ', "")).unwrap_or_default();
+    if header != "time,e" {
+        bail!("{file} line 1: the header must be `time,e`, got `{header}`");
+    }
+    // (sample index, e): e from that sample on.
+    let mut changes: Vec<(u64, f64)> = Vec::new();
+    let mut t0 = None;
+    for (i, line) in lines {
+        let n = i + 1;
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let parse = |j: usize| -> Result<f64> {
-            cells
-                .get(j)
-                .and_then(|c| c.parse::<f64>().ok())
-                .with_context(|| format!("{} line {}: expected two numbers time,e", a.input.display(), i + 1))
+        if cells.len() != 2 {
+            bail!("{file} line {n}: expected two columns time,e, got {}", cells.len());
+        }
+        let number = |c: &str, what: &str| -> Result<f64> {
+            c.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .with_context(|| format!("{file} line {n}: {what} must be a finite number, got `{c}`"))
         };
-        rows.push((parse(0)?, parse(1)?));
+        let (t, e) = (number(cells[0], "time")?, number(cells[1], "e")?);
+        let start = *t0.get_or_insert(t);
+        let k = ((t - start) / h).round();
+        if ((t - start) / h - k).abs() > SAMPLE_TOLERANCE {
+            bail!(
+                "{file} line {n}: time {t} is not a sample instant t0 + k step (t0 = {start}, step = {h} s): the \
+                 controller samples only there; give e at sample instants (it is held from each to the next)"
+            );
+        }
+        if k > MAX_RESPOND_SAMPLES {
+            bail!("{file} line {n}: time {t} is {k:e} samples after t0, more than {MAX_RESPOND_SAMPLES:e}");
+        }
+        if changes.last().is_some_and(|&(last, _)| k as u64 <= last) {
+            bail!("{file} line {n}: time {t} is not after the line before's: times must increase");
+        }
+        changes.push((k as u64, e));
     }
-    let mut c = controller_science::fopid::Fopid::new(params, Default::default(), a.step)?;
-    say!("time,u");
-    for (t, e) in rows {
-        say!("{t:?},{:?}", c.step(e));
+    let Some(start) = t0 else {
+        bail!("{file}: no rows after the header `time,e`");
+    };
+    let mut c = controller_science::fopid::Fopid::new(params, Default::default(), h)?;
+    let last = changes.last().map_or(0, |&(k, _)| k);
+    let mut next = changes.iter().peekable();
+    let mut e = 0.0;
+    let mut out = String::from("time,u\n");
+    for k in 0..=last {
+        while let Some(&&(at, value)) = next.peek() {
+            if at > k {
+                break;
+            }
+            e = value;
+            next.next();
+        }
+        out.push_str(&format!("{:?},{:?}\n", start + k as f64 * h, c.step(e)));
     }
+    fopid_tools::out::emit(&out);
     Ok(())
 }
 
@@ -826,6 +946,20 @@ fn simulate(a: SimulateArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
+            // One of this project's FMUs not built yet: say how to make it.
+            if let simulate::MasterError::Fmu { path, .. } = &e {
+                let ours = fopid_tools::package::FMUS.iter().any(|f| {
+                    path.file_name()
+                        .is_some_and(|n| n == format!("{}.fmu", f.model_identifier).as_str())
+                });
+                if ours && !path.exists() {
+                    let dir = path.parent().map_or(".".into(), |d| d.display().to_string());
+                    eprintln!(
+                        "hint: build the project's FMUs there with `fopid package --out {dir}` (for a design's folder, \
+                         `fopid package --data {dir} --out {dir}`, or `fopid design` without --no-package)"
+                    );
+                }
+            }
             return ExitCode::from(exit::BAD_INPUT);
         }
     };
@@ -861,7 +995,7 @@ fn simulate(a: SimulateArgs) -> ExitCode {
 fn offgrid(a: OffgridArgs) -> Result<()> {
     let scheduler = pipeline::load_scheduler(&a.schedule, &a.rbf)?;
     let training: TunedFile = pipeline::read_json(&a.training)?;
-    let report = fopid_tools::offgrid::run(&scheduler, &training, a.per_family, a.seed, a.quiet);
+    let report = fopid_tools::offgrid::run(&scheduler, &training, a.per_family as usize, a.seed, a.quiet);
     pipeline::write_json(&a.out, &report)?;
     fopid_tools::figures::offgrid_figure(&a.figure, &report)?;
     if a.json {

@@ -281,6 +281,23 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
             system_path.display()
         )));
     }
+    if let Some(c) = options
+        .compare
+        .iter()
+        .enumerate()
+        .find_map(|(i, c)| options.compare[..i].contains(c).then_some(c))
+    {
+        return Err(MasterError::Config(format!(
+            "--compare names {} twice; name each controller once, e.g. pid,fopid",
+            c.name()
+        )));
+    }
+    if options.seed.is_some() && tables.scenario.is_none() {
+        return Err(MasterError::Config(format!(
+            "--seed sets the seed of the [scenario], and {} has none: nothing in the run is random",
+            system_path.display()
+        )));
+    }
     let controllers: Vec<Option<Controller>> = if options.compare.is_empty() {
         vec![None]
     } else {
@@ -465,7 +482,7 @@ pub fn summary(report: &SimulateReport) -> String {
         for d in &report.distribution {
             let left = if d.left_out > 0 {
                 format!(
-                    " ({} left out: the PID's sum over the switch segments is 0, no ratio)",
+                    " ({} left out: no finite ratio, a sum over the switch segments being 0 or not finite)",
                     d.left_out
                 )
             } else {
@@ -487,8 +504,26 @@ pub fn summary(report: &SimulateReport) -> String {
     }
     let diverged = report.diverged();
     let runs: usize = report.realizations.iter().map(|r| r.runs.len()).sum();
-    if diverged.is_empty() {
-        let _ = writeln!(s, "no loop diverged ({runs} runs)");
+    let realizations = report.realizations.len();
+    let counted = if runs == 1 {
+        "1 run".to_string()
+    } else if realizations > 1 && runs != realizations {
+        format!("{realizations} realizations, {runs} runs")
+    } else {
+        format!("{runs} runs")
+    };
+    let judged = report
+        .realizations
+        .iter()
+        .flat_map(|r| &r.runs)
+        .any(|r| r.metrics.is_some());
+    if !judged {
+        let _ = writeln!(
+            s,
+            "no loop judged ({counted}; the system file has no [metrics] table naming a set-point, output and control)"
+        );
+    } else if diverged.is_empty() {
+        let _ = writeln!(s, "no loop diverged ({counted})");
     } else {
         let _ = writeln!(
             s,
