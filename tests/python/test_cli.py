@@ -273,3 +273,52 @@ def test_a_missing_project_fmu_comes_with_how_to_build_it(tmp_path):
     out = run("simulate", scenario, "--out", tmp_path / "o", "-q")
     assert out.returncode == 2, out
     assert "no such file" in out.stderr and "hint: build the project's FMUs there with `fopid package" in out.stderr
+
+
+def test_progress_reaches_a_log_when_stderr_is_not_a_terminal(tmp_path):
+    """Under `2> log` or in CI (no terminal) a long command still says where it is: the
+    bar's line as plain text, at once and then every 10 s."""
+    out = run("reduce", "--out", tmp_path / "r.json")
+    assert out.returncode == 0, out.stderr
+    lines = [line for line in out.stderr.splitlines() if "reduce" in line and "/38" in line]
+    assert lines, out.stderr
+    assert "\x1b[" not in out.stderr, "plain text, no terminal escapes"
+
+
+def test_a_pipeline_step_that_changes_nothing_leaves_the_file_alone(tmp_path):
+    """`fopid reduce` writing the bytes a file already has does not touch it (the shipped data
+    is built into the binary: a rewrite would make the next `cargo run` rebuild)."""
+    path = tmp_path / "r.json"
+    assert run("reduce", "--out", path, "-q").returncode == 0
+    before = path.stat().st_mtime_ns
+    assert run("reduce", "--out", path, "-q").returncode == 0
+    assert path.stat().st_mtime_ns == before
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["reduce", "--out", "{ro}/r.json"],
+        ["figures", "--out", "{ro}/f"],
+        ["offgrid", "--per-family", "1", "--out", "{ro}/o.json", "--figure", "{tmp}/o.svg"],
+        ["simulate", ROOT / "scenarios/paper.toml", "--out", "{ro}/s"],
+        ["design", ROOT / "examples/water-heater.toml", "--out", "{ro}/d", "--no-package"],
+    ],
+    ids=["reduce", "figures", "offgrid", "simulate", "design"],
+)
+def test_an_unwritable_output_is_refused_before_the_work(tmp_path, args):
+    """A read-only --out fails at once with the folder named, not after a minute of work (the
+    message is the up-front check's: `out::writable_dir`)."""
+    import os
+
+    if os.geteuid() == 0:
+        # root writes anywhere; a regular file in the path makes it unwritable for root too.
+        ro = tmp_path / "a-file"
+        ro.write_text("")
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir(mode=0o500)
+    args = [str(a).replace("{ro}", str(ro)).replace("{tmp}", str(tmp_path)) for a in args]
+    out = run(*args, "-q")
+    assert out.returncode == 2, out
+    assert "cannot write into" in out.stderr and "choose another" in out.stderr, out.stderr

@@ -495,6 +495,7 @@ fn reduce(a: ReduceArgs) -> Result<()> {
     };
     let (plants, default_out, _) = a.set.files();
     let out = a.out.unwrap_or_else(|| default_out.into());
+    fopid_tools::out::writable_file(&out, "--out")?;
     let reduced = pipeline::reduce_all(&plants, &options, a.quiet);
     pipeline::write_json(&out, &reduced)?;
     if !a.quiet {
@@ -614,6 +615,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
     let reduced_path = a.reduced.clone().unwrap_or_else(|| reduced_default.into());
     let out = a.out.clone().unwrap_or_else(|| out_default.into());
     let reduced: Vec<ReducedPlant> = pipeline::read_json(&reduced_path)?;
+    fopid_tools::out::writable_file(&out, "--out")?;
     for r in &reduced {
         check_horizon(&settings, &r.model, &format!("P{}({})", r.family, r.parameter))?;
     }
@@ -698,6 +700,7 @@ fn figures(a: FiguresArgs) -> Result<()> {
     let reduced: Vec<ReducedPlant> = pipeline::read_json(&a.reduced)?;
     let tuned: TunedFile = pipeline::read_json(&a.tuned)?;
     let scheduler = pipeline::load_scheduler(&a.schedule, &a.rbf)?;
+    fopid_tools::out::writable_dir(&a.out, "--out")?;
     let written =
         fopid_tools::figures::write_all(&reduced, &tuned, &scheduler.paper, &scheduler.maps, &a.out, a.quiet)?;
     for f in written {
@@ -995,6 +998,8 @@ fn simulate(a: SimulateArgs) -> ExitCode {
 fn offgrid(a: OffgridArgs) -> Result<()> {
     let scheduler = pipeline::load_scheduler(&a.schedule, &a.rbf)?;
     let training: TunedFile = pipeline::read_json(&a.training)?;
+    fopid_tools::out::writable_file(&a.out, "--out")?;
+    fopid_tools::out::writable_file(&a.figure, "--figure")?;
     let report = fopid_tools::offgrid::run(&scheduler, &training, a.per_family as usize, a.seed, a.quiet);
     pipeline::write_json(&a.out, &report)?;
     fopid_tools::figures::offgrid_figure(&a.figure, &report)?;

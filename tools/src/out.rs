@@ -56,3 +56,25 @@ pub fn trimmed(v: f64) -> String {
         s.to_string()
     }
 }
+
+/// Checks, before any work, that files can be written into `dir` (creating it): a long
+/// computation must not end in "cannot write". The probe file is removed again.
+pub fn writable_dir(dir: &std::path::Path, option: &str) -> anyhow::Result<()> {
+    let dir = if dir.as_os_str().is_empty() {
+        std::path::Path::new(".")
+    } else {
+        dir
+    };
+    let fail =
+        |e: std::io::Error| anyhow::anyhow!("cannot write into {} ({e}); choose another {option}", dir.display());
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let probe = dir.join(format!(".fopid-write-check-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(fail)?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// `writable_dir` for the folder a file goes into.
+pub fn writable_file(path: &std::path::Path, option: &str) -> anyhow::Result<()> {
+    writable_dir(path.parent().unwrap_or(std::path::Path::new(".")), option)
+}

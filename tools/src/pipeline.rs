@@ -107,6 +107,11 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     }
     let mut text = serde_json::to_string_pretty(value)?;
     text.push('\n');
+    // A file that already holds these bytes is left alone: the shipped data/ is built into
+    // the binary, and rewriting it unchanged would make cargo rebuild `fopid`.
+    if std::fs::read(path).is_ok_and(|old| old == text.as_bytes()) {
+        return Ok(());
+    }
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
@@ -118,11 +123,67 @@ pub fn load_scheduler(schedule: &Path, rbf: &Path) -> Result<Scheduler> {
     Ok(Scheduler { maps, paper })
 }
 
+/// Progress for a log, where stderr is no terminal (CI, `2> log`): the bar's line as plain
+/// text, the first at once and then at most one every `LOG_INTERVAL`.
+#[derive(Debug, Default)]
+struct LogLines {
+    state: std::sync::Mutex<(String, Option<std::time::Instant>)>,
+}
+
+const LOG_INTERVAL: std::time::Duration = std::time::Duration::from_secs(10);
+
+impl indicatif::TermLike for LogLines {
+    fn width(&self) -> u16 {
+        100
+    }
+    fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn write_line(&self, s: &str) -> std::io::Result<()> {
+        self.write_str(s)
+    }
+    fn write_str(&self, s: &str) -> std::io::Result<()> {
+        self.state.lock().expect("not poisoned").0.push_str(s);
+        Ok(())
+    }
+    fn clear_line(&self) -> std::io::Result<()> {
+        self.state.lock().expect("not poisoned").0.clear();
+        Ok(())
+    }
+    fn flush(&self) -> std::io::Result<()> {
+        let mut state = self.state.lock().expect("not poisoned");
+        let (line, last) = &mut *state;
+        if !line.trim().is_empty() && last.is_none_or(|t| t.elapsed() >= LOG_INTERVAL) {
+            eprintln!("{}", line.trim_end());
+            *last = Some(std::time::Instant::now());
+        }
+        line.clear();
+        Ok(())
+    }
+}
+
 pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {
+    use std::io::IsTerminal;
     if quiet {
         return ProgressBar::hidden();
     }
-    let bar = ProgressBar::new(len as u64);
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::new(len as u64)
+    } else {
+        ProgressBar::with_draw_target(
+            Some(len as u64),
+            indicatif::ProgressDrawTarget::term_like_with_hz(Box::new(LogLines::default()), 1),
+        )
+    };
     bar.set_style(
         ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
             .expect("static template")

@@ -565,6 +565,8 @@ pub fn run(path: &Path, options: &DesignOptions) -> Result<DesignRun> {
             rayon::current_num_threads()
         );
     }
+    // Checked before the work (the file's and the limit's errors first: they write nothing).
+    crate::out::writable_dir(&options.out, "--out")?;
     let seed = options.seed.unwrap_or(file.design.seed);
     let design = compute(&file, seed, options.quiet)?;
     let out = &options.out;

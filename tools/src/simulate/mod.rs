@@ -274,6 +274,7 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     if options.runs == 0 {
         return Err(MasterError::Config("--runs must be at least 1".into()));
     }
+    crate::out::writable_dir(&options.out, "--out").map_err(|e| MasterError::Config(format!("{e:#}")))?;
     if !options.compare.is_empty() && tables.compare.is_none() {
         return Err(MasterError::Config(format!(
             "--compare needs a [compare] table in {} naming the parameter that selects the controller, e.g.\n\
