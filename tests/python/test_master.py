@@ -211,6 +211,25 @@ def test_discard_stops_the_run_and_keeps_the_results(tmp_path, lag_fmu):
     assert len(rust) == 41
 
 
+def test_an_fmu_that_ends_the_simulation_ends_the_run_as_in_fmpy(tmp_path):
+    """FMI 2.0 lets a slave end the simulation: fmi2Discard, then fmi2Terminated true (the
+    Reference FMU Stair does this). The master ends the run there with exit 0, a note and a
+    last row at fmi2LastSuccessfulTime, the same rows fmpy.simulate_fmu gives."""
+    ends = build_lag(tmp_path / "ends" / "Lag.fmu", cflags=("-DLAG_TERMINATE",))
+    system = lag_system(tmp_path, ends)
+    system.write_text(system.read_text().replace("start = { T = 0.7, k = 1.5 }", "start = { T = 0.7, k = 1.5, failAt = 2.0 }"))
+    out = simulate(system, "--out", tmp_path, check=False)
+    assert out.returncode == 0, out.stderr
+    assert "note: lag ended the simulation at t = 2 s" in out.stderr, out.stderr
+    names, rust = read_csv(tmp_path / "lag.csv")
+    signal = np.array(INPUT, dtype=[("time", np.float64), ("u", np.float64)])
+    res = simulate_fmu(str(ends), start_time=0.0, stop_time=10.0, step_size=0.05, output_interval=0.05,
+                       input=signal, start_values={"T": 0.7, "k": 1.5, "failAt": 2.0}, output=["y", "n"])
+    assert len(res) == len(rust), (len(res), len(rust))
+    assert np.abs(res["time"] - rust[:, 0]).max() < 1e-12
+    assert np.abs(res["y"] - rust[:, 2]).max() < 1e-12 and np.array_equal(res["n"], rust[:, 4])
+
+
 def test_after_fatal_the_master_calls_the_fmu_no_more(tmp_path):
     """FMI 2.0 (2.1.3): after fmi2Fatal no call of the instance is allowed, not even
     fmi2FreeInstance. This lag variant ends the process with status 99 on any later call."""
@@ -306,8 +325,8 @@ def test_bad_step(tmp_path, lag_fmu, step):
 @pytest.mark.parametrize(
     "old,new,message",
     [
-        ("stop = 10.0", "stop = 10.01", "is not a whole number of steps"),
         ("T = 0.7", 'T = "slow"', "start value for lag.T: type mismatch"),
+        ("step = 0.05", "step = 0.05\noutput_interval = 0.07", "must be a whole multiple of step"),
     ],
 )
 def test_bad_system_values(tmp_path, lag_fmu, old, new, message):
@@ -316,6 +335,46 @@ def test_bad_system_values(tmp_path, lag_fmu, old, new, message):
     out = simulate(system, "--out", tmp_path / "out", check=False)
     assert out.returncode == 2
     assert message in out.stderr, out.stderr
+
+
+def fmpy_lag(fmu, stop, output_interval=0.05):
+    signal = np.array(INPUT, dtype=[("time", np.float64), ("u", np.float64)])
+    return simulate_fmu(str(fmu), start_time=0.0, stop_time=stop, step_size=0.05, output_interval=output_interval,
+                        input=signal, start_values={"T": 0.7, "k": 1.5}, output=["y", "n"])
+
+
+def test_a_stop_time_off_the_step_grid_shortens_the_last_step_as_fmpy_does(tmp_path, lag_fmu):
+    system = lag_system(tmp_path, lag_fmu, stop=10.01)
+    simulate(system, "--out", tmp_path, "-q")
+    names, rust = read_csv(tmp_path / "lag.csv")
+    res = fmpy_lag(lag_fmu, 10.01)
+    assert rust[-1, 0] == 10.01 and abs(rust[-1, 0] - rust[-2, 0] - 0.01) < 1e-12
+    assert len(res) == len(rust) and np.abs(res["time"] - rust[:, 0]).max() < 1e-12
+    assert np.abs(res["y"] - rust[:, 2]).max() < 1e-12 and np.array_equal(res["n"], rust[:, 4])
+
+
+def test_an_output_interval_thins_the_rows_as_fmpy_does(tmp_path, lag_fmu):
+    """output_interval = 0.25 with step = 0.05: fmpy's row times, and the rows of the full
+    run at those times (the master still steps at 0.05; only the recording is thinned)."""
+    full = lag_system(tmp_path, lag_fmu)
+    simulate(full, "--out", tmp_path / "full", "-q")
+    _, every = read_csv(tmp_path / "full" / "lag.csv")
+    system = lag_system(tmp_path, lag_fmu)
+    system.write_text(system.read_text().replace("step = 0.05", "step = 0.05\noutput_interval = 0.25"))
+    simulate(system, "--out", tmp_path, "-q")
+    _, rust = read_csv(tmp_path / "lag.csv")
+    res = fmpy_lag(lag_fmu, 10.0, output_interval=0.25)
+    assert len(rust) == 41 == len(res)
+    assert np.abs(res["time"] - rust[:, 0]).max() < 1e-12
+    assert np.array_equal(rust, every[::5])
+
+
+def test_an_empty_record_list_records_nothing(tmp_path, lag_fmu):
+    system = lag_system(tmp_path, lag_fmu)
+    system.write_text(system.read_text().replace('record = ["lag.u", "lag.y", "lag.y_plus", "lag.n"]', "record = []"))
+    out = simulate(system, "--out", tmp_path / "out", "-q")
+    assert out.returncode == 0
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["lag-metrics.json"]
 
 
 def test_help_explains_every_option():

@@ -974,6 +974,9 @@ fn simulate(a: SimulateArgs) -> ExitCode {
     } else {
         fopid_tools::out::emit(&fopid_tools::simulate::summary(&report));
     }
+    for e in report.ended() {
+        eprintln!("note: {e}");
+    }
     let stopped = report.stopped();
     for s in &stopped {
         eprintln!("error: the run stopped: {s}; the results up to that time are kept");

@@ -165,6 +165,9 @@ struct Functions {
     get_boolean: GetInt,
     set_boolean: SetInt,
     do_step: unsafe extern "C" fn(ffi::fmi2Component, f64, f64, ffi::fmi2Boolean) -> ffi::fmi2Status,
+    get_real_status: unsafe extern "C" fn(ffi::fmi2Component, ffi::fmi2StatusKind, *mut f64) -> ffi::fmi2Status,
+    get_boolean_status:
+        unsafe extern "C" fn(ffi::fmi2Component, ffi::fmi2StatusKind, *mut ffi::fmi2Boolean) -> ffi::fmi2Status,
 }
 
 /// A loaded FMU: its unpacked archive, parsed description and shared library. Instances
@@ -334,6 +337,8 @@ impl Fmu {
         let get_boolean = take!(fmi2GetBoolean);
         let set_boolean = take!(fmi2SetBoolean);
         let do_step = take!(fmi2DoStep);
+        let get_real_status = take!(fmi2GetRealStatus);
+        let get_boolean_status = take!(fmi2GetBooleanStatus);
         if !missing.is_empty() {
             return Err(missing);
         }
@@ -351,6 +356,8 @@ impl Fmu {
             get_boolean: get_boolean.unwrap(),
             set_boolean: set_boolean.unwrap(),
             do_step: do_step.unwrap(),
+            get_real_status: get_real_status.unwrap(),
+            get_boolean_status: get_boolean_status.unwrap(),
         })
     }
 
@@ -526,6 +533,24 @@ impl Instance {
         let f = self.fmu.functions.set_boolean;
         // SAFETY: both slices have vrs.len() elements.
         self.call(|c| unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) })
+    }
+
+    /// After a Discard from fmi2DoStep: whether the FMU says it ended the simulation
+    /// (`fmi2GetBooleanStatus(fmi2Terminated)`), and if so `fmi2LastSuccessfulTime` (None
+    /// where the FMU cannot say).
+    pub fn terminated_at(&mut self) -> Option<Option<f64>> {
+        let f = self.fmu.functions.get_boolean_status;
+        let mut terminated: ffi::fmi2Boolean = 0;
+        // SAFETY: component is live; the value is one fmi2Boolean.
+        let status = self.call(|c| unsafe { f(c, ffi::fmi2StatusKind_fmi2Terminated, &mut terminated) });
+        if !status.is_ok() || terminated == 0 {
+            return None;
+        }
+        let g = self.fmu.functions.get_real_status;
+        let mut time = f64::NAN;
+        // SAFETY: component is live; the value is one fmi2Real.
+        let status = self.call(|c| unsafe { g(c, ffi::fmi2StatusKind_fmi2LastSuccessfulTime, &mut time) });
+        Some((status.is_ok() && time.is_finite()).then_some(time))
     }
 
     #[inline]

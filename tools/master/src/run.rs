@@ -44,6 +44,29 @@ pub struct Trajectories {
     pub names: Vec<String>,
     pub data: Vec<f64>,
     pub stopped: Option<StopReason>,
+    /// An FMU ended the simulation before the stop time (fmi2Discard, then
+    /// fmi2Terminated): a clean end, with a last row at its last successful time.
+    pub ended: Option<Ended>,
+}
+
+/// An FMU that ended the simulation early, as FMI 2.0 lets a slave do (4.2.3): its
+/// fmi2DoStep answered fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) true.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Ended {
+    pub instance: String,
+    /// fmi2LastSuccessfulTime (the step's start where the FMU cannot say).
+    pub time: f64,
+}
+
+impl std::fmt::Display for Ended {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ended the simulation at t = {} s (fmi2Discard with fmi2Terminated; as fmpy does, the run ends \
+             there with a last row)",
+            self.instance, self.time
+        )
+    }
 }
 
 impl Trajectories {
@@ -415,34 +438,65 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
         }
     }
     let n = system.steps;
-    let h = system.step;
-    let mut data = vec![0.0; (n + 1) * columns];
+    // The rows that will be recorded: every record_every-th point, the last, and an FMU's
+    // early end. Nothing when the system records no variable (`record = []`).
+    let capacity = if system.record.is_empty() {
+        0
+    } else {
+        n / system.record_every + 3
+    };
+    let mut data = vec![0.0; capacity * columns];
     let mut rows = 0;
     let mut stopped = None;
+    let mut ended = None;
     const TICK: usize = 4096;
     let mut ticked = 0;
     for k in 0..=n {
-        let t = t0 + k as f64 * h;
-        let row = &mut data[k * columns..(k + 1) * columns];
-        let step = runner
-            .apply_inputs(k, t)
-            .and_then(|_| runner.exchange(t))
-            .and_then(|_| runner.record(t, row));
+        let t = system.time(k);
+        let step = runner.apply_inputs(k, t).and_then(|_| runner.exchange(t));
+        let step = step.and_then(|_| {
+            if capacity > 0 && system.records(k) {
+                let row = &mut data[rows * columns..(rows + 1) * columns];
+                runner.record(t, row)?;
+                rows += 1;
+            }
+            Ok(())
+        });
         if let Err(reason) = step {
             stopped = Some(reason);
             break;
         }
-        rows = k + 1;
         if k == n {
             break;
         }
+        let h = system.step_at(k);
         let mut failed = None;
         for i in 0..runner.instances.len() {
             let status = runner.instances[i].do_step(t, h);
+            if status == Status::Discard {
+                if let Some(at) = runner.instances[i].terminated_at() {
+                    ended = Some(Ended {
+                        instance: system.instances[i].name.clone(),
+                        time: at.unwrap_or(t),
+                    });
+                    break;
+                }
+            }
             if let Err(reason) = runner.check(i, "fmi2DoStep", t, status) {
                 failed = Some(reason);
                 break;
             }
+        }
+        if let Some(end) = &ended {
+            // The values the FMU computed up to its end, at that time (fmpy's last row).
+            if capacity > 0 {
+                let row = &mut data[rows * columns..(rows + 1) * columns];
+                match runner.record(end.time, row) {
+                    Ok(()) => rows += 1,
+                    Err(reason) => stopped = Some(reason),
+                }
+            }
+            break;
         }
         if failed.is_some() {
             stopped = failed;
@@ -466,12 +520,17 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
                 stopped = Some(StopReason {
                     instance: spec.name.clone(),
                     function: "fmi2Terminate".into(),
-                    time: t0 + n as f64 * h,
+                    time: system.time(n),
                     status: status.name().into(),
                 });
             }
         }
     }
     data.truncate(rows * columns);
-    Ok(Trajectories { names, data, stopped })
+    Ok(Trajectories {
+        names,
+        data,
+        stopped,
+        ended,
+    })
 }

@@ -39,8 +39,9 @@ use std::sync::Arc;
 #[derive(Debug, Deserialize)]
 pub struct SystemFile {
     pub experiment: Experiment,
+    /// None: every output (fmpy's default); `record = []`: nothing.
     #[serde(default)]
-    pub record: Vec<String>,
+    pub record: Option<Vec<String>>,
     #[serde(rename = "fmu")]
     pub fmus: Vec<FmuEntry>,
     #[serde(default, rename = "connection")]
@@ -57,6 +58,10 @@ pub struct Experiment {
     pub start: f64,
     pub stop: f64,
     pub step: f64,
+    /// Record every this many seconds (a multiple of `step`; fmpy's `output_interval`),
+    /// and the last row. Default: every step.
+    #[serde(default)]
+    pub output_interval: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -113,12 +118,20 @@ pub struct Connection {
     pub to: VarRef,
 }
 
+/// The most communication steps a run takes (its trajectories are kept in memory).
+pub const MAX_STEPS: f64 = 1e9;
+
 /// A system ready to run: everything named in the file is resolved and type-checked.
 pub struct System {
     pub start: f64,
     pub stop: f64,
     pub step: f64,
+    /// Communication steps to the stop time, the last `last_step` long: shorter than `step`
+    /// when stop - start is no whole number of steps (as fmpy and OMSimulator do).
     pub steps: usize,
+    pub last_step: f64,
+    /// Rows are recorded at every `record_every`-th communication point and at the last.
+    pub record_every: usize,
     pub instances: Vec<InstanceSpec>,
     /// Sorted so that every connection comes after those feeding the inputs its source output
     /// depends on directly (see `order_connections`).
@@ -135,6 +148,30 @@ fn config(msg: impl Into<String>) -> MasterError {
 }
 
 impl System {
+    /// The k-th communication point: `start + k step`, and the stop time itself at the end
+    /// of a shortened last step.
+    pub fn time(&self, k: usize) -> f64 {
+        if k == self.steps && self.last_step != self.step {
+            self.stop
+        } else {
+            self.start + k as f64 * self.step
+        }
+    }
+
+    /// The length of the communication step from point k.
+    pub fn step_at(&self, k: usize) -> f64 {
+        if k + 1 == self.steps {
+            self.last_step
+        } else {
+            self.step
+        }
+    }
+
+    /// Whether the row of point k is recorded.
+    pub fn records(&self, k: usize) -> bool {
+        k.is_multiple_of(self.record_every) || k == self.steps
+    }
+
     /// Loads and resolves a system file; `extensions` names the tables the application
     /// reads itself (kept in `System::extensions`), any other unknown key is an error.
     pub fn load(path: &Path, extensions: &[&str]) -> Result<System, MasterError> {
@@ -156,7 +193,12 @@ impl System {
     }
 
     pub fn resolve(file: SystemFile, base: &Path) -> Result<System, MasterError> {
-        let Experiment { start, stop, step } = file.experiment;
+        let Experiment {
+            start,
+            stop,
+            step,
+            output_interval,
+        } = file.experiment;
         if !(step.is_finite() && step > 0.0) {
             return Err(config(format!(
                 "[experiment] step = {step}: the communication step must be > 0"
@@ -168,14 +210,35 @@ impl System {
             )));
         }
         let exact = (stop - start) / step;
-        let steps = exact.round() as usize;
-        if (exact - steps as f64).abs() > 1e-9 * exact.max(1.0) {
+        let whole = (exact - exact.round()).abs() <= 1e-9 * exact.max(1.0);
+        // Off the step grid, the last step is shortened to end at the stop time.
+        let steps = if whole {
+            exact.round() as usize
+        } else {
+            exact.ceil() as usize
+        };
+        let last_step = if whole {
+            step
+        } else {
+            stop - (start + (steps - 1) as f64 * step)
+        };
+        if steps as f64 > MAX_STEPS {
             return Err(config(format!(
-                "[experiment] stop - start = {} is not a whole number of steps of {step} s; \
-                 choose a stop time t0 + n·step",
-                stop - start
+                "[experiment] (stop - start) / step = {exact:e} steps, more than {MAX_STEPS:e}: choose a longer step"
             )));
         }
+        let record_every = match output_interval {
+            None => 1,
+            Some(interval) => {
+                let m = interval / step;
+                if !(interval.is_finite() && m >= 1.0 - 1e-9 && (m - m.round()).abs() <= 1e-9 * m) {
+                    return Err(config(format!(
+                        "[experiment] output_interval = {interval}: it must be a whole multiple of step = {step}"
+                    )));
+                }
+                m.round() as usize
+            }
+        };
         if file.fmus.is_empty() {
             return Err(config("the system has no [[fmu]]"));
         }
@@ -271,7 +334,7 @@ impl System {
         }
         let (connections, levels) = order_connections(&connections, &instances)?;
         let mut record = Vec::new();
-        for name in &file.record {
+        for name in file.record.iter().flatten() {
             let v = lookup(name, "recorded variable")?;
             if !matches!(v.ty, ValueType::Real | ValueType::Integer | ValueType::Boolean) {
                 return Err(config(format!(
@@ -281,7 +344,7 @@ impl System {
             }
             record.push(v);
         }
-        if record.is_empty() {
+        if file.record.is_none() {
             // Default: every output, as fmpy records outputs by default.
             for (i, inst) in instances.iter().enumerate() {
                 for (j, v) in inst.fmu.info.variables.iter().enumerate() {
@@ -324,6 +387,8 @@ impl System {
             stop,
             step,
             steps,
+            last_step,
+            record_every,
             instances,
             connections,
             levels,

@@ -58,6 +58,9 @@ pub struct RunReport {
     pub controller: Option<Controller>,
     pub rows: usize,
     pub stopped: Option<StopReason>,
+    /// An FMU ended the simulation early, cleanly (see `run::Ended`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ended: Option<run::Ended>,
     pub metrics: Option<RunMetrics>,
 }
 
@@ -116,6 +119,14 @@ impl SimulateReport {
                         )
                     })
             })
+            .collect()
+    }
+
+    /// The runs an FMU ended early (a clean end, not a failure).
+    pub fn ended(&self) -> Vec<&run::Ended> {
+        self.realizations
+            .iter()
+            .flat_map(|r| r.runs.iter().filter_map(|x| x.ended.as_ref()))
             .collect()
     }
 
@@ -187,6 +198,7 @@ fn run_realization(
             controller,
             rows: traj.rows(),
             stopped: traj.stopped.clone(),
+            ended: traj.ended.clone(),
             metrics,
         });
         trajectories.push((controller, traj));
@@ -275,6 +287,15 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
         return Err(MasterError::Config("--runs must be at least 1".into()));
     }
     crate::out::writable_dir(&options.out, "--out").map_err(|e| MasterError::Config(format!("{e:#}")))?;
+    if (tables.metrics.is_some() || tables.scenario.is_some())
+        && (system.last_step != system.step || system.record_every != 1 || system.record.is_empty())
+    {
+        return Err(MasterError::Config(format!(
+            "{}: the [scenario] and [metrics] tables need every communication point recorded at a fixed step: a \
+             stop time t0 + n·step, no output_interval and a record list (the metrics integrate over every step)",
+            system_path.display()
+        )));
+    }
     if !options.compare.is_empty() && tables.compare.is_none() {
         return Err(MasterError::Config(format!(
             "--compare needs a [compare] table in {} naming the parameter that selects the controller, e.g.\n\
@@ -344,7 +365,9 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
         .to_string();
     let mut files = Vec::new();
     let first = &outcomes[0];
-    for (controller, traj) in &first.trajectories {
+    // `record = []`: nothing recorded, so no CSV and no figure (the metrics JSON still is).
+    let recorded = !system.record.is_empty();
+    for (controller, traj) in first.trajectories.iter().filter(|_| recorded) {
         let name = match controller {
             Some(c) => format!("{stem}-{}.csv", c.name()),
             None => format!("{stem}.csv"),
@@ -369,6 +392,7 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
         .collect();
     let path = options.out.join(format!("{stem}.svg"));
     match &tables.metrics {
+        _ if !recorded => {}
         Some(m) => {
             let switch_times: Vec<f64> = match &first.report.realization {
                 Some(r) => r
@@ -382,7 +406,9 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
         }
         None => plot::recorded_figure(&path, &columns)?,
     }
-    files.push(path);
+    if recorded {
+        files.push(path);
+    }
     let realizations: Vec<RealizationReport> = outcomes.drain(..).map(|o| o.report).collect();
     let distribution = distribution(&realizations);
     let metrics_path = options.out.join(format!("{stem}-metrics.json"));
