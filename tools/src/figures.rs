@@ -16,9 +16,9 @@ use std::path::{Path, PathBuf};
 /// themselves, so the curve passes through the x of every dot and between them is smooth.
 const CURVE_POINTS: usize = 241;
 
-const BLUE_DOT: RGBColor = RGBColor(31, 119, 180);
-const RED_LINE: RGBColor = RGBColor(214, 39, 40);
-const GREEN_LINE: RGBColor = RGBColor(44, 160, 44);
+const BLUE_DOT: RGBColor = crate::palette::BLUE;
+const RED_LINE: RGBColor = crate::palette::VERMILLION;
+const GREEN_LINE: RGBColor = crate::palette::BLUISH_GREEN;
 
 pub fn write_all(
     reduced: &[ReducedPlant],
@@ -373,7 +373,7 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
             .draw()
             .map_err(plot_err)?;
         for (i, r) in members.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
+            let color = crate::palette::pick(i);
             let plant = r.plant()?;
             let full = step_response(&plant.process(), h, horizon);
             let soptd = step_response(&Plant::Soptd(r.model).process(), h, horizon);
@@ -414,9 +414,14 @@ pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Re
     );
     let series: [Series; 4] = [
         ("map, PID", BLUE_DOT, |p| p.map_pid, false),
-        ("map, FOPID", RGBColor(44, 160, 44), |p| p.map_fopid, true),
+        ("map, FOPID", crate::palette::BLUISH_GREEN, |p| p.map_fopid, true),
         ("paper network, PID", RED_LINE, |p| p.paper_pid, false),
-        ("paper network, FOPID", RGBColor(255, 127, 14), |p| p.paper_fopid, true),
+        (
+            "paper network, FOPID",
+            crate::palette::REDDISH_PURPLE,
+            |p| p.paper_fopid,
+            true,
+        ),
     ];
     let root = SVGBackend::new(path, (1100, 860)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;

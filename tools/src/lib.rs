@@ -9,6 +9,7 @@ pub mod mapfit;
 pub mod offgrid;
 pub mod out;
 pub mod package;
+pub mod palette;
 pub mod pipeline;
 pub mod report;
 pub mod simulate;

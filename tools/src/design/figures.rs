@@ -9,8 +9,8 @@ use plant_science::{step_response, Plant, SoptdModel};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-const PID_COLOR: RGBColor = RGBColor(214, 39, 40);
-const FOPID_COLOR: RGBColor = RGBColor(31, 119, 180);
+const PID_COLOR: RGBColor = crate::palette::VERMILLION;
+const FOPID_COLOR: RGBColor = crate::palette::BLUE;
 /// Map evaluations between two neighbouring points.
 const BETWEEN: usize = 40;
 
@@ -197,7 +197,7 @@ fn step_figure(path: &Path, design: &Design) -> Result<()> {
         .draw()
         .map_err(plot_err)?;
     for (i, ((full, soptd), p)) in curves.iter().zip(&design.points).enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+        let color = crate::palette::pick(i);
         step_pair(&mut chart, full, soptd, h, color)?;
         let y = 40 + 18 * i as i32;
         legend_area

@@ -168,12 +168,21 @@ fn panel_plot(
     let buckets = 1500usize;
     let mut legend: Vec<(String, RGBAColor, bool)> = Vec::new();
     for (i, (name, values)) in series.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+        let color = crate::palette::pick(i);
         let points = thin(time, values, buckets);
-        chart
-            .draw_series(LineSeries::new(points, color.stroke_width(2)))
-            .map_err(plot_err)?;
-        legend.push((name.clone(), color, false));
+        // Every second series of a panel dashed, drawn over the one before: curves that
+        // coincide (the PID's lambda = mu = 1) both stay visible.
+        let dashed = i % 2 == 1;
+        if dashed {
+            chart
+                .draw_series(DashedLineSeries::new(points, 8, 5, color.stroke_width(2)))
+                .map_err(plot_err)?;
+        } else {
+            chart
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                .map_err(plot_err)?;
+        }
+        legend.push((name.clone(), color, dashed));
     }
     if !switch_times.is_empty() {
         legend.push(("switch".into(), SWITCH.to_rgba(), true));
