@@ -43,6 +43,13 @@ def fopid_json(*args):
     return json.loads(fopid(*args, "--json"))
 
 
+# fmpy's logger proxy (fmpy.logging.addLoggerProxy) keeps the Python logger it wraps in one
+# global of its C library, shared by every callbacks struct it was added to, fmpy's own
+# defaultCallbacks included. A freed logger there crashes the next FMU that logs through
+# any of them, so every logger a Messages made is kept for the life of the process.
+_LOGGERS = []
+
+
 class Messages:
     """An fmi2CallbackFunctions whose logger keeps every message (formatted by fmpy's proxy)."""
 
@@ -50,6 +57,7 @@ class Messages:
         self.records = []
         self.callbacks = fmi2CallbackFunctions()
         self._logger = fmi2CallbackLoggerTYPE(self._log)
+        _LOGGERS.append(self._logger)
         self.callbacks.logger = self._logger
         # FMI 2.0 requires the memory functions too (the FMUs refuse a struct without them).
         self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
