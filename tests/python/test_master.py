@@ -369,6 +369,20 @@ def test_an_output_interval_thins_the_rows_as_fmpy_does(tmp_path, lag_fmu):
     assert np.array_equal(rust, every[::5])
 
 
+def test_integers_are_written_as_fmpy_writes_them(tmp_path, lag_fmu):
+    """An Integer column is whole numbers in the CSV (n = 3, not 3.0), as in fmpy's files."""
+    system = lag_system(tmp_path, lag_fmu)
+    simulate(system, "--out", tmp_path, "-q")
+    lines = (tmp_path / "lag.csv").read_text().splitlines()
+    header = lines[0].replace('"', "").split(",")
+    n = header.index("lag.n")
+    values = [line.split(",")[n] for line in lines[1:]]
+    assert values[:3] == ["0", "1", "2"], values[:3]
+    assert all(v.lstrip("-").isdigit() for v in values)
+    y = header.index("lag.y")
+    assert "." in lines[5].split(",")[y] or "e" in lines[5].split(",")[y]
+
+
 def test_an_empty_record_list_records_nothing(tmp_path, lag_fmu):
     system = lag_system(tmp_path, lag_fmu)
     system.write_text(system.read_text().replace('record = ["lag.u", "lag.y", "lag.y_plus", "lag.n"]', "record = []"))

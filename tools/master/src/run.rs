@@ -42,6 +42,9 @@ impl std::fmt::Display for StopReason {
 #[derive(Clone, Debug)]
 pub struct Trajectories {
     pub names: Vec<String>,
+    /// Per column: an Integer or Boolean variable, written as a whole number (2, 0/1) as
+    /// fmpy writes them, not as 2.0.
+    pub whole: Vec<bool>,
     pub data: Vec<f64>,
     pub stopped: Option<StopReason>,
     /// An FMU ended the simulation before the stop time (fmi2Discard, then
@@ -97,8 +100,14 @@ impl Trajectories {
             .map_err(|e| MasterError::Io(format!("{}: {e}", path.display())))?;
         let mut rows = csv::WriterBuilder::new().from_writer(bytes);
         for row in self.data.chunks_exact(self.columns()) {
-            rows.write_record(row.iter().map(|v| format!("{v:?}")))
-                .map_err(csv_error)?;
+            rows.write_record(row.iter().zip(&self.whole).map(|(v, &whole)| {
+                if whole && v.is_finite() {
+                    format!("{}", *v as i64)
+                } else {
+                    format!("{v:?}")
+                }
+            }))
+            .map_err(csv_error)?;
         }
         let bytes = rows
             .into_inner()
@@ -378,6 +387,13 @@ impl Runner<'_> {
 pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterError> {
     let mut names = vec!["time".to_string()];
     names.extend(system.record.iter().map(|&v| system.name_of(v)));
+    let mut whole = vec![false];
+    whole.extend(
+        system
+            .record
+            .iter()
+            .map(|v| matches!(v.ty, ValueType::Integer | ValueType::Boolean)),
+    );
     let columns = names.len();
     let mut instances = Vec::with_capacity(system.instances.len());
     for spec in &system.instances {
@@ -529,6 +545,7 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
     data.truncate(rows * columns);
     Ok(Trajectories {
         names,
+        whole,
         data,
         stopped,
         ended,
