@@ -218,6 +218,14 @@ pub struct TunedController {
     pub evaluations: usize,
 }
 
+impl TunedController {
+    /// The tuned loop diverged on the model it was tuned on, or on the full process (J_full
+    /// at the divergence penalty or not finite).
+    pub fn diverged(&self) -> bool {
+        self.cost.diverged || self.j_full.is_some_and(|j| !j.is_finite() || j >= DIVERGED_COST)
+    }
+}
+
 /// Skogestad's SIMC PID for a SOPTD model (tau_c = L, at least a tenth of tau1), in the
 /// parallel form of eq. 7, and two detuned copies: stable starts for the GA, whose random
 /// individuals are mostly unstable on plants with a long delay.
@@ -237,6 +245,16 @@ pub fn simc_seeds(model: &SoptdModel, fractional: bool) -> Vec<Vec<f64>> {
             v
         })
         .collect()
+}
+
+/// The local search after the GA, and on a full process (`optimize_on_process`): small
+/// steps (2 % of each bound's width) from a point already near the optimum.
+fn polisher(max_evaluations: usize) -> NelderMead {
+    NelderMead {
+        max_evaluations,
+        tolerance: 1e-10,
+        initial_step: 0.02,
+    }
 }
 
 /// Tunes one controller on `model`: the GA, then (if enabled) Nelder-Mead.
@@ -259,12 +277,7 @@ pub fn tune(
     let ga = ga::minimize(&mut f, &bounds, &starts, &settings.ga, seed);
     let (mut best, mut evaluations) = (ga.best, ga.evaluations);
     if settings.polish {
-        let nm = NelderMead {
-            max_evaluations: settings.polish_evaluations,
-            tolerance: 1e-10,
-            initial_step: 0.02,
-        };
-        let m = nm.minimize(&mut f, &best, &bounds);
+        let m = polisher(settings.polish_evaluations).minimize(&mut f, &best, &bounds);
         evaluations += m.evaluations;
         if m.value < ga.value {
             best = m.x;
@@ -318,14 +331,21 @@ fn tune_normalized(
 /// (NaN for a loop that diverged). A loop can have a finite J and still not control (eq. 8
 /// with a small K makes "do nothing" cheap), so every designed loop is checked for this too.
 pub fn final_error(process: &Process, params: &FopidParams, settings: &CostSettings, horizon: f64) -> f64 {
+    closed_loop_tracked(process, params, settings, horizon).1
+}
+
+/// `closed_loop` and `final_error` from one run of the loop.
+pub fn closed_loop_tracked(
+    process: &Process,
+    params: &FopidParams,
+    settings: &CostSettings,
+    horizon: f64,
+) -> (Cost, f64) {
     let mut last = f64::NAN;
     let mut record = |s: Sample| last = s.e;
     let c = closed_loop(process, params, settings, horizon, Some(&mut record));
-    if c.diverged {
-        f64::NAN
-    } else {
-        last.abs()
-    }
+    let e = if c.diverged { f64::NAN } else { last.abs() };
+    (c, e)
 }
 
 /// The optimum of the cost on `process` itself (a full, higher-order process rather than its
@@ -350,11 +370,7 @@ pub fn optimize_on_process(
     let from_z = |z: &[f64]| FopidParams::from_slice(z).map_gains(|g| g / scale);
     let mut f = |z: &[f64]| closed_loop(process, &from_z(z), &settings.cost, horizon, None).j;
     let bounds = settings.bounds(fractional);
-    let nm = NelderMead {
-        max_evaluations: evaluations,
-        tolerance: 1e-10,
-        initial_step: 0.02,
-    };
+    let nm = polisher(evaluations);
     let mut best: Option<(Vec<f64>, f64)> = None;
     let mut used = 0;
     for start in starts {

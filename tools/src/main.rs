@@ -566,7 +566,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
         let tuned = pipeline::tune_one(&reduced, Some(&plant.process()), &settings, a.seed);
         let diverged: Vec<&str> = [("PID", tuned.pid), ("FOPID", tuned.fopid)]
             .iter()
-            .filter(|(_, c)| tuned_diverged(c))
+            .filter(|(_, c)| c.diverged())
             .map(|(n, _)| *n)
             .collect();
         if a.json {
@@ -586,7 +586,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
             );
             for (name, c) in [("PID", tuned.pid), ("FOPID", tuned.fopid)] {
                 let p = c.params;
-                let flag = if tuned_diverged(&c) { "  DIVERGED" } else { "" };
+                let flag = if c.diverged() { "  DIVERGED" } else { "" };
                 say!(
                     "{name:>5}: Kp={:.6} Ki={:.6} Kd={:.6} lambda={:.6} mu={:.6}  J={} J_full={} ITAE={} ISCO={} ISCO-T/K^2={}{flag}",
                     p.kp,
@@ -630,7 +630,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
         .flat_map(|p| {
             [("PID", p.pid), ("FOPID", p.fopid)]
                 .into_iter()
-                .filter(|(_, c)| tuned_diverged(c))
+                .filter(|(_, c)| c.diverged())
                 .map(move |(n, _)| format!("P{}({}) {n}", p.family, p.parameter))
         })
         .collect();
@@ -646,12 +646,6 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
 }
 
 /// A tuned controller whose loop diverged on the reduced model or on the full process.
-fn tuned_diverged(c: &controller_science::tuning::TunedController) -> bool {
-    c.cost.diverged
-        || c.j_full
-            .is_some_and(|j| !j.is_finite() || j >= controller_science::tuning::DIVERGED_COST)
-}
-
 fn train(a: TrainArgs) -> Result<()> {
     let (tuned_default, out_default) = match a.network {
         NetworkArg::Map => ("data/training-tuned.json", "data/schedule.json"),

@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use controller_science::schedule::{Decision, Network, Source};
 use controller_science::supervisor::{check_loop_on, LoopCheck};
 use controller_science::tuning::{
-    closed_loop, final_error, optimize_on_process, CostKind, TunedController, TuningSettings,
+    closed_loop, closed_loop_tracked, final_error, optimize_on_process, CostKind, TunedController, TuningSettings,
 };
 use file::{OperatingPoint, ProcessFile};
 use indicatif::ParallelProgressIterator;
@@ -306,7 +306,7 @@ fn judge(
     let cost = &settings.cost;
     let d = schedule_user(scheduler, &reduced.model, fractional, cost.h, action);
     let horizon = cost.horizon(&reduced.model);
-    let on_full = closed_loop(&point.process, &d.params, cost, horizon, None);
+    let (on_full, final_error) = closed_loop_tracked(&point.process, &d.params, cost, horizon);
     let ga_params = if fractional { ga.fopid.params } else { ga.pid.params };
     let ga_full = closed_loop(&point.process, &ga_params, cost, horizon, None);
     let j_opt_full = full_optimum.then(|| {
@@ -321,7 +321,6 @@ fn judge(
         opt.cost.j.min(ga_full.j).min(on_full.j)
     });
     let check = check_loop_on(&d.params, &point.process, cost.h);
-    let final_error = final_error(&point.process, &d.params, cost, horizon);
     ControllerCheck {
         source: d.source,
         in_domain: d.in_domain,

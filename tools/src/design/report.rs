@@ -151,7 +151,7 @@ pub fn problems(design: &Design, scenario: Option<&ScenarioOutcome>) -> Vec<Stri
     for p in &design.points {
         let name = &p.point.name;
         for (what, c, full) in [("PID", p.tuned.pid, p.pid), ("FOPID", p.tuned.fopid, p.fopid)] {
-            if c.cost.diverged || !full.check.stable || !full.j_full.is_finite() {
+            if c.diverged() || !full.check.stable || !full.j_full.is_finite() {
                 out.push(format!("{name}: the tuned {what} is unstable on the full process"));
             } else if !full.tracks {
                 out.push(format!(
