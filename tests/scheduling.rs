@@ -113,3 +113,36 @@ fn continuous_scenario_never_diverges() {
     assert_eq!(report.diverged(), vec![], "diverged runs");
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn p2_maps_steep_bend_near_alpha_0_456_is_the_reductions_poles_meeting() {
+    // figures/pid-p2.svg and fopid-p2.svg bend sharply near alpha = 0.456. The cause is
+    // the input, not the map: eq. 1's fit of P2 has two distinct poles below, and past
+    // the point where they meet it keeps them equal (eq. 2's poles are real; the free
+    // optimum would be a complex pair), so tau1 and tau2 approach each other like a
+    // square root. The map follows continuously: fine steps of alpha move Kp by little.
+    use controller_science::schedule::Network;
+    use plant_science::Family;
+    let scheduler = scheduler();
+    let options = ReductionOptions::default();
+    let mut merged_at = None;
+    let mut previous: Option<f64> = None;
+    let mut largest_step = 0.0f64;
+    for i in 0..=120 {
+        let alpha = 0.450 + 1e-4 * i as f64;
+        let model = pipeline::reduce_one(&Plant::TestBench { family: Family::P2, parameter: alpha }, &options).model;
+        if merged_at.is_none() && (model.tau1 - model.tau2).abs() < 1e-6 * model.tau1 {
+            merged_at = Some(alpha);
+        }
+        let kp = scheduler.schedule(Network::Map, false, true, &model, 0.05).params.kp;
+        if let Some(p) = previous {
+            largest_step = largest_step.max((kp - p).abs() / p);
+        }
+        previous = Some(kp);
+    }
+    let merged_at = merged_at.expect("tau1 and tau2 meet between alpha 0.450 and 0.462");
+    assert!((0.455..0.458).contains(&merged_at), "poles meet at {merged_at}");
+    // A jump would show as one step of alpha moving Kp by percent; across the bend
+    // Kp moves 0.3 % in 0.001 of alpha (0.6957 -> 0.7015), so 1e-4 steps stay below 0.5 %.
+    assert!(largest_step < 5e-3, "largest relative Kp step {largest_step}");
+}

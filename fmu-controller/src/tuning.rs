@@ -222,7 +222,12 @@ impl TunedController {
     /// The tuned loop diverged on the model it was tuned on, or on the full process (J_full
     /// at the divergence penalty or not finite).
     pub fn diverged(&self) -> bool {
-        self.cost.diverged || self.j_full.is_some_and(|j| !j.is_finite() || j >= DIVERGED_COST)
+        self.cost.diverged || self.diverged_full()
+    }
+
+    /// The loop diverged on the full process: J_full at the divergence penalty or not finite.
+    pub fn diverged_full(&self) -> bool {
+        self.j_full.is_some_and(|j| !j.is_finite() || j >= DIVERGED_COST)
     }
 }
 

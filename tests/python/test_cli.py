@@ -322,3 +322,59 @@ def test_an_unwritable_output_is_refused_before_the_work(tmp_path, args):
     out = run(*args, "-q")
     assert out.returncode == 2, out
     assert "cannot write into" in out.stderr and "choose another" in out.stderr, out.stderr
+
+
+def test_tune_and_evaluate_json_share_one_shape():
+    """The same things under the same names: the model under "soptd", a controller's
+    parameters under "params", "diverged" and "diverged_full" as Booleans."""
+    tuned = json.loads(run("tune", "--plant", "P2:0.35", "--generations", "2", "--json").stdout)
+    evaluated = json.loads(run("evaluate", "--plant", "P2:0.35", "--json").stdout)
+    for key in ["plant", "family", "parameter", "soptd", "j_nyquist", "h", "horizon"]:
+        assert key in tuned and key in evaluated, key
+    assert tuned["soptd"].keys() == evaluated["soptd"].keys() == {"K", "L", "tau1", "tau2"}
+    for name in ["pid", "fopid"]:
+        c = tuned[name]
+        assert c["params"].keys() == evaluated["params"].keys()
+        for key in ["J", "itae", "isco", "isco_transient", "J_full"]:
+            assert isinstance(c[key], float) and key in evaluated, key
+        assert c["diverged"] is False and c["diverged_full"] is False
+
+
+def units_system(tmp_path, units):
+    (tmp_path / "units.toml").write_text(
+        f"""record = ["plant.y", "plant.L", "controller.u", "plant.family"]
+[experiment]
+stop = 1.0
+step = 0.05
+[[fmu]]
+name = "plant"
+path = "{fmu_path('TestBenchPlant')}"
+[[fmu]]
+name = "controller"
+path = "{fmu_path('FopidController')}"
+[[connection]]
+from = "controller.u"
+to = "plant.u"
+[[connection]]
+from = "plant.y"
+to = "controller.y"
+{units}
+"""
+    )
+    return tmp_path / "units.toml"
+
+
+def test_units_come_from_the_descriptions_and_the_units_table(tmp_path):
+    """The CSV keeps fmpy's plain column names; the units of its columns are in the metrics
+    JSON beside it: the model descriptions' (plant.L is in s), and `[units]` for what they
+    do not give. A `[units]` name that is no variable is refused."""
+    system = units_system(tmp_path, '[units]\n"plant.y" = "degC"\n"controller.u" = "kW"')
+    out = run("simulate", system, "--out", tmp_path / "out", "-q")
+    assert out.returncode == 0, out.stderr
+    report = json.loads((tmp_path / "out" / "units-metrics.json").read_text())
+    assert report["units"] == {"time": "s", "plant.L": "s", "plant.y": "degC", "controller.u": "kW"}
+    header = (tmp_path / "out" / "units.csv").read_text().splitlines()[0]
+    assert header == '"time","plant.y","plant.L","controller.u","plant.family"'
+    system = units_system(tmp_path, '[units]\n"plant.nothing" = "degC"')
+    out = run("simulate", system, "--out", tmp_path / "out", "-q")
+    assert out.returncode == 2 and "plant.nothing" in out.stderr, out.stderr

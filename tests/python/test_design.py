@@ -105,6 +105,25 @@ def test_same_seed_same_bytes(design):
         )
 
 
+def test_a_designs_figures_carry_its_names_and_units(design):
+    """A user's design is titled for its process, not for the paper's Figs. 11-12, and its
+    axes carry the process file's units (`[output]`, `[actuator]`, `[scheduling]`); the
+    scenario's CSV units are in the metrics JSON beside it. (The figures were rendered to
+    PNG and looked at; this checks the texts they carry.)"""
+    units = {"water-heater": ("degC", "kW"), "cooler": ("degC", "%")}
+    y, u = units[design.name]
+    scenario = (design / "scenario" / "scenario.svg").read_text()
+    assert f"{design.name}: RBF-scheduled PID" in scenario and "Fig. 1" not in scenario
+    assert f"output y ({y})" in scenario and f"control signal u ({u})" in scenario
+    assert "(-)" not in scenario.split("orders")[0], "no unitless axis before the orders panel"
+    schedule = (design / "figures" / "schedule.svg").read_text()
+    assert f"Kp ({u}/{y})" in schedule and "flow (L/s)" in schedule
+    steps = (design / "figures" / "steps.svg").read_text()
+    assert f"outlet temperature ({y}/{u})" in steps and "full - SOPTD" in steps
+    metrics = json.loads((design / "scenario" / "scenario-metrics.json").read_text())
+    assert metrics["units"]["plant.y"] == y and metrics["units"]["controller.u"] == u
+
+
 GOOD = "gain = 3\nlags = [3, 1]\ndelay = 0.5\n"
 
 

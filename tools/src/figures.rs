@@ -6,7 +6,6 @@ use crate::pipeline::{plant_seed, progress, reduce_one, MapScheduler, RbfSchedul
 use anyhow::{Context, Result};
 use controller_science::fopid::FopidParams;
 use plant_science::{step_response, Family, Plant, ReductionOptions};
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -135,27 +134,114 @@ fn rbf_curves(rbf: &RbfScheduler, maps: &MapScheduler, quiet: bool) -> Result<Ve
     Ok(curves)
 }
 
-/// One process's unit step responses sampled every `h`: the full process solid, its SOPTD
-/// model dashed, in one colour.
-pub(crate) fn step_pair(
-    chart: &mut ChartContext<SVGBackend, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    full: &[f64],
-    soptd: &[f64],
+/// One process's unit step responses sampled every `h` for the step panels: its name, the
+/// full process's and its SOPTD model's.
+pub(crate) struct StepPair {
+    pub name: String,
+    pub full: Vec<f64>,
+    pub soptd: Vec<f64>,
+}
+
+/// The members a panel shows: all when they fit the palette, else evenly spaced ones (the
+/// first and the last among them), so no two curves share a colour.
+pub(crate) fn shown_members<T>(members: &[T]) -> Vec<&T> {
+    let n = members.len();
+    let most = crate::palette::SERIES.len();
+    if n <= most {
+        return members.iter().collect();
+    }
+    (0..most)
+        .map(|i| &members[(i as f64 * (n - 1) as f64 / (most - 1) as f64).round() as usize])
+        .collect()
+}
+
+/// A step-response panel in `area`: the responses above (the full process solid, the SOPTD
+/// model dashed, one colour per process) and their difference full - SOPTD below, where
+/// curves that lie on each other come apart; the legend right of both. `note` goes under
+/// the legend (how many members are shown).
+pub(crate) fn step_panels(
+    area: &DrawingArea<SVGBackend, Shift>,
+    caption: &str,
+    pairs: &[StepPair],
     h: f64,
-    color: RGBAColor,
+    horizon: f64,
+    y_label: &str,
+    note: Option<String>,
 ) -> Result<()> {
+    let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(120));
+    let height = plot_area.dim_in_pixel().1;
+    let (top, bottom) = plot_area.split_vertically(height * 62 / 100);
     let pts = |v: &[f64]| {
         v.iter()
             .enumerate()
             .map(|(k, y)| (k as f64 * h, *y))
             .collect::<Vec<_>>()
     };
-    chart
-        .draw_series(LineSeries::new(pts(full), color.stroke_width(2)))
+    let all = pairs.iter().flat_map(|p| p.full.iter().chain(&p.soptd));
+    let (y_min, y_max) = all.fold((0.0f64, 0.0f64), |(a, b), &y| (a.min(y), b.max(y)));
+    let span = (y_max - y_min).max(1e-9);
+    let mut builder = ChartBuilder::on(&top);
+    if !caption.is_empty() {
+        builder.caption(caption, ("sans-serif", 16));
+    }
+    let mut chart = builder
+        .margin(8)
+        .margin_right(16)
+        .x_label_area_size(25)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..horizon, (y_min - 0.06 * span)..(y_max + 0.06 * span))
         .map_err(plot_err)?;
-    chart
-        .draw_series(DashedLineSeries::new(pts(soptd), 4, 3, color.stroke_width(1)))
+    chart.configure_mesh().y_desc(y_label).draw().map_err(plot_err)?;
+    let differences: Vec<Vec<f64>> = pairs
+        .iter()
+        .map(|p| p.full.iter().zip(&p.soptd).map(|(a, b)| a - b).collect())
+        .collect();
+    let worst = differences.iter().flatten().fold(0.0f64, |a, d| a.max(d.abs()));
+    let d_max = (1.1 * worst).max(1e-6 * span);
+    let mut diff_chart = ChartBuilder::on(&bottom)
+        .margin(8)
+        .margin_right(16)
+        .x_label_area_size(30)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..horizon, -d_max..d_max)
         .map_err(plot_err)?;
+    diff_chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("full - SOPTD")
+        // A tick at 0 computed as -1e-17 reads 0.
+        .y_label_formatter(&|v| crate::out::number(if v.abs() < 1e-9 * d_max { 0.0 } else { *v }, 3))
+        .draw()
+        .map_err(plot_err)?;
+    for (i, (p, d)) in pairs.iter().zip(&differences).enumerate() {
+        let color = crate::palette::pick(i);
+        chart
+            .draw_series(LineSeries::new(pts(&p.full), color.stroke_width(2)))
+            .map_err(plot_err)?;
+        chart
+            .draw_series(DashedLineSeries::new(pts(&p.soptd), 4, 3, color.stroke_width(1)))
+            .map_err(plot_err)?;
+        diff_chart
+            .draw_series(LineSeries::new(pts(d), color.stroke_width(2)))
+            .map_err(plot_err)?;
+        let y = 30 + 15 * i as i32;
+        legend_area
+            .draw(&PathElement::new(vec![(2, y), (18, y)], color.stroke_width(2)))
+            .map_err(plot_err)?;
+        legend_area
+            .draw(&Text::new(p.name.clone(), (22, y - 5), ("sans-serif", 11)))
+            .map_err(plot_err)?;
+    }
+    let mut y = 30 + 15 * pairs.len() as i32 + 10;
+    for line in note
+        .into_iter()
+        .chain([format!("max |full - SOPTD|"), format!("= {}", crate::out::number(worst, 3))])
+    {
+        legend_area
+            .draw(&Text::new(line, (2, y - 5), ("sans-serif", 11)))
+            .map_err(plot_err)?;
+        y += 15;
+    }
     Ok(())
 }
 
@@ -163,24 +249,38 @@ pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("plotting failed: {e:?}")
 }
 
-/// A legend in a strip of its own (so it covers no point): each entry a dot (`true`) or a
-/// line in its colour, then its name, `spacing` pixels apart from `left` on.
+/// How a legend entry is drawn: a dot, a line or a dashed line in its colour.
+#[derive(Clone, Copy, PartialEq)]
+pub(crate) enum Mark {
+    Dot,
+    Line,
+    Dashed,
+}
+
+/// A legend in a strip of its own (so it covers no point): each entry its mark in its
+/// colour, then its name, `spacing` pixels apart from `left` on.
 pub(crate) fn legend_strip(
     strip: &DrawingArea<SVGBackend, Shift>,
-    entries: &[(&str, RGBColor, bool)],
+    entries: &[(&str, RGBColor, Mark)],
     left: i32,
     spacing: i32,
 ) -> Result<()> {
-    for (i, (name, color, dot)) in entries.iter().enumerate() {
+    for (i, (name, color, mark)) in entries.iter().enumerate() {
         let x = left + spacing * i as i32;
-        if *dot {
-            strip
+        match mark {
+            Mark::Dot => strip
                 .draw(&Circle::new((x + 10, 14), 4, color.filled()))
-                .map_err(plot_err)?;
-        } else {
-            strip
+                .map_err(plot_err)?,
+            Mark::Line => strip
                 .draw(&PathElement::new(vec![(x, 14), (x + 20, 14)], color.stroke_width(2)))
-                .map_err(plot_err)?;
+                .map_err(plot_err)?,
+            Mark::Dashed => {
+                for k in 0..3 {
+                    strip
+                        .draw(&PathElement::new(vec![(x + 8 * k, 14), (x + 8 * k + 5, 14)], color.stroke_width(2)))
+                        .map_err(plot_err)?;
+                }
+            }
         }
         strip
             .draw(&Text::new(name.to_string(), (x + 26, 7), ("sans-serif", 14)))
@@ -206,10 +306,10 @@ fn controller_figure(path: &Path, family: Family, fractional: bool, tuned: &Tune
     let root = root.titled(&title, ("sans-serif", 20)).map_err(plot_err)?;
     // The legend has a strip of its own above the panels: it covers no point.
     let (legend, body) = root.split_vertically(30);
-    let entries: [(&str, RGBColor, bool); 3] = [
-        ("GA optimum (paper's grid)", BLUE_DOT, true),
-        ("paper's RBF network", RED_LINE, false),
-        ("generalizing map", GREEN_LINE, false),
+    let entries: [(&str, RGBColor, Mark); 3] = [
+        ("GA optimum (paper's grid)", BLUE_DOT, Mark::Dot),
+        ("paper's RBF network", RED_LINE, Mark::Dashed),
+        ("generalizing map", GREEN_LINE, Mark::Line),
     ];
     legend_strip(&legend, &entries, 40, 240)?;
     let panels = body.split_evenly((names.len(), 1));
@@ -286,8 +386,9 @@ fn panel_plot(
             chart
                 .draw_series(LineSeries::new(finite(map), GREEN_LINE.stroke_width(2)))
                 .map_err(plot_err)?;
+            // Dashed over the map's line: where the two coincide both stay visible.
             chart
-                .draw_series(LineSeries::new(finite(paper), RED_LINE.stroke_width(2)))
+                .draw_series(DashedLineSeries::new(finite(paper), 8, 5, RED_LINE.stroke_width(2)))
                 .map_err(plot_err)?;
             chart
                 .draw_series(dots.iter().map(|&p| Circle::new(p, 4, BLUE_DOT.filled())))
@@ -311,7 +412,7 @@ fn panel_plot(
 }
 
 fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
-    let root = SVGBackend::new(path, (1100, 840)).into_drawing_area();
+    let root = SVGBackend::new(path, (1100, 1100)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root
         .titled(
@@ -343,7 +444,7 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
     }
     legend
         .draw(&Text::new(
-            "(one colour per process; its parameter in each panel's legend)".to_string(),
+            "(one colour per process; below each panel the difference)".to_string(),
             (600, 7),
             ("sans-serif", 14),
         ))
@@ -357,39 +458,19 @@ fn step_figure(path: &Path, reduced: &[ReducedPlant]) -> Result<()> {
             .fold(0.0, f64::max)
             .ceil();
         let h = horizon / 400.0;
-        let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(95));
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption(format!("{family}"), ("sans-serif", 16))
-            .margin(10)
-            .margin_right(16)
-            .x_label_area_size(30)
-            .y_label_area_size(45)
-            .build_cartesian_2d(0.0..horizon, -0.3..1.2)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc("y (-)")
-            .draw()
-            .map_err(plot_err)?;
-        for (i, r) in members.iter().enumerate() {
-            let color = crate::palette::pick(i);
-            let plant = r.plant()?;
-            let full = step_response(&plant.process(), h, horizon);
-            let soptd = step_response(&Plant::Soptd(r.model).process(), h, horizon);
-            step_pair(&mut chart, &full, &soptd, h, color)?;
-            let y = 30 + 15 * i as i32;
-            legend_area
-                .draw(&PathElement::new(vec![(2, y), (18, y)], color.stroke_width(2)))
-                .map_err(plot_err)?;
-            legend_area
-                .draw(&Text::new(
-                    format!("{} = {}", family.parameter_name(), r.parameter),
-                    (22, y - 5),
-                    ("sans-serif", 11),
-                ))
-                .map_err(plot_err)?;
-        }
+        let shown = shown_members(&members);
+        let pairs = shown
+            .iter()
+            .map(|r| {
+                Ok(StepPair {
+                    name: format!("{} = {}", family.parameter_name(), r.parameter),
+                    full: step_response(&r.plant()?.process(), h, horizon),
+                    soptd: step_response(&Plant::Soptd(r.model).process(), h, horizon),
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let note = (shown.len() < members.len()).then(|| format!("{} of {} shown", shown.len(), members.len()));
+        step_panels(area, &format!("{family}"), &pairs, h, horizon, "y (-)", note)?;
     }
     root.present().map_err(plot_err)?;
     Ok(())
@@ -427,11 +508,26 @@ pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Re
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root
         .titled(
-            "Scheduled controller off the training grid: J / J_GA - 1 (log scale; top row = diverged)",
+            "Scheduled controller off the training grid: J / J_GA - 1 (log scale)",
             ("sans-serif", 20),
         )
         .map_err(plot_err)?;
-    let (legend, body) = root.split_vertically(36);
+    let (legend, body) = root.split_vertically(58);
+    // Values outside the log axis are drawn on its edges; say so, and how many.
+    let ratios = || report.points.iter().flat_map(|p| series.iter().map(move |s| (s.2)(p).ratio));
+    let clipped_low = ratios().filter(|r| r - 1.0 <= FLOOR).count();
+    // A diverged loop's ratio is capped at 1e3 (`mapfit::j_ratio`): it sits on the top edge.
+    let clipped_high = ratios().filter(|r| r - 1.0 >= CEIL - 1.0).count();
+    legend
+        .draw(&Text::new(
+            format!(
+                "bottom edge: {clipped_low} values with J / J_GA - 1 <= 1e-7 (J within 1e-7 of the GA's, or below it), drawn at 1e-7; \
+                 top edge: {clipped_high} diverged (>= 1e3)"
+            ),
+            (60, 36),
+            ("sans-serif", 14),
+        ))
+        .map_err(plot_err)?;
     for (i, (name, color, _, triangle)) in series.iter().enumerate() {
         let x = 60 + 250 * i as i32;
         let style = color.filled();

@@ -570,9 +570,34 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
             .map(|(n, _)| *n)
             .collect();
         if a.json {
-            let mut v = serde_json::to_value(tuned)?;
-            v["diverged"] = serde_json::json!(diverged);
-            say!("{}", serde_json::to_string_pretty(&v)?);
+            // The same shape as `evaluate --json`: the model under "soptd", and for each
+            // controller its "params", J, ITAE, ISCO and "diverged" / "diverged_full" as Booleans.
+            let controller = |c: &controller_science::tuning::TunedController| {
+                serde_json::json!({
+                    "params": c.params,
+                    "J": c.cost.j,
+                    "itae": c.cost.itae,
+                    "isco": c.cost.isco,
+                    "isco_transient": c.cost.isco_transient,
+                    "diverged": c.cost.diverged,
+                    "J_full": c.j_full,
+                    "diverged_full": c.diverged_full(),
+                    "evaluations": c.evaluations,
+                })
+            };
+            let report = serde_json::json!({
+                "plant": plant.to_string(),
+                "family": plant.family().number(),
+                "parameter": plant.parameter(),
+                "soptd": tuned.model,
+                "j_nyquist": reduced.j_nyquist,
+                "h": settings.cost.h,
+                "horizon": tuned.horizon,
+                "seed": a.seed,
+                "pid": controller(&tuned.pid),
+                "fopid": controller(&tuned.fopid),
+            });
+            say!("{}", serde_json::to_string_pretty(&report)?);
         } else {
             let m = tuned.model;
             say!(
@@ -645,7 +670,6 @@ fn tune(a: TuneArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A tuned controller whose loop diverged on the reduced model or on the full process.
 fn train(a: TrainArgs) -> Result<()> {
     let (tuned_default, out_default) = match a.network {
         NetworkArg::Map => ("data/training-tuned.json", "data/schedule.json"),

@@ -331,7 +331,7 @@ pub fn summary(r: &OffgridReport) -> String {
     );
     s += &format!(
         "{:<22} {:>8} {:>8} {:>10} {:>14} {:>9} {:>10}\n",
-        "", "median", "p95", "max", "max in domain", "unstable", "fallbacks"
+        "J / J_GA", "median", "p95", "max", "max in domain", "unstable", "fallbacks"
     );
     for (name, st) in [
         ("map, PID", &r.map_pid),
@@ -358,7 +358,10 @@ pub fn summary(r: &OffgridReport) -> String {
         r.gain_unstable
     );
     let sm = &r.smoothness;
-    s += "smoothness, the largest relative parameter change per relative input change (0.1 %):\n";
+    // `value` is the change per unit relative input change; for a 0.1 % input change it is
+    // value * 0.1 % (of the gain, or absolute for an order), as the README states it.
+    s += "smoothness, the largest change of a scheduled parameter for a 0.1 % change of one SOPTD input\n\
+          (in % of the gain, or of 1 % of the largest normalized gain; an order's change x 100):\n";
     for (name, x) in [
         ("map, PID", &sm.map_pid),
         ("map, FOPID", &sm.map_fopid),
@@ -366,8 +369,8 @@ pub fn summary(r: &OffgridReport) -> String {
         ("paper network, FOPID", &sm.paper_fopid),
     ] {
         s += &format!(
-            "  {name:<22} {:>9.3}  ({} at K = {:.4}, L = {:.4}, tau1 = {:.4}, tau2 = {:.4})\n",
-            x.value, x.parameter, x.model.k, x.model.l, x.model.tau1, x.model.tau2
+            "  {name:<22} {:>9.3} %  ({} at K = {:.4}, L = {:.4}, tau1 = {:.4}, tau2 = {:.4})\n",
+            x.value * 0.1, x.parameter, x.model.k, x.model.l, x.model.tau1, x.model.tau2
         );
     }
     s

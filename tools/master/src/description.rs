@@ -34,6 +34,8 @@ pub struct VarInfo {
     /// For outputs: the indices (into `variables`) of the inputs it depends on directly.
     /// `None` for non-outputs. An output without a `dependencies` attribute depends on every input.
     pub depends_on: Option<Vec<usize>>,
+    /// A Real's `unit`, its own or its declared type's (None: the description gives none).
+    pub unit: Option<String>,
 }
 
 #[derive(Clone, Debug)]
@@ -65,8 +67,14 @@ impl ModelDescription {
                 causality: v.causality.clone(),
                 variability: v.variability.unwrap_or(Variability::Continuous),
                 depends_on: None,
+                unit: None,
             })
             .collect();
+        for (i, unit) in variable_units(xml)?.into_iter().enumerate() {
+            if let Some(v) = variables.get_mut(i) {
+                v.unit = unit;
+            }
+        }
         let inputs: Vec<usize> = (0..variables.len())
             .filter(|&i| variables[i].causality == Causality::Input)
             .collect();
@@ -111,6 +119,35 @@ impl ModelDescription {
     pub fn index(&self, name: &str) -> Option<usize> {
         self.by_name.get(name).copied()
     }
+}
+
+/// Each ScalarVariable's unit in document order: the `unit` of its `<Real>`, else that of
+/// the `<SimpleType>` its `declaredType` names (FMI 2.0, 2.2.3 and 2.2.7).
+fn variable_units(xml: &str) -> Result<Vec<Option<String>>, String> {
+    let doc =
+        roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml is not well-formed XML: {e}"))?;
+    let type_units: HashMap<&str, &str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("SimpleType"))
+        .filter_map(|t| {
+            let real = t.children().find(|c| c.has_tag_name("Real"))?;
+            Some((t.attribute("name")?, real.attribute("unit")?))
+        })
+        .collect();
+    let Some(variables) = doc.descendants().find(|n| n.has_tag_name("ModelVariables")) else {
+        return Ok(Vec::new());
+    };
+    Ok(variables
+        .children()
+        .filter(|n| n.has_tag_name("ScalarVariable"))
+        .map(|v| {
+            let real = v.children().find(|c| c.has_tag_name("Real"))?;
+            real.attribute("unit")
+                .or_else(|| real.attribute("declaredType").and_then(|t| type_units.get(t).copied()))
+                .filter(|u| !u.is_empty())
+                .map(str::to_string)
+        })
+        .collect())
 }
 
 /// One `<Unknown>` of `<Outputs>`: its 1-based index, and its dependencies (None when the
@@ -179,6 +216,22 @@ mod tests {
             </Outputs>
           </ModelStructure></fmiModelDescription>"#;
         assert_eq!(output_dependencies(xml).unwrap(), vec![(3, Some(vec![1, 2]))]);
+    }
+
+    #[test]
+    fn a_unit_is_the_reals_own_or_its_declared_types() {
+        let xml = r#"<fmiModelDescription>
+          <TypeDefinitions><SimpleType name="Temperature"><Real unit="K"/></SimpleType></TypeDefinitions>
+          <ModelVariables>
+            <ScalarVariable name="a" valueReference="0"><Real unit="s"/></ScalarVariable>
+            <ScalarVariable name="b" valueReference="1"><Real declaredType="Temperature"/></ScalarVariable>
+            <ScalarVariable name="c" valueReference="2"><Real declaredType="Temperature" unit="degC"/></ScalarVariable>
+            <ScalarVariable name="d" valueReference="3"><Integer/></ScalarVariable>
+            <ScalarVariable name="e" valueReference="4"><Real/></ScalarVariable>
+          </ModelVariables></fmiModelDescription>"#;
+        let units = variable_units(xml).unwrap();
+        let expected = [Some("s"), Some("K"), Some("degC"), None, None];
+        assert_eq!(units, expected.map(|u| u.map(str::to_string)).to_vec());
         assert!(output_dependencies("<a><b></a>")
             .unwrap_err()
             .contains("not well-formed"));

@@ -45,6 +45,8 @@ pub struct Trajectories {
     /// Per column: an Integer or Boolean variable, written as a whole number (2, 0/1) as
     /// fmpy writes them, not as 2.0.
     pub whole: Vec<bool>,
+    /// Per column: its unit (`System::unit_of`; "s" for time), None where nothing gives one.
+    pub units: Vec<Option<String>>,
     pub data: Vec<f64>,
     pub stopped: Option<StopReason>,
     /// An FMU ended the simulation before the stop time (fmi2Discard, then
@@ -79,6 +81,26 @@ impl Trajectories {
 
     pub fn rows(&self) -> usize {
         self.data.len() / self.columns()
+    }
+
+    /// The unit of a column, where one is known.
+    pub fn unit(&self, name: &str) -> Option<&str> {
+        let c = self.names.iter().position(|n| n == name)?;
+        self.units.get(c)?.as_deref()
+    }
+
+    /// Column name to unit, for the columns that have one.
+    pub fn unit_map(&self) -> std::collections::BTreeMap<String, String> {
+        self.names
+            .iter()
+            .zip(&self.units)
+            .filter_map(|(n, u)| Some((n.clone(), u.clone()?)))
+            .collect()
+    }
+
+    /// Whether a column holds an Integer or Boolean variable.
+    pub fn is_whole(&self, name: &str) -> bool {
+        self.names.iter().position(|n| n == name).is_some_and(|c| self.whole[c])
     }
 
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
@@ -394,6 +416,8 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
             .iter()
             .map(|v| matches!(v.ty, ValueType::Integer | ValueType::Boolean)),
     );
+    let mut units = vec![Some("s".to_string())];
+    units.extend(system.record.iter().map(|&v| system.unit_of(v)));
     let columns = names.len();
     let mut instances = Vec::with_capacity(system.instances.len());
     for spec in &system.instances {
@@ -546,6 +570,7 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
     Ok(Trajectories {
         names,
         whole,
+        units,
         data,
         stopped,
         ended,

@@ -47,6 +47,11 @@ pub struct SystemFile {
     #[serde(default, rename = "connection")]
     pub connections: Vec<ConnectionEntry>,
     pub input: Option<InputEntry>,
+    /// `"instance.variable" = "unit"`: units the model descriptions do not give (a generic
+    /// controller FMU in a user's process), or that replace theirs, for the plots' axes and
+    /// the units written beside the CSV.
+    #[serde(default)]
+    pub units: std::collections::BTreeMap<String, String>,
     #[serde(flatten)]
     pub extensions: toml::Table,
 }
@@ -139,6 +144,8 @@ pub struct System {
     pub levels: Vec<usize>,
     pub record: Vec<VarRef>,
     pub csv_input: Option<crate::signals::CsvInput>,
+    /// The file's `[units]`, resolved (see `unit_of`).
+    pub units: HashMap<VarRef, String>,
     /// The application's tables of the file, by name, unresolved.
     pub extensions: toml::Table,
 }
@@ -379,6 +386,10 @@ impl System {
                 )?;
             }
         }
+        let mut units = HashMap::new();
+        for (name, unit) in &file.units {
+            units.insert(lookup(name, "variable in [units]")?, unit.clone());
+        }
         for (inst, s) in instances.iter_mut().zip(starts) {
             inst.starts = s;
         }
@@ -394,6 +405,7 @@ impl System {
             levels,
             record,
             csv_input,
+            units,
             extensions: file.extensions,
         })
     }
@@ -424,6 +436,14 @@ impl System {
 
     pub fn name_of(&self, v: VarRef) -> String {
         full_name(v, &self.instances)
+    }
+
+    /// The unit of a variable: the file's `[units]`, else its model description's.
+    pub fn unit_of(&self, v: VarRef) -> Option<String> {
+        self.units
+            .get(&v)
+            .cloned()
+            .or_else(|| self.instances[v.instance].fmu.info.variables[v.index].unit.clone())
     }
 }
 

@@ -3,7 +3,8 @@
 //! of the full processes and their SOPTD models.
 
 use super::Design;
-use crate::figures::{legend_strip, plot_err, step_pair};
+use crate::figures::{legend_strip, plot_err, shown_members, step_panels, Mark, StepPair};
+use super::file::SignalSpec;
 use anyhow::{Context, Result};
 use plant_science::{step_response, Plant, SoptdModel};
 use plotters::prelude::*;
@@ -77,7 +78,20 @@ fn schedule_figure(path: &Path, design: &Design) -> Result<()> {
             curve_fopid.push(q.params.to_vec());
         }
     }
-    let names = ["Kp", "Ki", "Kd", "λ", "μ"];
+    // Kp in u per y, Ki per s^lambda more, Kd per s^mu less (the process file's units).
+    let names: [String; 5] = match (
+        SignalSpec::unit_of(design.output.as_ref()),
+        SignalSpec::unit_of(design.actuator.as_ref()),
+    ) {
+        (Some(y), Some(u)) => [
+            format!("Kp ({u}/{y})"),
+            format!("Ki ({u}/({y} s^λ))"),
+            format!("Kd ({u} s^μ/{y})"),
+            "λ (-)".into(),
+            "μ (-)".into(),
+        ],
+        _ => ["Kp", "Ki (s^-λ)", "Kd (s^μ)", "λ (-)", "μ (-)"].map(String::from),
+    };
     let root = SVGBackend::new(path, (760, 40 + 30 + 200 * names.len() as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root
@@ -88,16 +102,19 @@ fn schedule_figure(path: &Path, design: &Design) -> Result<()> {
         .map_err(plot_err)?;
     let (legend, body) = root.split_vertically(30);
     let entries = [
-        ("PID: GA optimum", PID_COLOR, true),
-        ("PID: map", PID_COLOR, false),
-        ("FOPID: GA optimum", FOPID_COLOR, true),
-        ("FOPID: map", FOPID_COLOR, false),
+        ("PID: GA optimum", PID_COLOR, Mark::Dot),
+        ("PID: map", PID_COLOR, Mark::Line),
+        ("FOPID: GA optimum", FOPID_COLOR, Mark::Dot),
+        ("FOPID: map", FOPID_COLOR, Mark::Dashed),
     ];
     legend_strip(&legend, &entries, 30, 175)?;
     let (x0, x1) = xs
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let pad = ((x1 - x0) * 0.04).max(1e-9);
+    // Points spread over a factor of 4 or more (flows, speeds, loads) are read on a log
+    // axis, where log-spaced points do not crowd at one end.
+    let log_x = x0 > 0.0 && x1 / x0 >= 4.0;
     for (j, panel) in body.split_evenly((names.len(), 1)).iter().enumerate() {
         let mut series: Vec<Series> = Vec::new();
         for (fractional, color, curve) in [(false, PID_COLOR, &curve_pid), (true, FOPID_COLOR, &curve_fopid)] {
@@ -119,27 +136,50 @@ fn schedule_figure(path: &Path, design: &Design) -> Result<()> {
         let ys = series.iter().flat_map(|s| s.1.iter().chain(&s.2).map(|p| p.1));
         let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
         let ypad = ((hi - lo) * 0.1).max(1e-3);
-        let mut chart = ChartBuilder::on(panel)
+        let mut builder = ChartBuilder::on(panel);
+        builder
             .margin(10)
             .margin_right(20)
             .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0 - pad..x1 + pad, lo - ypad..hi + ypad)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_desc(xlabel.as_str())
-            .y_desc(names[j])
-            .draw()
-            .map_err(plot_err)?;
-        for (color, dots, line) in series {
-            chart
-                .draw_series(LineSeries::new(line, color.stroke_width(2)))
-                .map_err(plot_err)?;
-            chart
-                .draw_series(dots.into_iter().map(|p| Circle::new(p, 4, color.filled())))
-                .map_err(plot_err)?;
+            .y_label_area_size(70);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .disable_x_mesh()
+                    .x_labels(12)
+                    .x_label_formatter(&|x| crate::out::trimmed(*x))
+                    .x_desc(xlabel.as_str())
+                    .y_desc(names[j].as_str())
+                    .draw()
+                    .map_err(plot_err)?;
+                for (color, dots, line) in series {
+                    // The FOPID's map dashed over the PID's: where they coincide (Kp) both show.
+                    if color == FOPID_COLOR {
+                        chart
+                            .draw_series(DashedLineSeries::new(line, 8, 5, color.stroke_width(2)))
+                            .map_err(plot_err)?;
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(line, color.stroke_width(2)))
+                            .map_err(plot_err)?;
+                    }
+                    chart
+                        .draw_series(dots.into_iter().map(|p| Circle::new(p, 4, color.filled())))
+                        .map_err(plot_err)?;
+                }
+            }};
+        }
+        let y_range = lo - ypad..hi + ypad;
+        if log_x {
+            draw!(builder
+                .build_cartesian_2d((x0 / 1.08..x1 * 1.08).log_scale(), y_range)
+                .map_err(plot_err)?);
+        } else {
+            draw!(builder
+                .build_cartesian_2d(x0 - pad..x1 + pad, y_range)
+                .map_err(plot_err)?);
         }
     }
     root.present().map_err(plot_err)?;
@@ -154,25 +194,16 @@ fn step_figure(path: &Path, design: &Design) -> Result<()> {
         .fold(0.0, f64::max)
         .ceil();
     let h = horizon / 500.0;
-    let curves: Vec<(Vec<f64>, Vec<f64>)> = design
-        .points
+    let shown = shown_members(&design.points);
+    let pairs: Vec<StepPair> = shown
         .iter()
-        .map(|p| {
-            (
-                step_response(&p.point.process, h, horizon),
-                step_response(&Plant::Soptd(p.reduced.model).process(), h, horizon),
-            )
+        .map(|p| StepPair {
+            name: p.point.name.clone(),
+            full: step_response(&p.point.process, h, horizon),
+            soptd: step_response(&Plant::Soptd(p.reduced.model).process(), h, horizon),
         })
         .collect();
-    let y_max = curves
-        .iter()
-        .flat_map(|c| c.0.iter().chain(&c.1))
-        .fold(0.0f64, |a, &b| a.max(b));
-    let y_min = curves
-        .iter()
-        .flat_map(|c| c.0.iter().chain(&c.1))
-        .fold(0.0f64, |a, &b| a.min(b));
-    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    let root = SVGBackend::new(path, (900, 760)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root
         .titled(
@@ -183,30 +214,25 @@ fn step_figure(path: &Path, design: &Design) -> Result<()> {
             ("sans-serif", 18),
         )
         .map_err(plot_err)?;
-    let (plot_area, legend_area) = root.split_horizontally(900 - 170);
-    let mut chart = ChartBuilder::on(&plot_area)
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..horizon, (y_min - 0.05 * y_max)..(1.08 * y_max))
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("y (process units per unit input)")
-        .draw()
-        .map_err(plot_err)?;
-    for (i, ((full, soptd), p)) in curves.iter().zip(&design.points).enumerate() {
-        let color = crate::palette::pick(i);
-        step_pair(&mut chart, full, soptd, h, color)?;
-        let y = 40 + 18 * i as i32;
-        legend_area
-            .draw(&PathElement::new(vec![(4, y), (22, y)], color.stroke_width(2)))
-            .map_err(plot_err)?;
-        legend_area
-            .draw(&Text::new(p.point.name.clone(), (28, y - 6), ("sans-serif", 12)))
-            .map_err(plot_err)?;
-    }
+    let y_label = match (
+        SignalSpec::unit_of(design.output.as_ref()),
+        SignalSpec::unit_of(design.actuator.as_ref()),
+    ) {
+        (Some(y), Some(u)) => format!("{} ({y}/{u})", output_name(design)),
+        _ => "y (process units per unit input)".to_string(),
+    };
+    let note = (shown.len() < design.points.len()).then(|| format!("{} of {} shown", shown.len(), design.points.len()));
+    step_panels(&root, "", &pairs, h, horizon, &y_label, note)?;
     root.present().map_err(plot_err)?;
     Ok(())
+}
+
+/// The output's name for labels: the process file's, else "y".
+fn output_name(design: &Design) -> String {
+    design
+        .output
+        .as_ref()
+        .map(|o| o.name.clone())
+        .filter(|n| !n.is_empty())
+        .unwrap_or_else(|| "y".into())
 }

@@ -33,6 +33,8 @@ struct FileSpec {
     #[serde(default)]
     description: String,
     scheduling: Option<SchedulingSpec>,
+    output: Option<SignalSpec>,
+    actuator: Option<SignalSpec>,
     #[serde(default)]
     design: DesignSpec,
     #[serde(default)]
@@ -48,6 +50,35 @@ pub struct SchedulingSpec {
     pub name: String,
     #[serde(default)]
     pub unit: String,
+}
+
+/// The process's measured output (`[output]`) or its actuator, the controller's output u
+/// (`[actuator]`): a name and a unit, for the figures' axes and titles, the units beside
+/// the scenario's CSV and the report.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SignalSpec {
+    #[serde(default)]
+    pub name: String,
+    #[serde(default)]
+    pub unit: String,
+}
+
+impl SignalSpec {
+    /// "name (unit)", "name" or "(unit)" for a label, `fallback` for nothing.
+    pub fn label(spec: Option<&SignalSpec>, fallback: &str) -> String {
+        match spec {
+            Some(s) if !s.name.is_empty() && !s.unit.is_empty() => format!("{} ({})", s.name, s.unit),
+            Some(s) if !s.name.is_empty() => s.name.clone(),
+            Some(s) if !s.unit.is_empty() => format!("{fallback} ({})", s.unit),
+            _ => fallback.to_string(),
+        }
+    }
+
+    /// The unit, if the file gives one.
+    pub fn unit_of(spec: Option<&SignalSpec>) -> Option<&str> {
+        spec.map(|s| s.unit.as_str()).filter(|u| !u.is_empty())
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -143,6 +174,8 @@ pub struct ProcessFile {
     pub name: String,
     pub description: String,
     pub scheduling: Option<SchedulingSpec>,
+    pub output: Option<SignalSpec>,
+    pub actuator: Option<SignalSpec>,
     pub design: DesignSpec,
     pub points: Vec<OperatingPoint>,
     /// Points held out of the design, where the scheduled controller is judged.
@@ -202,6 +235,8 @@ pub fn parse(text: &str) -> Result<ProcessFile> {
         name: spec.name,
         description: spec.description,
         scheduling: spec.scheduling,
+        output: spec.output,
+        actuator: spec.actuator,
         design: spec.design,
         points,
         checks,

@@ -147,6 +147,11 @@ pub struct Design {
     pub name: String,
     pub description: String,
     pub scheduling: Option<file::SchedulingSpec>,
+    /// The measured output and the actuator (u), as the process file names them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub output: Option<file::SignalSpec>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<file::SignalSpec>,
     pub seed: u64,
     pub h: f64,
     /// The tuning cost the design used.
@@ -408,6 +413,8 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
         name: file.name.clone(),
         description: file.description.clone(),
         scheduling: file.scheduling.clone(),
+        output: file.output.clone(),
+        actuator: file.actuator.clone(),
         seed,
         h,
         cost: file.design.cost,
@@ -518,11 +525,14 @@ pid = 0
 fopid = 1
 
 [metrics]
+title = {title}
 setpoint = "controller.r"
 output = "plant.y"
 control = "controller.u"
 schedule = ["controller.Kp", "controller.Ki", "controller.Kd", "controller.lambda", "controller.mu"]
-"#,
+{units}"#,
+        units = units_table(design),
+        title = toml_string(&design.name),
         name = design.name,
         n = design.points.len(),
         h = design.h,
@@ -530,6 +540,36 @@ schedule = ["controller.Kp", "controller.Ki", "controller.Kd", "controller.lambd
         wiring = crate::package::LOOP_CONNECTIONS,
         action = if design.action < 0.0 { ", action = -1" } else { "" },
     )
+}
+
+/// A TOML basic string, quoted and escaped.
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+/// The scenario's `[units]`: the process file's output and actuator units on the signals
+/// that carry them (the generic FMUs' descriptions know none), empty when it gives none.
+fn units_table(design: &Design) -> String {
+    let y = file::SignalSpec::unit_of(design.output.as_ref());
+    let u = file::SignalSpec::unit_of(design.actuator.as_ref());
+    let mut rows = Vec::new();
+    let mut row = |v: &str, unit: String| rows.push(format!("\"{v}\" = {}", toml_string(&unit)));
+    if let Some(y) = y {
+        for v in ["controller.r", "plant.y", "controller.e"] {
+            row(v, y.to_string());
+        }
+    }
+    if let Some(u) = u {
+        row("controller.u", u.to_string());
+    }
+    if let (Some(y), Some(u)) = (y, u) {
+        row("controller.Kp", format!("{u}/{y}"));
+        row("plant.K", format!("{y}/{u}"));
+    }
+    if rows.is_empty() {
+        return String::new();
+    }
+    format!("\n# The process file's units (for the figure's axes and beside the CSV).\n[units]\n{}\n", rows.join("\n"))
 }
 
 /// `fopid design`: check the file (nothing is written when it fails), compute, write the

@@ -96,6 +96,9 @@ pub struct SimulateReport {
     pub start: f64,
     pub stop: f64,
     pub step: f64,
+    /// The unit of each CSV column that has one (from the model descriptions or the
+    /// system's `[units]`): the CSV keeps fmpy's plain names, its units are here.
+    pub units: std::collections::BTreeMap<String, String>,
     pub files: Vec<PathBuf>,
     pub realizations: Vec<RealizationReport>,
     pub distribution: Vec<RatioDistribution>,
@@ -379,10 +382,13 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     let titles: Vec<String> = first
         .trajectories
         .iter()
-        .map(|(c, _)| match c {
-            Some(Controller::Pid) => "RBF-scheduled PID (gain scheduling, Fig. 11)".to_string(),
-            Some(Controller::Fopid) => "RBF-scheduled FOPID (gain and order scheduling, Fig. 12)".to_string(),
-            None => stem.clone(),
+        .map(|(c, _)| match (c, tables.metrics.as_ref().and_then(|m| m.title.as_ref())) {
+            (Some(Controller::Pid), None) => "RBF-scheduled PID (gain scheduling, Fig. 11)".to_string(),
+            (Some(Controller::Fopid), None) => "RBF-scheduled FOPID (gain and order scheduling, Fig. 12)".to_string(),
+            (Some(Controller::Pid), Some(t)) => format!("{t}: RBF-scheduled PID (gain scheduling)"),
+            (Some(Controller::Fopid), Some(t)) => format!("{t}: RBF-scheduled FOPID (gain and order scheduling)"),
+            (None, Some(t)) => t.clone(),
+            (None, None) => stem.clone(),
         })
         .collect();
     let columns: Vec<(&str, &Trajectories)> = titles
@@ -409,6 +415,11 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     if recorded {
         files.push(path);
     }
+    let first_units = first
+        .trajectories
+        .first()
+        .map(|(_, t)| t.unit_map())
+        .unwrap_or_default();
     let realizations: Vec<RealizationReport> = outcomes.drain(..).map(|o| o.report).collect();
     let distribution = distribution(&realizations);
     let metrics_path = options.out.join(format!("{stem}-metrics.json"));
@@ -418,6 +429,7 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
         start: system.start,
         stop: system.stop,
         step: system.step,
+        units: first_units,
         files,
         realizations,
         distribution,

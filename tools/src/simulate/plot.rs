@@ -18,7 +18,22 @@ const SWITCH: RGBColor = RGBColor(148, 103, 189);
 /// Width of the legend strip right of each panel: legends never cover the data.
 const LEGEND_WIDTH: u32 = 150;
 
+/// A panel: its y-axis label, the columns it draws, and whether its range is robust
+/// (spikes beyond the bulk are clipped and marked, see `robust_range`).
+struct Panel<'a> {
+    label: String,
+    names: Vec<&'a String>,
+    robust: bool,
+}
+
+/// A unit for an axis label: the known one, "-" where none is known (the test bench is
+/// normalized, its r, y and u carry none).
+fn unit_or_dash(unit: Option<&str>) -> &str {
+    unit.unwrap_or("-")
+}
+
 /// One column of panels per (title, trajectories); `switch_times` are marked in every panel.
+/// Axis labels carry the units the trajectories know (model descriptions or `[units]`).
 pub fn scenario_figure(
     path: &Path,
     columns: &[(&str, &Trajectories)],
@@ -35,20 +50,41 @@ pub fn scenario_figure(
         .iter()
         .filter(|s| s.ends_with("lambda") || s.ends_with("mu"))
         .collect();
-    // The test bench is normalized (DC gain 1), so r, y and u carry no unit; Ki is per
-    // s^lambda and Kd in s^mu.
-    let mut panels: Vec<(String, Vec<&String>)> = vec![
-        (
-            "set-point r, output y (-)".into(),
-            vec![&signals.setpoint, &signals.output],
-        ),
-        ("control signal u (-)".into(), vec![&signals.control]),
+    let first = columns.first().map(|(_, t)| *t);
+    let unit = |name: &str| first.and_then(|t| t.unit(name));
+    let (y_unit, u_unit) = (unit(&signals.output), unit(&signals.control));
+    let mut panels = vec![
+        Panel {
+            label: format!("set-point r, output y ({})", unit_or_dash(y_unit)),
+            names: vec![&signals.setpoint, &signals.output],
+            robust: false,
+        },
+        // u spikes at a switch (bumpless = false) by far more than it moves otherwise: a
+        // robust range keeps u itself readable, the spikes are marked at the axis edge.
+        Panel {
+            label: format!("control signal u ({})", unit_or_dash(u_unit)),
+            names: vec![&signals.control],
+            robust: true,
+        },
     ];
     if !gains.is_empty() {
-        panels.push(("Kp (-), Ki (s^-λ), Kd (s^μ)".into(), gains));
+        // Kp in u per y, Ki per s^lambda more, Kd per s^mu less.
+        let label = match (y_unit, u_unit) {
+            (Some(y), Some(u)) => format!("Kp ({u}/{y}), Ki (·s^-λ), Kd (·s^μ)"),
+            _ => "Kp (-), Ki (s^-λ), Kd (s^μ)".into(),
+        };
+        panels.push(Panel {
+            label,
+            names: gains,
+            robust: false,
+        });
     }
     if !orders.is_empty() {
-        panels.push(("orders λ, μ (-)".into(), orders));
+        panels.push(Panel {
+            label: "orders λ, μ (-)".into(),
+            names: orders,
+            robust: false,
+        });
     }
     let width = (760 + LEGEND_WIDTH) * columns.len() as u32;
     let height = 230 * panels.len() as u32 + 40;
@@ -57,13 +93,18 @@ pub fn scenario_figure(
     // The same y range in every column, so PID and FOPID compare at a glance.
     let ranges: Vec<(f64, f64)> = panels
         .iter()
-        .map(|(_, names)| {
-            columns
+        .map(|panel| {
+            let values: Vec<f64> = columns
                 .iter()
-                .flat_map(|(_, traj)| names.iter().filter_map(|n| traj.column(n)))
+                .flat_map(|(_, traj)| panel.names.iter().filter_map(|n| traj.column(n)))
                 .flatten()
                 .filter(|v| v.is_finite())
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+                .collect();
+            if panel.robust {
+                robust_range(&values)
+            } else {
+                full_range(&values)
+            }
         })
         .collect();
     let areas = root.split_evenly((1, columns.len()));
@@ -71,20 +112,58 @@ pub fn scenario_figure(
         let area = area.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
         let time = traj.column("time").unwrap_or_default();
         let rows = area.split_evenly((panels.len(), 1));
-        for ((panel, (label, names)), range) in rows.iter().zip(&panels).zip(&ranges) {
-            let series: Vec<(String, Vec<f64>)> = names
+        for ((row, panel), range) in rows.iter().zip(&panels).zip(&ranges) {
+            let series: Vec<Series> = panel
+                .names
                 .iter()
-                .filter_map(|n| traj.column(n).map(|c| (n.to_string(), c)))
+                .filter_map(|n| {
+                    traj.column(n).map(|c| Series {
+                        name: n.to_string(),
+                        values: c,
+                        steps: traj.is_whole(n),
+                    })
+                })
                 .collect();
-            panel_plot(panel, label, &time, &series, *range, switch_times)?;
+            panel_plot(row, &panel.label, &time, &series, *range, switch_times)?;
         }
     }
     root.present().map_err(plot_err)?;
     Ok(())
 }
 
+/// The smallest and largest finite value ((inf, -inf) for none).
+fn full_range(values: &[f64]) -> (f64, f64) {
+    values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
+}
+
+/// The full range, unless a few values lie far outside the bulk: then the bulk (1st to
+/// 99th percentile) widened by its span on each side, and what lies beyond is drawn at the
+/// edge with a mark (`panel_plot`).
+pub fn robust_range(values: &[f64]) -> (f64, f64) {
+    let (lo, hi) = full_range(values);
+    if values.len() < 100 {
+        return (lo, hi);
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
+    let (q1, q99) = (at(0.01), at(0.99));
+    let span = (q99 - q1).max(1e-9 * q99.abs().max(1.0));
+    (lo.max(q1 - span), hi.min(q99 + span))
+}
+
+/// One curve of a panel.
+struct Series {
+    name: String,
+    values: Vec<f64>,
+    /// An Integer or Boolean variable: drawn as steps (held between samples), not ramps.
+    steps: bool,
+}
+
 /// Without a `[metrics]` table: one panel per recorded variable (the first `MAX_PANELS`), a column
-/// per run.
+/// per run; each labelled with its unit, Integer and Boolean variables drawn as steps.
 pub fn recorded_figure(path: &Path, columns: &[(&str, &Trajectories)]) -> Result<(), MasterError> {
     const MAX_PANELS: usize = 12;
     let Some((_, first)) = columns.first() else {
@@ -108,11 +187,17 @@ pub fn recorded_figure(path: &Path, columns: &[(&str, &Trajectories)]) -> Result
         let time = traj.column("time").unwrap_or_default();
         for (panel, name) in area.split_evenly((names.len(), 1)).iter().zip(&names) {
             let values = traj.column(name).unwrap_or_default();
-            let range = values
-                .iter()
-                .filter(|v| v.is_finite())
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-            panel_plot(panel, name, &time, &[(name.to_string(), values)], range, &[])?;
+            let range = full_range(&values.iter().copied().filter(|v| v.is_finite()).collect::<Vec<_>>());
+            let label = match traj.unit(name) {
+                Some(u) => format!("{name} ({u})"),
+                None => name.to_string(),
+            };
+            let series = [Series {
+                name: name.to_string(),
+                values,
+                steps: traj.is_whole(name),
+            }];
+            panel_plot(panel, &label, &time, &series, range, &[])?;
         }
     }
     root.present().map_err(plot_err)?;
@@ -123,7 +208,7 @@ fn panel_plot(
     area: &DrawingArea<SVGBackend, Shift>,
     label: &str,
     time: &[f64],
-    series: &[(String, Vec<f64>)],
+    series: &[Series],
     (mut lo, mut hi): (f64, f64),
     switch_times: &[f64],
 ) -> Result<(), MasterError> {
@@ -134,6 +219,8 @@ fn panel_plot(
     if !lo.is_finite() {
         (lo, hi) = (0.0, 1.0);
     }
+    // Values beyond [lo, hi] (a robust range) are drawn at its edge and marked.
+    let (clip_lo, clip_hi) = (lo, hi);
     let pad = ((hi - lo) * 0.08).max(1e-3);
     lo -= pad;
     hi += pad;
@@ -167,9 +254,19 @@ fn panel_plot(
     // extremes (switching spikes) are kept by taking each bucket's min and max.
     let buckets = 1500usize;
     let mut legend: Vec<(String, RGBAColor, bool)> = Vec::new();
-    for (i, (name, values)) in series.iter().enumerate() {
+    let mut clipped: Vec<(f64, f64, f64)> = Vec::new();
+    for (i, s) in series.iter().enumerate() {
         let color = crate::palette::pick(i);
-        let points = thin(time, values, buckets);
+        let mut points = thin(time, &s.values, buckets);
+        if s.steps {
+            points = held(&points);
+        }
+        for &(t, v) in &points {
+            if v > clip_hi || v < clip_lo {
+                clipped.push((t, v, if v > clip_hi { clip_hi } else { clip_lo }));
+            }
+        }
+        let points: Vec<(f64, f64)> = points.into_iter().map(|(t, v)| (t, v.clamp(clip_lo, clip_hi))).collect();
         // Every second series of a panel dashed, drawn over the one before: curves that
         // coincide (the PID's lambda = mu = 1) both stay visible.
         let dashed = i % 2 == 1;
@@ -182,7 +279,17 @@ fn panel_plot(
                 .draw_series(LineSeries::new(points, color.stroke_width(2)))
                 .map_err(plot_err)?;
         }
-        legend.push((name.clone(), color, dashed));
+        legend.push((s.name.clone(), color, dashed));
+    }
+    if !clipped.is_empty() {
+        // A triangle at the edge where a value lies beyond it, pointing the way it goes.
+        chart
+            .draw_series(clipped.iter().map(|&(t, v, edge)| {
+                let up = v > edge;
+                let y = if up { edge + 0.5 * pad } else { edge - 0.5 * pad };
+                TriangleMarker::new((t, y), if up { 5 } else { -5 }, BLACK.filled())
+            }))
+            .map_err(plot_err)?;
     }
     if !switch_times.is_empty() {
         legend.push(("switch".into(), SWITCH.to_rgba(), true));
@@ -206,7 +313,41 @@ fn panel_plot(
             .draw(&Text::new(name.clone(), (32, y - 6), ("sans-serif", 12)))
             .map_err(plot_err)?;
     }
+    if !clipped.is_empty() {
+        let (min, max) = clipped
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, v, _)| (a.min(v), b.max(v)));
+        let y = 20 + 18 * legend.len() as i32;
+        legend_area
+            .draw(&TriangleMarker::new((15, y), 5, BLACK.filled()))
+            .map_err(plot_err)?;
+        legend_area
+            .draw(&Text::new("beyond the axis:", (32, y - 6), ("sans-serif", 12)))
+            .map_err(plot_err)?;
+        let range = if min.is_finite() && max.is_finite() && min < clip_lo && max > clip_hi {
+            format!("{} .. {}", crate::out::number(min, 3), crate::out::number(max, 3))
+        } else if max > clip_hi {
+            format!("up to {}", crate::out::number(max, 3))
+        } else {
+            format!("down to {}", crate::out::number(min, 3))
+        };
+        legend_area
+            .draw(&Text::new(range, (32, y + 8), ("sans-serif", 12)))
+            .map_err(plot_err)?;
+    }
     Ok(())
+}
+
+/// A sampled Integer or Boolean drawn as it is: held from each sample to the next.
+fn held(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(2 * points.len());
+    for (k, &(t, v)) in points.iter().enumerate() {
+        if k > 0 && points[k - 1].1 != v {
+            out.push((t, points[k - 1].1));
+        }
+        out.push((t, v));
+    }
+    out
 }
 
 fn thin(time: &[f64], values: &[f64], buckets: usize) -> Vec<(f64, f64)> {
@@ -234,4 +375,32 @@ fn thin(time: &[f64], values: &[f64], buckets: usize) -> Vec<(f64, f64)> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_few_spikes_are_clipped_a_real_excursion_is_not() {
+        // u about 1 with three samples of a switching spike at -30 and +20.
+        let mut u: Vec<f64> = (0..1000).map(|k| 1.0 + 0.5 * (k as f64 * 0.01).sin()).collect();
+        u[100] = -30.0;
+        u[500] = 20.0;
+        u[501] = 15.0;
+        let (lo, hi) = robust_range(&u);
+        assert!(lo > -2.0 && hi < 4.0, "spikes clipped: {lo}..{hi}");
+        assert!(lo <= 0.5 && hi >= 1.5, "the bulk is inside: {lo}..{hi}");
+        // A step to 20 that lasts (a tenth of the run) is no spike: the full range.
+        let mut v: Vec<f64> = (0..1000).map(|k| 1.0 + 0.5 * (k as f64 * 0.01).sin()).collect();
+        v[..100].iter_mut().for_each(|x| *x = 20.0);
+        assert_eq!(robust_range(&v).1, 20.0);
+    }
+
+    #[test]
+    fn an_integer_is_drawn_held_between_samples() {
+        let points = [(0.0, 1.0), (1.0, 1.0), (2.0, 3.0), (3.0, 3.0)];
+        // 1 until t = 2, then a vertical edge to 3: no ramp from (1, 1) to (2, 3).
+        assert_eq!(held(&points), vec![(0.0, 1.0), (1.0, 1.0), (2.0, 1.0), (2.0, 3.0), (3.0, 3.0)]);
+    }
 }

@@ -31,6 +31,10 @@ pub struct MetricsEntry {
     /// Scheduled parameters to plot under the responses (Kp, Ki, Kd, then the orders).
     #[serde(default)]
     pub schedule: Vec<String>,
+    /// What the figure's columns are titled after (a user's process); default: the
+    /// paper's Figs. 11 and 12.
+    #[serde(default)]
+    pub title: Option<String>,
 }
 
 /// The paper's tables of one system, checked against it.
