@@ -1,12 +1,13 @@
-//! `fopid package`: builds the FMU shared libraries and writes `dist/*.fmu` with their
-//! model descriptions, `modelDescription/<id>.xml`, which each FMU crate generates from its
-//! variable table and checks in its own tests (`fmi2_slave::testing::check_generated_files`).
-//! This crate knows the FMUs only by this list: it links no FMU and no FMI export layer.
+//! `fopid package`: writes `dist/*.fmu` from what is built into `fopid`: each FMU's shared
+//! library (built by `tools/build.rs`) and its model description, `modelDescription/<id>.xml`,
+//! which each FMU crate generates from its variable table and checks in its own tests
+//! (`fmi2_slave::testing::check_generated_files`). So an installed `fopid` packages with no
+//! source tree and no Rust toolchain. This crate knows the FMUs only by this list: it links
+//! no FMU and no FMI export layer.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Where a resource file comes from.
 pub enum Resource {
@@ -19,20 +20,28 @@ pub enum Resource {
     Bench(&'static str),
 }
 
-/// One FMU: its model identifier, the cargo package of its library, its resources.
+/// One FMU: its model identifier, the cargo package of its library, the library and the
+/// model description as built, its resources.
 pub struct FmuSpec {
     pub model_identifier: &'static str,
     pub package: &'static str,
+    /// The shared library, as `tools/build.rs` built it for this machine's platform.
+    pub library: &'static [u8],
+    pub model_description: &'static str,
     /// (name in resources/, where it comes from)
     pub resources: &'static [(&'static str, Resource)],
 }
 
 /// The project's FMUs: the one list packaging and the tests use. A new FMU is a folder with
-/// its crate (a cdylib with `export_fmi2!`, see README's architecture) and a line here.
+/// its crate (a cdylib with `export_fmi2!`, see README's architecture) and an entry here
+/// (`tools/build.rs` builds every cdylib of the workspace and names it
+/// `FOPID_FMU_LIBRARY_<PACKAGE>`).
 pub const FMUS: [FmuSpec; 2] = [
     FmuSpec {
         model_identifier: "FopidController",
         package: "fopid-controller-fmu",
+        library: include_bytes!(env!("FOPID_FMU_LIBRARY_FOPID_CONTROLLER_FMU")),
+        model_description: include_str!("../../modelDescription/FopidController.xml"),
         resources: &[
             ("rbf.json", Resource::Data("rbf.json")),
             ("schedule.json", Resource::Data("schedule.json")),
@@ -41,6 +50,8 @@ pub const FMUS: [FmuSpec; 2] = [
     FmuSpec {
         model_identifier: "TestBenchPlant",
         package: "test-bench-plant-fmu",
+        library: include_bytes!(env!("FOPID_FMU_LIBRARY_TEST_BENCH_PLANT_FMU")),
+        model_description: include_str!("../../modelDescription/TestBenchPlant.xml"),
         resources: &[
             ("reduced.json", Resource::Bench("data/reduced.json")),
             ("processes.json", Resource::OptionalData("processes.json")),
@@ -76,89 +87,28 @@ from = "controller.u"
 to = "plant.u"
 "#;
 
-pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tools/ is in the workspace")
-        .to_path_buf()
-}
-
-/// Builds the cdylibs in release mode and returns each package's library path.
-pub fn build_libraries(root: &Path) -> Result<Vec<(String, PathBuf)>> {
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.current_dir(root)
-        .args(["build", "--release", "--message-format=json-render-diagnostics"]);
-    for f in &FMUS {
-        cmd.args(["-p", f.package]);
-    }
-    eprintln!("package: building the FMU libraries (cargo build --release; up to a minute the first time)");
-    let out = cmd
-        .output()
-        .context("cannot run cargo to build the FMU libraries (is cargo on PATH?)")?;
-    if !out.status.success() {
-        bail!(
-            "building the FMU libraries failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-    let mut libs = Vec::new();
-    for message in cargo_metadata::Message::parse_stream(out.stdout.as_slice()) {
-        let message = message.context("cannot read cargo's build messages")?;
-        let cargo_metadata::Message::CompilerArtifact(artifact) = message else {
-            continue;
-        };
-        if !artifact.target.kind.iter().any(|k| k.to_string() == "cdylib") {
-            continue;
-        }
-        let Some(spec) = FMUS
-            .iter()
-            .find(|f| artifact.target.name == f.package.replace('-', "_"))
-        else {
-            continue;
-        };
-        if let Some(file) = artifact.filenames.iter().find(|f| f.as_str().ends_with(".so")) {
-            libs.push((spec.package.to_string(), PathBuf::from(file.as_std_path())));
-        }
-    }
-    for f in &FMUS {
-        if !libs.iter().any(|(p, _)| p == f.package) {
-            bail!("cargo built no shared library for {}", f.package);
-        }
-    }
-    Ok(libs)
-}
-
 /// Writes one .fmu: fixed timestamps and sorted entries, so equal inputs give equal bytes.
-pub fn write_fmu(path: &Path, spec: &FmuSpec, library: &Path, data: &Path) -> Result<()> {
+pub fn write_fmu(path: &Path, spec: &FmuSpec, data: &Path) -> Result<()> {
     let id = spec.model_identifier;
-    let description = workspace_root().join("modelDescription").join(format!("{id}.xml"));
     let mut entries: Vec<(String, Vec<u8>)> = vec![
-        (
-            "modelDescription.xml".into(),
-            std::fs::read(&description).with_context(|| format!("cannot read {}", description.display()))?,
-        ),
-        (
-            format!("binaries/linux64/{id}.so"),
-            std::fs::read(library).with_context(|| format!("cannot read {}", library.display()))?,
-        ),
+        ("modelDescription.xml".into(), spec.model_description.as_bytes().to_vec()),
+        (format!("binaries/linux64/{id}.so"), spec.library.to_vec()),
     ];
     for (name, source) in spec.resources {
         let bytes = match source {
-            Resource::Data(file) => {
-                let src = data.join(file);
-                std::fs::read(&src).with_context(|| {
-                    format!(
-                        "cannot read {} (run the pipeline first: fopid reduce, tune, train; or fopid design)",
-                        src.display()
-                    )
-                })?
-            }
+            // The default data/ falls back to the copy built into fopid (pipeline::read_text).
+            Resource::Data(file) => crate::pipeline::read_text(&data.join(file))
+                .with_context(|| "run the pipeline first (fopid reduce, tune, train) or fopid design, or pass --data")?
+                .into_bytes(),
             Resource::OptionalData(file) => match std::fs::read(data.join(file)) {
                 Ok(bytes) => bytes,
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
                 Err(e) => return Err(e).with_context(|| format!("cannot read {}", data.join(file).display())),
             },
-            Resource::Bench(file) => crate::pipeline::read_text(&workspace_root().join(file))?.into_bytes(),
+            Resource::Bench(file) => crate::pipeline::shipped(file)
+                .with_context(|| format!("{file} is not built into fopid"))?
+                .as_bytes()
+                .to_vec(),
         };
         entries.push((format!("resources/{name}"), bytes));
     }
@@ -191,18 +141,12 @@ pub fn write_fmu(path: &Path, spec: &FmuSpec, library: &Path, data: &Path) -> Re
     Ok(())
 }
 
+/// Writes every FMU into `out` with the resources of `data`.
 pub fn package(out: &Path, data: &Path) -> Result<Vec<PathBuf>> {
-    let root = workspace_root();
-    let libs = build_libraries(&root)?;
     FMUS.iter()
         .map(|spec| {
-            let lib = &libs
-                .iter()
-                .find(|(p, _)| p == spec.package)
-                .expect("checked in build_libraries")
-                .1;
             let path = out.join(format!("{}.fmu", spec.model_identifier));
-            write_fmu(&path, spec, lib, data)?;
+            write_fmu(&path, spec, data)?;
             Ok(path)
         })
         .collect()

@@ -76,10 +76,28 @@ const SHIPPED: [(&str, &str); 7] = [
     ),
 ];
 
-/// The text of `path`, or of the shipped copy for a default `data/` path missing here.
+/// The shipped copy of `name` (`data/NAME`) built into the binary.
+pub fn shipped(name: &str) -> Option<&'static str> {
+    SHIPPED.iter().find(|(n, _)| *n == name).map(|(_, text)| *text)
+}
+
+/// The text of `path`, or of the shipped copy for a default `data/` path missing here. A
+/// `data/NAME` here that differs from the built-in copy is used, with a note on stderr
+/// (once per file): the pipeline reads what its previous step wrote, and a stray
+/// `./data/schedule.json` does not replace the built-in map unnoticed.
 pub fn read_text(path: &Path) -> Result<String> {
     match std::fs::read_to_string(path) {
-        Ok(text) => Ok(text),
+        Ok(text) => {
+            if let Some((name, built_in)) = SHIPPED.iter().find(|(name, _)| Path::new(name) == path) {
+                if *built_in != text {
+                    note_once(format!(
+                        "note: using {name} of this directory, which differs from the copy built into fopid \
+                         (give it as ./{name} to use it without this note; run fopid elsewhere for the built-in one)"
+                    ));
+                }
+            }
+            Ok(text)
+        }
         Err(e) => {
             if let Some((_, text)) = SHIPPED.iter().find(|(name, _)| Path::new(name) == path) {
                 return Ok(text.to_string());
@@ -91,6 +109,16 @@ pub fn read_text(path: &Path) -> Result<String> {
                 )
             })
         }
+    }
+}
+
+/// Prints a note on stderr the first time it is given.
+fn note_once(note: String) {
+    static SAID: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    let mut said = SAID.lock().unwrap_or_else(|e| e.into_inner());
+    if !said.contains(&note) {
+        eprintln!("{note}");
+        said.push(note);
     }
 }
 
