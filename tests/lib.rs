@@ -16,7 +16,7 @@ pub fn data(name: &str) -> PathBuf {
 
 /// `dist/NAME`, the packaged FMU the master tests run. When the FMUs are missing (a plain
 /// `cargo test` in a fresh clone) they are packaged first, once per test process, as
-/// `fopid package` does (a release build of the two cdylibs, about a minute the first time).
+/// `fopid package` does (from the libraries `tools/build.rs` built into the tools crate).
 /// Present FMUs are used as they are: `tools/run-tests.sh` packages them before the tests.
 pub fn dist(name: &str) -> PathBuf {
     static PACKAGED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();

@@ -255,7 +255,7 @@ fn count_and_margins(d: usize, smooth: impl Fn(Complex<f64>) -> Complex<f64>) ->
         theta = next_theta;
         g = next_g;
     }
-    if grid.iter().any(|(_, g)| !(g.re.is_finite() && g.im.is_finite())) {
+    if grid.iter().any(|(_, g)| !(g.norm() < HUGE_RESPONSE)) || grid.len() >= MAX_GRID {
         return None;
     }
     let rho_d = rho.powf(-(d as f64));
@@ -337,6 +337,14 @@ fn count_and_margins(d: usize, smooth: impl Fn(Complex<f64>) -> Complex<f64>) ->
     })
 }
 
+/// A loop response this large (or not finite) is no loop to analyze: the gains or the
+/// model overflow (next to the integrators' pole the contour keeps 1e-7 away, so even an
+/// order-3 integral part with K Ki = 1e3 stays below 1e25).
+const HUGE_RESPONSE: f64 = 1e150;
+
+/// The most frequency points the check takes; a real loop needs a few thousand.
+const MAX_GRID: usize = 200_000;
+
 /// Appends the grid points after `a` up to and including `b`, splitting the interval while
 /// the log-linear interpolation misses the response at its geometric midpoint.
 fn refine(
@@ -349,6 +357,15 @@ fn refine(
     let mid = (a.0 * b.0).sqrt();
     if depth < 24 && mid > a.0 && mid < b.0 {
         let g = at(mid);
+        if !(g.norm() < HUGE_RESPONSE) || grid.len() >= MAX_GRID {
+            // An overflowing response (a gain of 1e308, a model gain of 1e-300) is refused by
+            // the caller; refining it would split 2^24 times per interval (minutes,
+            // gigabytes), as its interpolation error is inf / inf. The grid's size is bounded
+            // whatever the response does.
+            grid.push((mid, g));
+            grid.push(b);
+            return;
+        }
         let guess = a.1 * ((b.1 / a.1).ln() * 0.5).exp();
         let error = (g - guess).norm() / g.norm().max(guess.norm()).max(1e-300);
         // Also split where the smooth part turns fast: its phase over the interval must stay
@@ -446,6 +463,16 @@ mod tests {
         assert!((c.ms / ((1.0 + q) / (2.0 * q)) - 1.0).abs() < 1e-6, "{c:?}");
         // |L| < 1 everywhere but at z = 1, where it is 1: no gain crossover inside.
         assert!(c.phase_margin.is_infinite(), "{c:?}");
+    }
+
+    #[test]
+    fn an_overflowing_loop_is_refused_at_once() {
+        // Kp = 1e308: the response overflows at every frequency. The check answers (not
+        // stable) instead of refining the grid 2^24 times per interval.
+        let c = check_loop(&FopidParams::pid(1e308, 0.4, 0.3), &model(1.0, 0.1, 1.0, 0.4), 0.05);
+        assert!(!c.stable);
+        let c = check_loop(&FopidParams::pid(1.0, 0.4, 0.3), &model(1e300, 0.1, 1.0, 0.4), 0.05);
+        assert!(!c.stable);
     }
 
     #[test]

@@ -378,3 +378,99 @@ def test_units_come_from_the_descriptions_and_the_units_table(tmp_path):
     system = units_system(tmp_path, '[units]\n"plant.nothing" = "degC"')
     out = run("simulate", system, "--out", tmp_path / "out", "-q")
     assert out.returncode == 2 and "plant.nothing" in out.stderr, out.stderr
+
+
+def test_an_installed_fopid_needs_no_source_tree_and_no_cargo(tmp_path):
+    """The binary alone, copied elsewhere as `cargo install` copies it, run from an empty
+    directory with no cargo on PATH: every subcommand works, and `package` writes the same
+    FMUs as the project's dist/ (the libraries and model descriptions are built into it)."""
+    import os
+    import shutil
+
+    binary = tmp_path / "bin" / "fopid"
+    binary.parent.mkdir()
+    shutil.copy2(FOPID, binary)
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
+    assert shutil.which("cargo", path=env["PATH"]) is None, "cargo must not be reachable"
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "e.csv").write_text(E_CSV)
+    shutil.copy(ROOT / "examples" / "water-heater.toml", work / "water-heater.toml")
+
+    def fopid(*args):
+        p = subprocess.run([str(binary), *map(str, args)], capture_output=True, text=True, cwd=work, env=env)
+        assert p.returncode == 0, (args, p.stderr)
+        return p
+
+    fopid("package", "--out", "dist")
+    for f in ["FopidController.fmu", "TestBenchPlant.fmu"]:
+        assert (work / "dist" / f).read_bytes() == open(fmu_path(f[:-4]), "rb").read(), f
+    fopid("table")
+    fopid("evaluate", "--plant", "P2:0.35")
+    fopid("tune", "--plant", "P2:0.35", "--generations", "2")
+    fopid("reduce", "--out", "r.json", "-q")
+    fopid("train", "--out", "schedule.json", "-q")
+    fopid("train", "--network", "paper", "--out", "rbf.json", "-q")
+    fopid("figures", "--out", "figures", "-q")
+    fopid("respond", "--controller", "0.8,0.4,0.3,0.97,0.6", "--input", "e.csv")
+    fopid("offgrid", "--per-family", "1", "--out", "o.json", "--figure", "o.svg", "-q")
+    fopid("design", "water-heater.toml", "--out", "wh", "-q")
+    assert (work / "wh" / "FopidController.fmu").is_file()
+    fopid("simulate", "wh/scenario.toml", "--compare", "pid,fopid", "--out", "sim", "-q")
+    assert not any(p.name == "data" for p in work.iterdir()), "nothing read or written under ./data"
+    assert os.listdir(tmp_path / "bin") == ["fopid"]
+
+
+ODD_NUMBERS = ["0", "-1", "-0", "nan", "NaN", "inf", "-inf", "1e308", "1e-300", "4.9e-324",
+               "18446744073709551616", "1e", "x", "", "0x10", " 1"]
+
+
+@pytest.mark.parametrize(
+    "args,option",
+    [
+        (["tune", "--plant", "P2:0.35", "--generations", "1"], "--step"),
+        (["tune", "--plant", "P2:0.35", "--step", "0.05"], "--generations"),
+        (["tune", "--plant", "P2:0.35", "--generations", "1"], "--seed"),
+        (["tune", "--generations", "1"], "--plant=P2:"),
+        (["tune", "--generations", "1"], "--plant=P1:"),
+        (["tune", "--generations", "1"], "--soptd=1,1,1,"),
+        (["tune", "--generations", "1"], "--soptd=1,"),
+        (["evaluate"], "--plant=P3:"),
+        (["evaluate"], "--plant=P4:"),
+        (["evaluate"], "--soptd=2,0.8,"),
+        (["evaluate"], "--soptd="),
+        (["evaluate", "--plant", "P2:0.35"], "--controller=0.8,0.4,0.3,0.97,"),
+        (["evaluate", "--plant", "P2:0.35"], "--controller=0.8,"),
+        (["respond", "--controller", "0.8,0.4,0.3,0.97,0.6", "--input", "{tmp}/e.csv"], "--step"),
+        (["respond", "--input", "{tmp}/e.csv"], "--controller=1,1,1,1,"),
+        (["respond", "--input", "{tmp}/e.csv"], "--controller=1,"),
+        (["simulate", "{tmp}/units.toml", "--out", "{tmp}/s"], "--runs"),
+        (["simulate", "{tmp}/units.toml", "--out", "{tmp}/s", "--runs", "2"], "--seed"),
+        (["offgrid", "--out", "{tmp}/o.json", "--figure", "{tmp}/o.svg", "--seed", "1"], "--per-family"),
+        (["reduce", "--out", "{tmp}/r.json"], "--seed"),
+        (["design", ROOT / "examples/water-heater.toml", "--out", "{tmp}/d", "--no-package"], "--time-limit"),
+    ],
+)
+def test_no_number_makes_a_subcommand_panic_or_run_away(tmp_path, args, option):
+    """Fuzz-style: every numeric option with the numbers a user or a script may pass by
+    mistake. Each run ends within 30 s with status 0 (accepted and done), 2 (refused, with a
+    message) or 3 (a result flagged), never a panic (101) or a run without end. Values that
+    would start long work (offgrid with many plants, a design with no time limit) are
+    refused or stopped by the time limit the test passes."""
+    (tmp_path / "e.csv").write_text(E_CSV)
+    units_system(tmp_path, "")
+    for value in ODD_NUMBERS:
+        if option == "--time-limit" and value in ("inf", "1e308", "18446744073709551616"):
+            continue  # the limit is no limit: the design would run (tested in test_design.py)
+        full = [str(a).replace("{tmp}", str(tmp_path)) for a in args]
+        arg = f"{option}{value}" if option.endswith((":", ",", "=")) else f"{option}={value}"
+        try:
+            p = subprocess.run([str(FOPID), *full, arg, "-q"] if full[0] in ("offgrid", "reduce", "design", "simulate")
+                               else [str(FOPID), *full, arg],
+                               capture_output=True, text=True, timeout=30)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"{' '.join(full)} {arg}: still running after 30 s")
+        assert p.returncode in (0, 2, 3), (arg, p.returncode, p.stderr[-2000:])
+        assert "panicked" not in p.stderr, (arg, p.stderr[-2000:])
+        if p.returncode == 2:
+            assert p.stderr.strip(), (arg, "a refusal says why")

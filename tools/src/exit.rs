@@ -17,3 +17,28 @@ pub const BAD_RESULT: u8 = 3;
 pub const HELP: &str = "Exit status (every subcommand): 0 success; 1 a run an FMU stopped (Discard, Error or Fatal; \
 the results so far are kept); 2 bad input (the message says what to fix); 3 a result that must not pass: a loop that \
 diverged, is unstable or does not track, or a design with a problem.";
+
+/// The status of work that ran: a run an FMU stopped comes first (its results are
+/// incomplete, so a judgement of them is not the news), then a bad result, else success.
+pub fn of_outcome(stopped_runs: usize, bad_results: usize) -> u8 {
+    if stopped_runs > 0 {
+        RUN_STOPPED
+    } else if bad_results > 0 {
+        BAD_RESULT
+    } else {
+        OK
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stopped_run_outranks_a_bad_result() {
+        assert_eq!(of_outcome(0, 0), OK);
+        assert_eq!(of_outcome(0, 2), BAD_RESULT);
+        assert_eq!(of_outcome(1, 0), RUN_STOPPED);
+        assert_eq!(of_outcome(1, 5), RUN_STOPPED);
+    }
+}

@@ -41,7 +41,8 @@ enum Command {
     Figures(FiguresArgs),
     /// Evaluate one controller on one plant: J on the reduced model and on the full process.
     Evaluate(EvaluateArgs),
-    /// Build the FMUs: dist/FopidController.fmu and dist/TestBenchPlant.fmu.
+    /// Write the FMUs: dist/FopidController.fmu and dist/TestBenchPlant.fmu (their libraries
+    /// are built into fopid: no source tree or Rust toolchain needed).
     Package(PackageArgs),
     /// Run one controller on an error signal (CSV: time,e, held from each time to the next)
     /// and print u at every sample as CSV.
@@ -123,7 +124,7 @@ struct DesignArgs {
     /// default is 1).
     #[arg(long)]
     seed: Option<u64>,
-    /// Write the data, figures and report only: no FMUs, no scenario run (no cargo needed).
+    /// Write the data, figures and report only: no FMUs, no scenario run.
     #[arg(long)]
     no_package: bool,
     /// Print the report as JSON on stdout.
@@ -219,7 +220,8 @@ struct PackageArgs {
     #[arg(long, default_value = "dist")]
     out: PathBuf,
     /// Directory with the controller's rbf.json and schedule.json and, from `fopid design`,
-    /// the plant's processes.json (the plant's test-bench table is always the shipped one).
+    /// the plant's processes.json (the plant's test-bench table is always the shipped one);
+    /// files missing from the default data/ are the copies built into fopid.
     #[arg(long, default_value = "data")]
     data: PathBuf,
 }
@@ -321,9 +323,10 @@ struct TrainArgs {
     /// Where to write the networks [default: data/schedule.json for map, data/rbf.json for paper].
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Where to write the map's cross-validation and leave-one-out report (map only).
-    #[arg(long, default_value = "data/schedule-report.json")]
-    report: PathBuf,
+    /// Where to write the map's cross-validation and leave-one-out report (map only)
+    /// [default: beside --out, as <name>-report.json: data/schedule-report.json].
+    #[arg(long)]
+    report: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -521,6 +524,9 @@ fn tuning_settings(a: &TuneArgs) -> Result<TuningSettings> {
 
 /// The fewest samples a tuning horizon may have: with fewer, eq. 8's sum is no integral.
 const MIN_HORIZON_SAMPLES: f64 = 50.0;
+/// The most: the GA simulates thousands of loops, each this long (a 20 s horizon at
+/// 0.1 ms); a smaller step would run for hours, or, at 1e-300 s, forever.
+const MAX_HORIZON_SAMPLES: f64 = 200_000.0;
 
 fn check_horizon(settings: &TuningSettings, model: &plant_science::SoptdModel, what: &str) -> Result<()> {
     let horizon = settings.cost.horizon(model);
@@ -531,6 +537,15 @@ fn check_horizon(settings: &TuningSettings, model: &plant_science::SoptdModel, w
             settings.cost.h,
             num(horizon),
             num(horizon / MIN_HORIZON_SAMPLES)
+        );
+    }
+    if samples > MAX_HORIZON_SAMPLES {
+        bail!(
+            "--step {} gives {samples:.0} samples over the {} s horizon of {what}, more than {MAX_HORIZON_SAMPLES} \
+             (the GA simulates thousands of such loops); use a step of at least {} s",
+            settings.cost.h,
+            num(horizon),
+            num(horizon / MAX_HORIZON_SAMPLES)
         );
     }
     Ok(())
@@ -680,6 +695,7 @@ fn train(a: TrainArgs) -> Result<()> {
     let tuned: TunedFile = pipeline::read_json(&tuned_path)?;
     match a.network {
         NetworkArg::Paper => {
+            fopid_tools::out::writable_file(&out, "--out")?;
             let rbf = pipeline::train(&tuned)?;
             pipeline::write_json(&out, &rbf)?;
             eprintln!(
@@ -689,9 +705,15 @@ fn train(a: TrainArgs) -> Result<()> {
             );
         }
         NetworkArg::Map => {
+            let report_path = a.report.clone().unwrap_or_else(|| {
+                let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("schedule");
+                out.with_file_name(format!("{stem}-report.json"))
+            });
+            fopid_tools::out::writable_file(&out, "--out")?;
+            fopid_tools::out::writable_file(&report_path, "--report")?;
             let (maps, report) = fopid_tools::mapfit::train_maps(&tuned, a.quiet)?;
             pipeline::write_json(&out, &maps)?;
-            pipeline::write_json(&a.report, &report)?;
+            pipeline::write_json(&report_path, &report)?;
             for (name, r) in [("PID", &report.pid), ("FOPID", &report.fopid)] {
                 let mut loo: Vec<f64> = r.leave_one_out.iter().map(|l| l.ratio).collect();
                 loo.sort_by(f64::total_cmp);
@@ -707,7 +729,7 @@ fn train(a: TrainArgs) -> Result<()> {
             eprintln!(
                 "wrote the maps to {} and the report to {}",
                 out.display(),
-                a.report.display()
+                report_path.display()
             );
         }
     }
@@ -740,6 +762,16 @@ fn parse_params(text: &str) -> Result<FopidParams> {
         bail!(
             "--controller takes 3 (PID) or 5 (FOPID) comma-separated numbers, got {}",
             v.len()
+        );
+    }
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        bail!("--controller '{text}': {x} is no number a controller can use; give finite gains and orders");
+    }
+    let max = controller_science::fo::MAX_ORDER;
+    if let Some(order) = v.iter().skip(3).find(|o| !(-max..=max).contains(*o)) {
+        bail!(
+            "--controller '{text}': the order {order:e} is outside [-{max}, {max}], the orders the fractional operators \
+             realize (lambda and mu of eq. 7 are usually in (0, 2))"
         );
     }
     Ok(FopidParams::from_slice(&v))
@@ -881,6 +913,7 @@ fn respond(a: RespondArgs) -> Result<()> {
     // (sample index, e): e from that sample on.
     let mut changes: Vec<(u64, f64)> = Vec::new();
     let mut t0 = None;
+    let mut last_time: Option<f64> = None;
     for (i, line) in lines {
         let n = i + 1;
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -905,9 +938,17 @@ fn respond(a: RespondArgs) -> Result<()> {
         if k > MAX_RESPOND_SAMPLES {
             bail!("{file} line {n}: time {t} is {k:e} samples after t0, more than {MAX_RESPOND_SAMPLES:e}");
         }
-        if changes.last().is_some_and(|&(last, _)| k as u64 <= last) {
+        if last_time.is_some_and(|last| t <= last) {
             bail!("{file} line {n}: time {t} is not after the line before's: times must increase");
         }
+        if changes.last().is_some_and(|&(last, _)| k as u64 <= last) {
+            bail!(
+                "{file} line {n}: time {t} is the same sample instant as the line before's (step = {} s): give one \
+                 row per sample instant, or a smaller --step",
+                num(h)
+            );
+        }
+        last_time = Some(t);
         changes.push((k as u64, e));
     }
     let Some(start) = t0 else {
@@ -1007,13 +1048,7 @@ fn simulate(a: SimulateArgs) -> ExitCode {
             exit::BAD_RESULT
         );
     }
-    if !stopped.is_empty() {
-        ExitCode::from(exit::RUN_STOPPED)
-    } else if !diverged.is_empty() {
-        ExitCode::from(exit::BAD_RESULT)
-    } else {
-        ExitCode::SUCCESS
-    }
+    ExitCode::from(exit::of_outcome(stopped.len(), diverged.len()))
 }
 
 fn offgrid(a: OffgridArgs) -> Result<()> {
@@ -1081,18 +1116,22 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
         );
     }
     let problems = report::problems(&d, scenario.as_ref());
-    if !problems.is_empty() {
+    let stopped = scenario.as_ref().map_or(0, |s| s.stopped);
+    let status = exit::of_outcome(stopped, problems.len());
+    if stopped > 0 {
         eprintln!(
-            "error: the design has {} problem(s); exit status {}:",
-            problems.len(),
-            exit::BAD_RESULT
+            "error: an FMU stopped {stopped} of the scenario's runs (its messages are above; the results up to then are \
+             in {}); exit status {status}",
+            a.out.join("scenario").display()
         );
+    }
+    if !problems.is_empty() {
+        eprintln!("error: the design has {} problem(s); exit status {status}:", problems.len());
         for p in &problems {
             eprintln!("  - {p}");
         }
-        return Ok(ExitCode::from(exit::BAD_RESULT));
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(ExitCode::from(status))
 }
 
 fn table(a: TableArgs) -> Result<()> {

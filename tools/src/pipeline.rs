@@ -212,13 +212,36 @@ pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {
             indicatif::ProgressDrawTarget::term_like_with_hz(Box::new(LogLines::default()), 1),
         )
     };
+    // The ETA from the mean rate since the start: indicatif's own {eta} follows the last
+    // seconds' rate, which jumps (48 s, 8 min, 2 min) when items cost very different times
+    // (a P1(40) loop is 20 times a P3 loop's).
     bar.set_style(
-        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {mean_eta})")
             .expect("static template")
+            .with_key("mean_eta", |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{}", mean_eta(state.elapsed().as_secs_f64(), state.pos(), state.len()));
+            })
             .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
     bar
+}
+
+/// The time left at the mean rate so far: `elapsed (len - done) / done`, "?" before the
+/// first item ends.
+pub fn mean_eta(elapsed: f64, done: u64, len: Option<u64>) -> String {
+    match len {
+        Some(len) if done > 0 => {
+            let left = elapsed * len.saturating_sub(done) as f64 / done as f64;
+            let s = left.round() as u64;
+            if s >= 60 {
+                format!("{}m {:02}s", s / 60, s % 60)
+            } else {
+                format!("{s}s")
+            }
+        }
+        _ => "?".into(),
+    }
 }
 
 /// A seed for one plant, independent of the order threads take the plants in.
@@ -359,4 +382,18 @@ pub fn train(tuned: &TunedFile) -> Result<RbfScheduler> {
             DEFAULT_SPACING,
         )?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mean_eta;
+
+    #[test]
+    fn the_eta_is_the_mean_rate_so_far() {
+        assert_eq!(mean_eta(5.0, 0, Some(10)), "?");
+        // 4 of 10 in 40 s: 60 s left at the same mean rate.
+        assert_eq!(mean_eta(40.0, 4, Some(10)), "1m 00s");
+        assert_eq!(mean_eta(10.0, 5, Some(10)), "10s");
+        assert_eq!(mean_eta(10.0, 10, Some(10)), "0s");
+    }
 }

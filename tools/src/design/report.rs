@@ -176,7 +176,7 @@ pub fn problems(design: &Design, scenario: Option<&ScenarioOutcome>) -> Vec<Stri
         let o = own_points(design, fractional);
         if o.max_ratio > OWN_POINT_RATIO || o.fallbacks > 0 {
             out.push(format!(
-                "the {what} map does not reproduce its own design points: J / J_GA up to {} (limit {OWN_POINT_RATIO}),                  {} fallback(s); the map cannot fit these points (see report.md, 'The map at its design points')",
+                "the {what} map does not reproduce its own design points: J / J_GA up to {} (limit {OWN_POINT_RATIO}), {} fallback(s); the map cannot fit these points (see report.md, 'The map at its design points')",
                 num(o.max_ratio),
                 o.fallbacks
             ));
