@@ -130,7 +130,14 @@ fn p2_maps_steep_bend_near_alpha_0_456_is_the_reductions_poles_meeting() {
     let mut largest_step = 0.0f64;
     for i in 0..=120 {
         let alpha = 0.450 + 1e-4 * i as f64;
-        let model = pipeline::reduce_one(&Plant::TestBench { family: Family::P2, parameter: alpha }, &options).model;
+        let model = pipeline::reduce_one(
+            &Plant::TestBench {
+                family: Family::P2,
+                parameter: alpha,
+            },
+            &options,
+        )
+        .model;
         if merged_at.is_none() && (model.tau1 - model.tau2).abs() < 1e-6 * model.tau1 {
             merged_at = Some(alpha);
         }

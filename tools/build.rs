@@ -20,7 +20,11 @@ fn main() {
         .exec()
         .expect("cargo metadata of the workspace");
     let members: Vec<&Package> = metadata.workspace_packages();
-    let is_cdylib = |p: &Package| p.targets.iter().any(|t| t.kind.iter().any(|k| k.to_string() == "cdylib"));
+    let is_cdylib = |p: &Package| {
+        p.targets
+            .iter()
+            .any(|t| t.kind.iter().any(|k| k.to_string() == "cdylib"))
+    };
     let libraries: Vec<&Package> = members.iter().copied().filter(|p| is_cdylib(p)).collect();
     for dir in sources(&members, &libraries) {
         println!("cargo:rerun-if-changed={}", dir.display());
@@ -31,7 +35,12 @@ fn main() {
     let target = root.join("target").join("fmu-embedded");
     let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     cmd.current_dir(&root)
-        .args(["build", "--release", "--message-format=json-render-diagnostics", "--target-dir"])
+        .args([
+            "build",
+            "--release",
+            "--message-format=json-render-diagnostics",
+            "--target-dir",
+        ])
         .arg(&target);
     for p in &libraries {
         cmd.args(["-p", p.name.as_str()]);
@@ -68,7 +77,11 @@ fn main() {
         }
     }
     for p in &libraries {
-        assert!(built.contains(p.name.as_str()), "cargo built no shared library for {}", p.name);
+        assert!(
+            built.contains(p.name.as_str()),
+            "cargo built no shared library for {}",
+            p.name
+        );
     }
 }
 

@@ -474,3 +474,11 @@ def test_no_number_makes_a_subcommand_panic_or_run_away(tmp_path, args, option):
         assert "panicked" not in p.stderr, (arg, p.stderr[-2000:])
         if p.returncode == 2:
             assert p.stderr.strip(), (arg, "a refusal says why")
+
+
+def test_a_figure_that_cannot_be_written_is_named(tmp_path):
+    """Not a raw BackendError(DrawingError(Os { ... })): the file, then why."""
+    (tmp_path / "f" / "step-responses.svg").mkdir(parents=True)
+    out = run("figures", "--out", tmp_path / "f", "-q")
+    assert out.returncode == 2
+    assert f"cannot write {tmp_path / 'f' / 'step-responses.svg'}" in out.stderr, out.stderr

@@ -38,12 +38,13 @@ pub fn write_all(
                 family.to_string().to_lowercase()
             );
             let path = out.join(name);
-            controller_figure(&path, *family, fractional, tuned, curve)?;
+            controller_figure(&path, *family, fractional, tuned, curve)
+                .with_context(|| format!("cannot write {}", path.display()))?;
             written.push(path);
         }
     }
     let path = out.join("step-responses.svg");
-    step_figure(&path, reduced)?;
+    step_figure(&path, reduced).with_context(|| format!("cannot write {}", path.display()))?;
     written.push(path);
     Ok(written)
 }
@@ -233,10 +234,10 @@ pub(crate) fn step_panels(
             .map_err(plot_err)?;
     }
     let mut y = 30 + 15 * pairs.len() as i32 + 10;
-    for line in note
-        .into_iter()
-        .chain([format!("max |full - SOPTD|"), format!("= {}", crate::out::number(worst, 3))])
-    {
+    for line in note.into_iter().chain([
+        format!("max |full - SOPTD|"),
+        format!("= {}", crate::out::number(worst, 3)),
+    ]) {
         legend_area
             .draw(&Text::new(line, (2, y - 5), ("sans-serif", 11)))
             .map_err(plot_err)?;
@@ -277,7 +278,10 @@ pub(crate) fn legend_strip(
             Mark::Dashed => {
                 for k in 0..3 {
                     strip
-                        .draw(&PathElement::new(vec![(x + 8 * k, 14), (x + 8 * k + 5, 14)], color.stroke_width(2)))
+                        .draw(&PathElement::new(
+                            vec![(x + 8 * k, 14), (x + 8 * k + 5, 14)],
+                            color.stroke_width(2),
+                        ))
                         .map_err(plot_err)?;
                 }
             }
@@ -514,7 +518,12 @@ pub fn offgrid_figure(path: &Path, report: &crate::offgrid::OffgridReport) -> Re
         .map_err(plot_err)?;
     let (legend, body) = root.split_vertically(58);
     // Values outside the log axis are drawn on its edges; say so, and how many.
-    let ratios = || report.points.iter().flat_map(|p| series.iter().map(move |s| (s.2)(p).ratio));
+    let ratios = || {
+        report
+            .points
+            .iter()
+            .flat_map(|p| series.iter().map(move |s| (s.2)(p).ratio))
+    };
     let clipped_low = ratios().filter(|r| r - 1.0 <= FLOOR).count();
     // A diverged loop's ratio is capped at 1e3 (`mapfit::j_ratio`): it sits on the top edge.
     let clipped_high = ratios().filter(|r| r - 1.0 >= CEIL - 1.0).count();

@@ -1058,7 +1058,8 @@ fn offgrid(a: OffgridArgs) -> Result<()> {
     fopid_tools::out::writable_file(&a.figure, "--figure")?;
     let report = fopid_tools::offgrid::run(&scheduler, &training, a.per_family as usize, a.seed, a.quiet);
     pipeline::write_json(&a.out, &report)?;
-    fopid_tools::figures::offgrid_figure(&a.figure, &report)?;
+    fopid_tools::figures::offgrid_figure(&a.figure, &report)
+        .with_context(|| format!("cannot write {}", a.figure.display()))?;
     if a.json {
         say!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -1126,7 +1127,10 @@ fn design(a: DesignArgs) -> Result<ExitCode> {
         );
     }
     if !problems.is_empty() {
-        eprintln!("error: the design has {} problem(s); exit status {status}:", problems.len());
+        eprintln!(
+            "error: the design has {} problem(s); exit status {status}:",
+            problems.len()
+        );
         for p in &problems {
             eprintln!("  - {p}");
         }

@@ -370,7 +370,12 @@ pub fn summary(r: &OffgridReport) -> String {
     ] {
         s += &format!(
             "  {name:<22} {:>9.3} %  ({} at K = {:.4}, L = {:.4}, tau1 = {:.4}, tau2 = {:.4})\n",
-            x.value * 0.1, x.parameter, x.model.k, x.model.l, x.model.tau1, x.model.tau2
+            x.value * 0.1,
+            x.parameter,
+            x.model.k,
+            x.model.l,
+            x.model.tau1,
+            x.model.tau2
         );
     }
     s

@@ -91,7 +91,10 @@ to = "plant.u"
 pub fn write_fmu(path: &Path, spec: &FmuSpec, data: &Path) -> Result<()> {
     let id = spec.model_identifier;
     let mut entries: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".into(), spec.model_description.as_bytes().to_vec()),
+        (
+            "modelDescription.xml".into(),
+            spec.model_description.as_bytes().to_vec(),
+        ),
         (format!("binaries/linux64/{id}.so"), spec.library.to_vec()),
     ];
     for (name, source) in spec.resources {

@@ -218,9 +218,16 @@ pub fn progress(len: usize, what: &str, quiet: bool) -> ProgressBar {
     bar.set_style(
         ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {mean_eta})")
             .expect("static template")
-            .with_key("mean_eta", |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{}", mean_eta(state.elapsed().as_secs_f64(), state.pos(), state.len()));
-            })
+            .with_key(
+                "mean_eta",
+                |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(
+                        w,
+                        "{}",
+                        mean_eta(state.elapsed().as_secs_f64(), state.pos(), state.len())
+                    );
+                },
+            )
             .progress_chars("=> "),
     );
     bar.set_message(what.to_string());

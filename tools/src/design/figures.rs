@@ -2,9 +2,9 @@
 //! (GA optima as dots, the map's schedule between them as a line) and the step responses
 //! of the full processes and their SOPTD models.
 
+use super::file::SignalSpec;
 use super::Design;
 use crate::figures::{legend_strip, plot_err, shown_members, step_panels, Mark, StepPair};
-use super::file::SignalSpec;
 use anyhow::{Context, Result};
 use plant_science::{step_response, Plant, SoptdModel};
 use plotters::prelude::*;
@@ -21,9 +21,9 @@ type Series = (RGBColor, Vec<(f64, f64)>, Vec<(f64, f64)>);
 pub fn write_all(design: &Design, dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let schedule = dir.join("schedule.svg");
-    schedule_figure(&schedule, design)?;
+    schedule_figure(&schedule, design).with_context(|| format!("cannot write {}", schedule.display()))?;
     let steps = dir.join("steps.svg");
-    step_figure(&steps, design)?;
+    step_figure(&steps, design).with_context(|| format!("cannot write {}", steps.display()))?;
     Ok(vec![schedule, steps])
 }
 

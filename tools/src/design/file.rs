@@ -383,7 +383,7 @@ fn check_point(spec: &PointSpec, index: usize) -> Result<OperatingPoint> {
     let (lo, hi) = RESIDENCE_RANGE;
     if process.lag_time() <= 0.0 {
         bail!(
-            "the leads outweigh the lags: the delay-free part's residence time (sum of lags minus sum of leads) is              {:.4} s, not positive, so the step response overshoots or starts the wrong way before it settles; the              SOPTD template (two lags and a delay) cannot describe such a process in any time unit: check the leads              (a lead larger than all the lags together is unusual for a process)",
+            "the leads outweigh the lags: the delay-free part's residence time (sum of lags minus sum of leads) is {:.4} s, not positive, so the step response overshoots or starts the wrong way before it settles; the SOPTD template (two lags and a delay) cannot describe such a process in any time unit: check the leads (a lead larger than all the lags together is unusual for a process)",
             process.lag_time()
         );
     }
@@ -513,7 +513,7 @@ fn zpk_roots(name: &str, roots: &[Root]) -> Result<(Vec<Complex<f64>>, usize)> {
                     .position(|q| matches!(*q, Root::Pair([r2, i2]) if r2 == re && i2 == -im))
                 {
                     bail!(
-                        "{name}[{i}] and {name}[{}] are the two members of the complex pair {re} ± {}i: write each pair                          once, as [{re}, {}] (its conjugate is implied)",
+                        "{name}[{i}] and {name}[{}] are the two members of the complex pair {re} ± {}i: write each pair once, as [{re}, {}] (its conjugate is implied)",
                         i + 1 + j,
                         im.abs(),
                         im.abs()

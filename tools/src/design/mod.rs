@@ -569,7 +569,10 @@ fn units_table(design: &Design) -> String {
     if rows.is_empty() {
         return String::new();
     }
-    format!("\n# The process file's units (for the figure's axes and beside the CSV).\n[units]\n{}\n", rows.join("\n"))
+    format!(
+        "\n# The process file's units (for the figure's axes and beside the CSV).\n[units]\n{}\n",
+        rows.join("\n")
+    )
 }
 
 /// `fopid design`: check the file (nothing is written when it fails), compute, write the

@@ -382,14 +382,18 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     let titles: Vec<String> = first
         .trajectories
         .iter()
-        .map(|(c, _)| match (c, tables.metrics.as_ref().and_then(|m| m.title.as_ref())) {
-            (Some(Controller::Pid), None) => "RBF-scheduled PID (gain scheduling, Fig. 11)".to_string(),
-            (Some(Controller::Fopid), None) => "RBF-scheduled FOPID (gain and order scheduling, Fig. 12)".to_string(),
-            (Some(Controller::Pid), Some(t)) => format!("{t}: RBF-scheduled PID (gain scheduling)"),
-            (Some(Controller::Fopid), Some(t)) => format!("{t}: RBF-scheduled FOPID (gain and order scheduling)"),
-            (None, Some(t)) => t.clone(),
-            (None, None) => stem.clone(),
-        })
+        .map(
+            |(c, _)| match (c, tables.metrics.as_ref().and_then(|m| m.title.as_ref())) {
+                (Some(Controller::Pid), None) => "RBF-scheduled PID (gain scheduling, Fig. 11)".to_string(),
+                (Some(Controller::Fopid), None) => {
+                    "RBF-scheduled FOPID (gain and order scheduling, Fig. 12)".to_string()
+                }
+                (Some(Controller::Pid), Some(t)) => format!("{t}: RBF-scheduled PID (gain scheduling)"),
+                (Some(Controller::Fopid), Some(t)) => format!("{t}: RBF-scheduled FOPID (gain and order scheduling)"),
+                (None, Some(t)) => t.clone(),
+                (None, None) => stem.clone(),
+            },
+        )
         .collect();
     let columns: Vec<(&str, &Trajectories)> = titles
         .iter()
@@ -408,9 +412,9 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
                     .collect(),
                 None => Vec::new(),
             };
-            plot::scenario_figure(&path, &columns, m, &switch_times)?;
+            plot::scenario_figure(&path, &columns, m, &switch_times).map_err(|e| in_file(&path, e))?;
         }
-        None => plot::recorded_figure(&path, &columns)?,
+        None => plot::recorded_figure(&path, &columns).map_err(|e| in_file(&path, e))?,
     }
     if recorded {
         files.push(path);
@@ -438,6 +442,11 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
     std::fs::write(&metrics_path, json + "\n")
         .map_err(|e| MasterError::Io(format!("cannot write {}: {e}", metrics_path.display())))?;
     Ok(report)
+}
+
+/// A figure's error with the file it was for.
+fn in_file(path: &Path, e: MasterError) -> MasterError {
+    MasterError::Io(format!("cannot write {}: {e}", path.display()))
 }
 
 /// The report as text: per realization the comparison table, with --runs the distribution.

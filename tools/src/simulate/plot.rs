@@ -266,7 +266,10 @@ fn panel_plot(
                 clipped.push((t, v, if v > clip_hi { clip_hi } else { clip_lo }));
             }
         }
-        let points: Vec<(f64, f64)> = points.into_iter().map(|(t, v)| (t, v.clamp(clip_lo, clip_hi))).collect();
+        let points: Vec<(f64, f64)> = points
+            .into_iter()
+            .map(|(t, v)| (t, v.clamp(clip_lo, clip_hi)))
+            .collect();
         // Every second series of a panel dashed, drawn over the one before: curves that
         // coincide (the PID's lambda = mu = 1) both stay visible.
         let dashed = i % 2 == 1;
@@ -316,7 +319,9 @@ fn panel_plot(
     if !clipped.is_empty() {
         let (min, max) = clipped
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, v, _)| (a.min(v), b.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, v, _)| {
+                (a.min(v), b.max(v))
+            });
         let y = 20 + 18 * legend.len() as i32;
         legend_area
             .draw(&TriangleMarker::new((15, y), 5, BLACK.filled()))
@@ -401,6 +406,9 @@ mod tests {
     fn an_integer_is_drawn_held_between_samples() {
         let points = [(0.0, 1.0), (1.0, 1.0), (2.0, 3.0), (3.0, 3.0)];
         // 1 until t = 2, then a vertical edge to 3: no ramp from (1, 1) to (2, 3).
-        assert_eq!(held(&points), vec![(0.0, 1.0), (1.0, 1.0), (2.0, 1.0), (2.0, 3.0), (3.0, 3.0)]);
+        assert_eq!(
+            held(&points),
+            vec![(0.0, 1.0), (1.0, 1.0), (2.0, 1.0), (2.0, 3.0), (3.0, 3.0)]
+        );
     }
 }
