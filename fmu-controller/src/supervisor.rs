@@ -255,7 +255,7 @@ fn count_and_margins(d: usize, smooth: impl Fn(Complex<f64>) -> Complex<f64>) ->
         theta = next_theta;
         g = next_g;
     }
-    if grid.iter().any(|(_, g)| !(g.norm() < HUGE_RESPONSE)) || grid.len() >= MAX_GRID {
+    if grid.iter().any(|(_, g)| too_large(*g)) || grid.len() >= MAX_GRID {
         return None;
     }
     let rho_d = rho.powf(-(d as f64));
@@ -342,6 +342,12 @@ fn count_and_margins(d: usize, smooth: impl Fn(Complex<f64>) -> Complex<f64>) ->
 /// order-3 integral part with K Ki = 1e3 stays below 1e25).
 const HUGE_RESPONSE: f64 = 1e150;
 
+/// A response at or above `HUGE_RESPONSE`, or not a number.
+fn too_large(g: Complex<f64>) -> bool {
+    let n = g.norm();
+    n.is_nan() || n >= HUGE_RESPONSE
+}
+
 /// The most frequency points the check takes; a real loop needs a few thousand.
 const MAX_GRID: usize = 200_000;
 
@@ -357,7 +363,7 @@ fn refine(
     let mid = (a.0 * b.0).sqrt();
     if depth < 24 && mid > a.0 && mid < b.0 {
         let g = at(mid);
-        if !(g.norm() < HUGE_RESPONSE) || grid.len() >= MAX_GRID {
+        if too_large(g) || grid.len() >= MAX_GRID {
             // An overflowing response (a gain of 1e308, a model gain of 1e-300) is refused by
             // the caller; refining it would split 2^24 times per interval (minutes,
             // gigabytes), as its interpolation error is inf / inf. The grid's size is bounded

@@ -235,7 +235,7 @@ pub(crate) fn step_panels(
     }
     let mut y = 30 + 15 * pairs.len() as i32 + 10;
     for line in note.into_iter().chain([
-        format!("max |full - SOPTD|"),
+        "max |full - SOPTD|".to_string(),
         format!("= {}", crate::out::number(worst, 3)),
     ]) {
         legend_area

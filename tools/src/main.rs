@@ -324,7 +324,7 @@ struct TrainArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Where to write the map's cross-validation and leave-one-out report (map only)
-    /// [default: beside --out, as <name>-report.json: data/schedule-report.json].
+    /// [default: beside --out, as NAME-report.json: data/schedule-report.json].
     #[arg(long)]
     report: Option<PathBuf>,
     /// No progress bar.
