@@ -65,11 +65,23 @@ fn write(info: &ModelInfo, guid: &str) -> String {
     if !info.units.is_empty() {
         let _ = writeln!(x, "  <UnitDefinitions>");
         for u in info.units {
-            if u.s == 0 {
+            if !u.has_base() {
                 let _ = writeln!(x, r#"    <Unit name="{}"/>"#, escape(u.name));
             } else {
                 let _ = writeln!(x, r#"    <Unit name="{}">"#, escape(u.name));
-                let _ = writeln!(x, r#"      <BaseUnit s="{}"/>"#, u.s);
+                let mut base = String::new();
+                for (attribute, exponent) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("K", u.k)] {
+                    if exponent != 0 {
+                        let _ = write!(base, r#" {attribute}="{exponent}""#);
+                    }
+                }
+                if u.factor != 1.0 {
+                    let _ = write!(base, r#" factor="{:?}""#, u.factor);
+                }
+                if u.offset != 0.0 {
+                    let _ = write!(base, r#" offset="{:?}""#, u.offset);
+                }
+                let _ = writeln!(x, r#"      <BaseUnit{base}/>"#);
                 let _ = writeln!(x, "    </Unit>");
             }
         }

@@ -126,12 +126,36 @@ impl Variable {
     }
 }
 
-/// A unit and its SI base-unit exponents (only the ones used here).
+/// A unit and its SI base units (FMI 2.0, 2.2.2): `value_SI = factor * value + offset`
+/// in kg^kg m^m s^s K^k. Write `Unit { name: "L/s", m: 3, s: -1, factor: 1e-3, ..Unit::ONE }`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Unit {
     pub name: &'static str,
-    /// Exponent of the second; all others are zero for the units of this project.
+    pub kg: i32,
+    pub m: i32,
     pub s: i32,
+    /// Exponent of the kelvin.
+    pub k: i32,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+impl Unit {
+    /// A dimensionless unit named "1", the base of the struct-update form.
+    pub const ONE: Unit = Unit {
+        name: "1",
+        kg: 0,
+        m: 0,
+        s: 0,
+        k: 0,
+        factor: 1.0,
+        offset: 0.0,
+    };
+
+    /// Whether the unit has a `<BaseUnit>` to write (not a plain dimensionless name).
+    pub fn has_base(&self) -> bool {
+        (self.kg, self.m, self.s, self.k) != (0, 0, 0, 0) || self.factor != 1.0 || self.offset != 0.0
+    }
 }
 
 /// Everything the model description says about a model, and what the layer checks.

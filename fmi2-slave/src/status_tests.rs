@@ -94,6 +94,7 @@ fn target() -> Target {
         info: &INFO,
         resources: std::env::temp_dir(),
         joint: &[],
+        needs_resources: true,
     }
 }
 

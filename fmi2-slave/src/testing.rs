@@ -121,6 +121,9 @@ pub struct Target {
     /// legal call fail: setting one of them to a value other than its start taints the
     /// sequence. Any other accepted set keeps the oracle strict.
     pub joint: &'static [&'static str],
+    /// Whether the model reads files from its resource location: then an unusable location
+    /// must fail the instantiation; a model that reads none instantiates anyway.
+    pub needs_resources: bool,
 }
 
 struct Live {
@@ -375,7 +378,7 @@ impl Target {
                 match (call, live.as_mut()) {
                     (Call::Instantiate { bad_guid, bad_location }, None) => {
                         let c = self.instantiate(*bad_guid, *bad_location);
-                        if *bad_guid || *bad_location {
+                        if *bad_guid || (*bad_location && self.needs_resources) {
                             if !c.is_null() {
                                 return Err(format!("{what}: instantiate must give NULL"));
                             }
@@ -635,6 +638,7 @@ pub fn check_generated_files(
 /// crate), random call sequences against the FMI state machine (`joint`: see `Target`),
 /// and the generated files' checks (`check_generated_files`, with the model descriptions'
 /// folder and the document that lists the variables, both relative to the crate).
+/// `needs_resources = false` for a model that reads no resource files (see `Target`).
 #[macro_export]
 macro_rules! fmu_crate_tests {
     (
@@ -642,7 +646,8 @@ macro_rules! fmu_crate_tests {
         $resources:literal,
         joint = [$($joint:literal),* $(,)?],
         descriptions = $descriptions:literal,
-        readme = $readme:literal $(,)?
+        readme = $readme:literal
+        $(, needs_resources = $needs:literal)? $(,)?
     ) => {
         fn target() -> $crate::testing::Target {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join($resources);
@@ -651,6 +656,7 @@ macro_rules! fmu_crate_tests {
                 info: <$model as $crate::CoSimulation>::info(),
                 resources: dir.canonicalize().expect("the resources folder exists"),
                 joint: &[$($joint),*],
+                needs_resources: true $(&& $needs)?,
             }
         }
 

@@ -36,7 +36,7 @@ pub struct FmuSpec {
 /// its crate (a cdylib with `export_fmi2!`, see README's architecture) and an entry here
 /// (`tools/build.rs` builds every cdylib of the workspace and names it
 /// `FOPID_FMU_LIBRARY_<PACKAGE>`).
-pub const FMUS: [FmuSpec; 2] = [
+pub const FMUS: [FmuSpec; 3] = [
     FmuSpec {
         model_identifier: "FopidController",
         package: "fopid-controller-fmu",
@@ -56,6 +56,13 @@ pub const FMUS: [FmuSpec; 2] = [
             ("reduced.json", Resource::Bench("data/reduced.json")),
             ("processes.json", Resource::OptionalData("processes.json")),
         ],
+    },
+    FmuSpec {
+        model_identifier: "WaterHeater",
+        package: "water-heater-fmu",
+        library: include_bytes!(env!("FOPID_FMU_LIBRARY_WATER_HEATER_FMU")),
+        model_description: include_str!("../../modelDescription/WaterHeater.xml"),
+        resources: &[],
     },
 ];
 
@@ -146,7 +153,13 @@ pub fn write_fmu(path: &Path, spec: &FmuSpec, data: &Path) -> Result<()> {
 
 /// Writes every FMU into `out` with the resources of `data`.
 pub fn package(out: &Path, data: &Path) -> Result<Vec<PathBuf>> {
+    package_these(out, data, &FMUS.iter().map(|f| f.model_identifier).collect::<Vec<_>>())
+}
+
+/// Writes the FMUs of these model identifiers into `out` with the resources of `data`.
+pub fn package_these(out: &Path, data: &Path, identifiers: &[&str]) -> Result<Vec<PathBuf>> {
     FMUS.iter()
+        .filter(|spec| identifiers.contains(&spec.model_identifier))
         .map(|spec| {
             let path = out.join(format!("{}.fmu", spec.model_identifier));
             write_fmu(&path, spec, data)?;

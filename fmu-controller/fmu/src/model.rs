@@ -191,9 +191,20 @@ pub const INFO: ModelInfo = ModelInfo {
     generation_tool: concat!("fopid-fmu ", env!("CARGO_PKG_VERSION")),
     variables: VARIABLES,
     units: &[
-        Unit { name: "s", s: 1 },
-        Unit { name: "rad/s", s: -1 },
-        Unit { name: "deg", s: 0 },
+        Unit {
+            name: "s",
+            s: 1,
+            ..Unit::ONE
+        },
+        Unit {
+            name: "rad/s",
+            s: -1,
+            ..Unit::ONE
+        },
+        Unit {
+            name: "deg",
+            ..Unit::ONE
+        },
     ],
     log_categories: &[
         ("logEvents", "Parameter schedules and the supervisor's decisions"),

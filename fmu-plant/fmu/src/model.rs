@@ -93,7 +93,11 @@ pub const INFO: ModelInfo = ModelInfo {
     version: env!("CARGO_PKG_VERSION"),
     generation_tool: concat!("fopid-fmu ", env!("CARGO_PKG_VERSION")),
     variables: VARIABLES,
-    units: &[Unit { name: "s", s: 1 }],
+    units: &[Unit {
+        name: "s",
+        s: 1,
+        ..Unit::ONE
+    }],
     log_categories: &[
         ("logEvents", "Process switches and on-line reductions"),
         ("logStatusWarning", "Warnings"),

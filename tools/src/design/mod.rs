@@ -621,7 +621,13 @@ pub fn run(path: &Path, options: &DesignOptions) -> Result<DesignRun> {
     written.extend(figures::write_all(&design, &out.join("figures"))?);
     let mut simulation = None;
     if options.package {
-        written.extend(crate::package::package(out, out)?);
+        // The scheduled controller with the user's map and the plant playing the points
+        // (a design's process has no physical model of its own here).
+        written.extend(crate::package::package_these(
+            out,
+            out,
+            &["FopidController", "TestBenchPlant"],
+        )?);
         simulation = Some(run_scenario(&scenario, &out.join("scenario"), options.quiet)?);
     }
     written.extend(report::write(&design, simulation.as_ref(), out)?);
