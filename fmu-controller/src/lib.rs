@@ -7,6 +7,7 @@ pub mod fo;
 pub mod fopid;
 pub mod ga;
 pub mod map;
+pub mod measured;
 pub mod rbf;
 pub mod sampling;
 pub mod schedule;

@@ -45,6 +45,7 @@ pub const FMUS: [FmuSpec; 3] = [
         resources: &[
             ("rbf.json", Resource::Data("rbf.json")),
             ("schedule.json", Resource::Data("schedule.json")),
+            ("scheduling.json", Resource::OptionalData("scheduling.json")),
         ],
     },
     FmuSpec {

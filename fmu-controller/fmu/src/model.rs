@@ -34,6 +34,7 @@
 
 use controller_science::fo::{Approximation, MAX_ORDER};
 use controller_science::fopid::{Fopid, FopidParams, Limits};
+use controller_science::measured::{MeasuredSchedule, NODES};
 use controller_science::sampling::SampleClock;
 use controller_science::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmi2_slave::{
@@ -43,9 +44,9 @@ use fmi2_slave::{
 use plant_science::SoptdModel;
 use serde::{Deserialize, Serialize};
 
-const SOPTD_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2];
+const SOPTD_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2, vr::W];
 const ERROR_INPUTS: &[u32] = &[vr::R, vr::Y];
-const ALL_INPUTS: &[u32] = &[vr::R, vr::Y, vr::K, vr::L, vr::TAU1, vr::TAU2];
+const ALL_INPUTS: &[u32] = &[vr::R, vr::Y, vr::K, vr::L, vr::TAU1, vr::TAU2, vr::W];
 
 use Causality::{Input, Output, Parameter};
 use VarType::{Boolean, Integer, Real};
@@ -74,6 +75,9 @@ fmi2_slave::variables! {
             .start(SoptdModel::DEFAULT_START.tau2)
             .unit("s")
             .describe("Supervisor: second time constant of the SOPTD model"),
+        W = 6 => Variable::named("w", Real, Input, Continuous)
+            .start(0.0)
+            .describe("Measured scheduling variable (a flow, a load, a speed): with schedulingSource = 1 the process model at w comes from the design's operating points"),
         U = 10 => Variable::named("u", Real, Output, Continuous)
             .depends_on(ALL_INPUTS)
             .describe("Control signal Kp e + Ki D^-lambda e + Kd D^mu e (limited if limitOutput)"),
@@ -180,6 +184,10 @@ fmi2_slave::variables! {
             .start(1.0)
             .range(-1.0, 1.0)
             .describe("1 = reverse acting (u rises while y is below r: a process whose output rises with u, K > 0), -1 = direct acting (a process whose output falls as u rises, K < 0: cooling, a valve that closes on signal)"),
+        SCHEDULING_SOURCE = 45 => Variable::named("schedulingSource", Integer, Parameter, Fixed)
+            .start(0.0)
+            .range(0.0, 1.0)
+            .describe("What the schedule follows: 0 = the SOPTD inputs K, L, tau1, tau2; 1 = the measured w, through the design's points (resources/scheduling.json; parameter changes bumpless)"),
     }
 }
 
@@ -234,6 +242,9 @@ struct Settings {
     /// 1 reverse acting, -1 direct acting (the controller works on `action (r - y)` and
     /// schedules for the model `action K`, so a direct-acting design reads K < 0).
     action: i32,
+    /// 0 the SOPTD inputs, 1 the measured w (`measured`).
+    #[serde(default)]
+    scheduling_source: i32,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -243,22 +254,36 @@ pub struct ControllerState {
     r: f64,
     y: f64,
     soptd: [f64; 4],
+    #[serde(default)]
+    w: f64,
     clock: SampleClock,
     /// The parameters in force and the controller's memory, once initialized.
     running: Option<(FopidParams, Vec<f64>, Vec<f64>)>,
 }
 
+/// What a decision was made for: the SOPTD inputs, or a value of w.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum ScheduleKey {
+    Soptd([f64; 4]),
+    Measured(f64),
+}
+
 pub struct FopidController {
     scheduler: Scheduler,
+    /// The design's operating points against w (`resources/scheduling.json`), if it has them.
+    measured: Option<MeasuredSchedule>,
     settings: Settings,
     fixed: FopidParams,
     r: f64,
     y: f64,
     soptd: [f64; 4],
+    w: f64,
     clock: SampleClock,
     controller: Option<Fopid>,
-    /// The SOPTD input and the scheduler's decision for it: it runs only on a change.
-    scheduled: Option<([f64; 4], Decision)>,
+    /// The scheduling input and the scheduler's decision for it: it runs only on a change.
+    scheduled: Option<(ScheduleKey, Decision)>,
+    /// With schedulingSource = 1: the decision at each grid node of w, made when first needed.
+    nodes: Vec<Option<Decision>>,
     /// The supervisor is in a fallback episode (one warning per episode).
     in_fallback: bool,
     messages: Vec<LogMessage>,
@@ -268,9 +293,10 @@ pub struct FopidController {
 }
 
 impl FopidController {
-    pub fn new(scheduler: Scheduler) -> Self {
+    pub fn new(scheduler: Scheduler, measured: Option<MeasuredSchedule>) -> Self {
         FopidController {
             scheduler,
+            measured,
             settings: Settings {
                 fractional: start(vr::CONTROLLER_TYPE) != 0.0,
                 scheduling: start(vr::SCHEDULING) != 0.0,
@@ -287,6 +313,7 @@ impl FopidController {
                 network: start(vr::NETWORK) as i32,
                 supervisor: start(vr::SUPERVISOR) != 0.0,
                 action: start(vr::ACTION) as i32,
+                scheduling_source: start(vr::SCHEDULING_SOURCE) as i32,
             },
             fixed: FopidParams {
                 kp: start(vr::FIXED_KP),
@@ -298,9 +325,11 @@ impl FopidController {
             r: start(vr::R),
             y: start(vr::Y),
             soptd: [vr::K, vr::L, vr::TAU1, vr::TAU2].map(start),
+            w: start(vr::W),
             clock: SampleClock::new(0.0),
             controller: None,
             scheduled: None,
+            nodes: Vec::new(),
             in_fallback: false,
             messages: Vec::new(),
             u_cache: None,
@@ -319,29 +348,91 @@ impl FopidController {
         }
     }
 
-    /// The scheduler's decision for the current SOPTD inputs (run only when they change).
+    /// The map and the supervisor for one SOPTD model, as the process has it (a direct-acting
+    /// controller negates the error, which is the loop of the process with -K).
+    fn schedule_model(&self, m: SoptdModel) -> Decision {
+        let m = SoptdModel {
+            k: m.k * self.settings.action as f64,
+            ..m
+        };
+        let network = if self.settings.network == 1 {
+            Network::Paper
+        } else {
+            Network::Map
+        };
+        self.scheduler.schedule_realized(
+            network,
+            self.settings.fractional,
+            self.settings.supervisor,
+            &m,
+            self.settings.sample_step,
+            &self.approximation(),
+        )
+    }
+
+    /// The decision at grid node `i` of w, made once.
+    fn node_decision(&mut self, i: usize) -> Decision {
+        if self.nodes.len() != NODES {
+            self.nodes = vec![None; NODES];
+        }
+        if let Some(d) = &self.nodes[i] {
+            return d.clone();
+        }
+        let s = self.measured.as_ref().expect("schedulingSource = 1 is refused without a schedule");
+        let (m, _) = s.model_at(s.node_w(i));
+        let d = self.schedule_model(m);
+        self.nodes[i] = Some(d.clone());
+        d
+    }
+
+    /// The decision for w: the grid nodes on either side decide (map and supervisor), and
+    /// w between them interpolates their parameters; where either fell back, the nearer
+    /// node's decision holds. A clamped w is outside the domain.
+    fn measured_decision(&mut self) -> Decision {
+        let s = self.measured.as_ref().expect("schedulingSource = 1 is refused without a schedule");
+        let (_, clamped) = s.clamp(self.w);
+        let (i, f) = s.node_of(self.w);
+        let (a, b) = (self.node_decision(i), self.node_decision(i + 1));
+        let nearer = if f < 0.5 { &a } else { &b };
+        let mut d = if a.source == Source::Network && b.source == Source::Network {
+            let (p, q) = (a.params, b.params);
+            let mix = |x: f64, y: f64| x + f * (y - x);
+            Decision {
+                params: FopidParams {
+                    kp: mix(p.kp, q.kp),
+                    ki: mix(p.ki, q.ki),
+                    kd: mix(p.kd, q.kd),
+                    lambda: mix(p.lambda, q.lambda),
+                    mu: mix(p.mu, q.mu),
+                },
+                in_domain: a.in_domain && b.in_domain,
+                ..nearer.clone()
+            }
+        } else {
+            nearer.clone()
+        };
+        if clamped {
+            d.in_domain = false;
+        }
+        d
+    }
+
+    /// The scheduler's decision for the current scheduling input (run only when it changes).
     fn decision(&mut self) -> &Decision {
-        let fresh = !matches!(&self.scheduled, Some((key, _)) if *key == self.soptd);
+        let measured = self.settings.scheduling_source == 1;
+        let key = if measured {
+            ScheduleKey::Measured(self.w)
+        } else {
+            ScheduleKey::Soptd(self.soptd)
+        };
+        let fresh = !matches!(&self.scheduled, Some((k, _)) if *k == key);
         if fresh {
             let [k, l, tau1, tau2] = self.soptd;
-            // The model as the controller's error sees it: a direct-acting controller
-            // negates the error, which is the loop of the process with -K.
-            let k = k * self.settings.action as f64;
-            let m = SoptdModel { k, l, tau1, tau2 };
-            let network = if self.settings.network == 1 {
-                Network::Paper
+            let mut d = if measured {
+                self.measured_decision()
             } else {
-                Network::Map
+                self.schedule_model(SoptdModel { k, l, tau1, tau2 })
             };
-            let approximation = self.approximation();
-            let mut d = self.scheduler.schedule_realized(
-                network,
-                self.settings.fractional,
-                self.settings.supervisor,
-                &m,
-                self.settings.sample_step,
-                &approximation,
-            );
             if d.source == Source::Kept {
                 // Nothing to schedule from: the parameters in force stay (the fixed ones
                 // before any are in force).
@@ -352,7 +443,7 @@ impl FopidController {
                     category: "logStatusWarning",
                     warning: true,
                     text: format!(
-                        "supervisor: {}; using {} Kp = {:.5}, Ki = {:.5}, Kd = {:.5} until the SOPTD inputs are back in the domain (one warning per episode)",
+                        "supervisor: {}; using {} Kp = {:.5}, Ki = {:.5}, Kd = {:.5} until the scheduling inputs are back in the domain (one warning per episode)",
                         d.reason,
                         if d.source == Source::Kept { "the parameters in force" } else { "the robust SIMC fallback" },
                         d.params.kp,
@@ -368,7 +459,8 @@ impl FopidController {
                 });
             }
             self.in_fallback = d.fallback();
-            if self.scheduled.is_some() {
+            // Scheduled on w the parameters move at every sample: no message for each.
+            if self.scheduled.is_some() && !measured {
                 let p = d.params;
                 self.messages.push(LogMessage {
                     category: "logEvents",
@@ -379,9 +471,15 @@ impl FopidController {
                     ),
                 });
             }
-            self.scheduled = Some((self.soptd, d));
+            self.scheduled = Some((key, d));
         }
         &self.scheduled.as_ref().expect("just scheduled").1
+    }
+
+    /// A setting the decisions depend on changed: they are made again when needed.
+    fn forget_decisions(&mut self) {
+        self.scheduled = None;
+        self.nodes.clear();
     }
 
     /// The parameters the inputs call for now.
@@ -442,7 +540,8 @@ impl FopidController {
     fn refresh(&mut self) -> Result<&mut Fopid, String> {
         let target = self.target_params();
         let e = self.acting_error();
-        let bumpless = self.settings.bumpless;
+        // Scheduled on w, the parameters move with every sample of w: always bumpless.
+        let bumpless = self.settings.bumpless || self.settings.scheduling_source == 1;
         let c = self
             .controller
             .as_mut()
@@ -500,7 +599,14 @@ impl CoSimulation for FopidController {
         let paper = RbfScheduler::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         let (path, text) = read("schedule.json")?;
         let maps = MapScheduler::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(FopidController::new(Scheduler { maps, paper }))
+        let measured = match read("scheduling.json") {
+            Ok((path, text)) => {
+                Some(MeasuredSchedule::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?)
+            }
+            Err(_) if !dir.join("scheduling.json").exists() => None,
+            Err(e) => return Err(e.into()),
+        };
+        Ok(FopidController::new(Scheduler { maps, paper }, measured))
     }
 
     fn get_real(&mut self, vr: u32) -> ModelResult<f64> {
@@ -512,6 +618,7 @@ impl CoSimulation for FopidController {
             vr::R => self.r,
             vr::Y => self.y,
             vr::K..=vr::TAU2 => self.soptd[(vr - vr::K) as usize],
+            vr::W => self.w,
             vr::U..=vr::MU => {
                 if self.controller.is_none() {
                     // Initialization mode: outputs from a controller at rest with the inputs so far.
@@ -562,6 +669,7 @@ impl CoSimulation for FopidController {
             vr::R => self.r = value,
             vr::Y => self.y = value,
             vr::K..=vr::TAU2 => self.soptd[(vr - vr::K) as usize] = value,
+            vr::W => self.w = value,
             vr::FIXED_KP => self.fixed.kp = value,
             vr::FIXED_KI => self.fixed.ki = value,
             vr::FIXED_KD => self.fixed.kd = value,
@@ -581,7 +689,7 @@ impl CoSimulation for FopidController {
         if matches!(vr, vr::W_LOW | vr::W_HIGH | vr::GL_MEMORY | vr::SAMPLE_STEP) {
             // The supervisor checks the loop as realized: a new band, memory or sample step is
             // a new realization, so the decision is made again.
-            self.scheduled = None;
+            self.forget_decisions();
         }
         Ok(())
     }
@@ -593,6 +701,7 @@ impl CoSimulation for FopidController {
             vr::OUSTALOUP_N => Ok(self.settings.oustaloup_n),
             vr::NETWORK => Ok(self.settings.network),
             vr::ACTION => Ok(self.settings.action),
+            vr::SCHEDULING_SOURCE => Ok(self.settings.scheduling_source),
             _ => Err(format!("no Integer variable {vr}").into()),
         }
     }
@@ -606,6 +715,17 @@ impl CoSimulation for FopidController {
             vr::NETWORK if (0..=1).contains(&value) => self.settings.network = value,
             vr::NETWORK => return Err(format!("network must be 0 (map) or 1 (paper), got {value}").into()),
             vr::ACTION if value == 1 || value == -1 => self.settings.action = value,
+            vr::SCHEDULING_SOURCE if value == 0 => self.settings.scheduling_source = 0,
+            vr::SCHEDULING_SOURCE if value == 1 && self.measured.is_some() => self.settings.scheduling_source = 1,
+            vr::SCHEDULING_SOURCE if value == 1 => {
+                return Err("schedulingSource = 1 schedules on the measured w through the design's operating points, \
+                            and this FMU has none (resources/scheduling.json): use the controller FMU of a `fopid design` \
+                            whose points give `at`"
+                    .into())
+            }
+            vr::SCHEDULING_SOURCE => {
+                return Err(format!("schedulingSource must be 0 (the SOPTD inputs) or 1 (the measured w), got {value}").into())
+            }
             vr::ACTION => {
                 return Err(format!(
                     "action must be 1 (reverse acting, for a process whose output rises with u) or -1 (direct acting, for one whose output falls), got {value}"
@@ -621,7 +741,7 @@ impl CoSimulation for FopidController {
             vr::OUSTALOUP_N => return Err(format!("oustaloupN must be in 1..=20, got {value}").into()),
             _ => return Err(format!("Integer variable {vr} cannot be set").into()),
         }
-        self.scheduled = None;
+        self.forget_decisions();
         Ok(())
     }
 
@@ -646,7 +766,7 @@ impl CoSimulation for FopidController {
             vr::SUPERVISOR => self.settings.supervisor = value,
             _ => return Err(format!("Boolean variable {vr} cannot be set").into()),
         }
-        self.scheduled = None;
+        self.forget_decisions();
         Ok(())
     }
 
@@ -675,7 +795,8 @@ impl CoSimulation for FopidController {
 
     fn reset(&mut self) -> ModelResult<()> {
         let scheduler = self.scheduler.clone();
-        *self = FopidController::new(scheduler);
+        let measured = self.measured.take();
+        *self = FopidController::new(scheduler, measured);
         Ok(())
     }
 
@@ -686,6 +807,7 @@ impl CoSimulation for FopidController {
             r: self.r,
             y: self.y,
             soptd: self.soptd,
+            w: self.w,
             clock: self.clock,
             running: self.controller.as_ref().map(|c| {
                 let (i, d) = c.memory();
@@ -695,14 +817,18 @@ impl CoSimulation for FopidController {
     }
 
     fn set_state(&mut self, s: &ControllerState) -> ModelResult<()> {
+        if s.settings.scheduling_source == 1 && self.measured.is_none() {
+            return Err("the saved state schedules on w, and this FMU has no operating points against w".into());
+        }
         self.u_cache = None;
         self.settings = s.settings;
         self.fixed = s.fixed;
         self.r = s.r;
         self.y = s.y;
         self.soptd = s.soptd;
+        self.w = s.w;
         self.clock = s.clock;
-        self.scheduled = None;
+        self.forget_decisions();
         self.controller = match &s.running {
             None => None,
             Some((p, i, d)) => {
@@ -716,5 +842,107 @@ impl CoSimulation for FopidController {
 
     fn take_messages(&mut self) -> Vec<LogMessage> {
         std::mem::take(&mut self.messages)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The water-heater example's controller (its map and its points against the flow).
+    fn heater_controller(fractional: bool) -> FopidController {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/water-heater");
+        let context = InstantiateContext {
+            instance_name: "c".into(),
+            resources: Some(dir.canonicalize().unwrap()),
+        };
+        let mut c = FopidController::instantiate(&context).unwrap();
+        c.set_integer(vr::SCHEDULING_SOURCE, 1).unwrap();
+        c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
+        c.set_real(vr::W, 0.05).unwrap();
+        c.exit_initialization(0.0).unwrap();
+        c
+    }
+
+    /// u over a ramp of w from 0.05 to 0.3 L/s in `seconds` with r and y held (error `e`),
+    /// after an error of 1 drove the integral for 10 s and the loop then held `e` for 60 s at
+    /// constant w (so the derivative's response to that change has faded).
+    fn ramp(fractional: bool, e: f64, seconds: f64) -> Vec<f64> {
+        let mut c = heater_controller(fractional);
+        c.set_real(vr::R, 1.0).unwrap();
+        let mut t = 0.0;
+        let mut step = |c: &mut FopidController| {
+            c.do_step(t, 0.05).unwrap();
+            t += 0.05;
+        };
+        for _ in 0..200 {
+            step(&mut c);
+        }
+        c.set_real(vr::Y, 1.0 - e).unwrap();
+        for _ in 0..1200 {
+            step(&mut c);
+        }
+        let n = (seconds / 0.05) as usize;
+        let mut u = Vec::new();
+        for k in 0..=n {
+            let w = 0.05 * (6.0f64).powf(k as f64 / n as f64);
+            c.set_real(vr::W, w).unwrap();
+            u.push(c.get_real(vr::U).unwrap());
+            step(&mut c);
+        }
+        u
+    }
+
+    #[test]
+    fn a_ramp_of_w_alone_moves_no_u() {
+        // r = y: only the parameters move, across the whole range in 30 s (600 samples),
+        // and the PID's u stays where the integral left it (its derivative has settled).
+        let u = ramp(false, 0.0, 30.0);
+        let (first, worst) = (u[0], u.iter().map(|v| (v - u[0]).abs()).fold(0.0, f64::max));
+        assert!(first.abs() > 0.1, "the integral holds u away from 0: {first}");
+        assert!(worst <= 1e-9 * first.abs(), "u moved by {worst}");
+        // The FOPID's fractional derivative still remembers the change of e 60 s ago (its
+        // memory is long), so u drifts a little with the parameters; per sample it barely
+        // moves.
+        let u = ramp(true, 0.0, 30.0);
+        let worst = u.windows(2).map(|p| (p[1] - p[0]).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-3 * u[0].abs(), "a jump of {worst} in one sample");
+    }
+
+    #[test]
+    fn with_an_error_u_changes_by_under_one_percent_of_the_actuators_range_per_sample() {
+        // e = 0.5 degC held while the flow ramps over the whole range in 30 s: u moves as the
+        // integral and the scheduled gains say, smoothly (range: the heater's 36 kW).
+        for fractional in [false, true] {
+            let u = ramp(fractional, 0.5, 30.0);
+            let worst = u.windows(2).map(|p| (p[1] - p[0]).abs()).fold(0.0, f64::max);
+            assert!(worst <= 0.01 * 36.0, "fractional {fractional}: a jump of {worst} kW in one sample");
+        }
+    }
+
+    #[test]
+    fn w_outside_the_points_is_clamped_and_flagged() {
+        let mut c = heater_controller(true);
+        c.set_real(vr::W, 0.1).unwrap();
+        assert!(c.get_boolean(vr::IN_DOMAIN).unwrap());
+        let inside = c.get_real(vr::KP).unwrap();
+        c.set_real(vr::W, 0.3).unwrap();
+        let top = c.get_real(vr::KP).unwrap();
+        c.set_real(vr::W, 3.0).unwrap();
+        assert!(!c.get_boolean(vr::IN_DOMAIN).unwrap());
+        assert_eq!(c.get_real(vr::KP).unwrap(), top);
+        assert_ne!(inside, top);
+    }
+
+    #[test]
+    fn without_points_against_w_the_source_is_refused() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+        let context = InstantiateContext {
+            instance_name: "c".into(),
+            resources: Some(dir.canonicalize().unwrap()),
+        };
+        let mut c = FopidController::instantiate(&context).unwrap();
+        let e = c.set_integer(vr::SCHEDULING_SOURCE, 1).unwrap_err();
+        assert!(e.message().contains("resources/scheduling.json"), "{e}");
     }
 }

@@ -22,6 +22,7 @@ use plant_science::process::OPERATING_POINT_FAMILY;
 use plant_science::ReductionOptions;
 use plant_science::{Process, SoptdModel};
 use rayon::prelude::*;
+use controller_science::measured::{MeasuredPoint, MeasuredSchedule};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -443,11 +444,37 @@ pub fn operating_points(design: &Design) -> OperatingPoints {
     }
 }
 
+/// The controller FMU's `scheduling.json` for a design whose points give `at`: each
+/// point's value of the scheduling variable and its reduced model (`schedulingSource` = 1
+/// schedules on a measured w through it). None when the points give no `at`.
+pub fn measured_schedule(design: &Design) -> Result<Option<MeasuredSchedule>> {
+    let points: Option<Vec<MeasuredPoint>> = design
+        .points
+        .iter()
+        .map(|p| {
+            p.point.at.map(|at| MeasuredPoint {
+                at,
+                model: p.reduced.model,
+            })
+        })
+        .collect();
+    let Some(points) = points else {
+        return Ok(None);
+    };
+    let (name, unit) = design
+        .scheduling
+        .as_ref()
+        .map_or(("w", ""), |s| (s.name.as_str(), s.unit.as_str()));
+    Ok(Some(
+        MeasuredSchedule::new(name, unit, points).map_err(|e| anyhow::anyhow!("the points against `at`: {e}"))?,
+    ))
+}
+
 /// Writes the design's data files into `out` (the formats of `data/`, plus
-/// `processes.json`) and returns their paths.
+/// `processes.json` and, when the points give `at`, `scheduling.json`) and returns their paths.
 pub fn write_data(design: &Design, out: &Path) -> Result<Vec<PathBuf>> {
     let reduced: Vec<ReducedPlant> = design.points.iter().map(|p| p.reduced).collect();
-    let files: [(&str, serde_json::Value); 6] = [
+    let mut files: Vec<(&str, serde_json::Value)> = vec![
         ("reduced.json", serde_json::to_value(&reduced)?),
         ("tuned.json", serde_json::to_value(&design.tuned)?),
         ("rbf.json", serde_json::to_value(&design.scheduler.paper)?),
@@ -455,6 +482,9 @@ pub fn write_data(design: &Design, out: &Path) -> Result<Vec<PathBuf>> {
         ("schedule-report.json", serde_json::to_value(&design.map)?),
         ("processes.json", serde_json::to_value(operating_points(design))?),
     ];
+    if let Some(m) = measured_schedule(design)? {
+        files.push(("scheduling.json", serde_json::to_value(&m)?));
+    }
     files
         .iter()
         .map(|(name, value)| {
