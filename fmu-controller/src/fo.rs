@@ -175,6 +175,46 @@ pub struct FractionalOperator {
     h: f64,
     approximation: Approximation,
     kind: Kind,
+    memo: Memo,
+}
+
+/// Oustaloup discretizations built before, by order: a new order costs a matrix exponential
+/// (about 20 µs at N = 5), and an order scheduled before (as w moves back and forth over the
+/// controller's grid) is taken from here, bit for bit what building it gives. Not state:
+/// equal operators may remember different ones.
+#[derive(Clone, Debug, Default)]
+struct Memo(Vec<(f64, DiscreteStateSpace)>);
+
+/// The most orders an operator remembers (the controller's grid of w has 128 nodes).
+const MEMO_SIZE: usize = 160;
+
+impl PartialEq for Memo {
+    fn eq(&self, _: &Memo) -> bool {
+        true
+    }
+}
+
+impl Memo {
+    /// The discretization of `order`, out of the memo.
+    fn take(&mut self, order: f64) -> Option<DiscreteStateSpace> {
+        let i = self.0.iter().position(|(o, _)| *o == order)?;
+        Some(self.0.swap_remove(i).1)
+    }
+
+    /// Remembers a copy of a discretization (unless its order is remembered already).
+    fn put(&mut self, order: f64, discrete: &DiscreteStateSpace) {
+        if !self.0.iter().any(|(o, _)| *o == order) {
+            self.keep(order, discrete.clone());
+        }
+    }
+
+    /// Remembers a discretization, forgetting one when full.
+    fn keep(&mut self, order: f64, discrete: DiscreteStateSpace) {
+        if self.0.len() >= MEMO_SIZE {
+            self.0.swap_remove(0);
+        }
+        self.0.push((order, discrete));
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -207,6 +247,7 @@ impl FractionalOperator {
             h,
             approximation,
             kind,
+            memo: Memo::default(),
         })
     }
 
@@ -217,7 +258,26 @@ impl FractionalOperator {
     /// Changes the order, keeping the operator's memory as the module documents.
     pub fn set_order(&mut self, order: f64) -> Result<(), FoError> {
         let order = check_order(order)?;
-        if order != self.order {
+        if order == self.order {
+            return Ok(());
+        }
+        if let (Approximation::Oustaloup { n, .. }, Kind::Oustaloup { discrete, x }) =
+            (self.approximation, &mut self.kind)
+        {
+            if let Some(mut known) = self.memo.take(order) {
+                let mut carried = vec![0.0; known.order()];
+                carry_oustaloup_state(self.order, x, order, &mut carried, n);
+                // The one in force goes into the memo, the remembered one into force: moved,
+                // not copied.
+                std::mem::swap(discrete, &mut known);
+                *x = carried;
+                self.memo.keep(self.order, known);
+                self.order = order;
+                return Ok(());
+            }
+            self.memo.put(self.order, discrete);
+        }
+        {
             let old = std::mem::replace(
                 &mut self.kind,
                 Kind::Oustaloup {
@@ -528,6 +588,26 @@ fn carry_oustaloup_state(old_order: f64, old: &[f64], order: f64, new: &mut [f64
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_remembered_order_is_bit_for_bit_a_built_one_and_keeps_the_state_semantics() {
+        let h = 0.05;
+        let a = Approximation::default();
+        let mut op = FractionalOperator::new(0.5, a, h).unwrap();
+        let mut plain = FractionalOperator::new(0.5, a, h).unwrap();
+        for k in 0..400 {
+            let v = (k as f64 * 0.1).sin();
+            // Orders that come back: from the second round on, op takes them from its memo.
+            let order = [0.5, 0.7, 0.62][(k / 40) % 3];
+            op.set_order(order).unwrap();
+            plain.memo = Memo::default();
+            plain.set_order(order).unwrap();
+            assert_eq!(op.output(v).to_bits(), plain.output(v).to_bits(), "sample {k}");
+            op.advance(v);
+            plain.advance(v);
+        }
+        assert!(op.memo.0.len() >= 2);
+    }
+
     use super::*;
     use std::f64::consts::PI;
 

@@ -9,15 +9,17 @@
 //! Outside [w_min, w_max] w is clamped, and the caller flags it.
 //!
 //! A continuously moving w is scheduled on a fixed grid of `NODES` values of w across the
-//! range: the controller decides (map and supervisor) once per node, and between nodes
-//! interpolates the nodes' parameters, so the loop check runs at most `NODES` times a run,
-//! not at every sample (see the controller FMU).
+//! range: the controller decides (map and supervisor) once per node, at the end of
+//! initialization, and between nodes interpolates the nodes' parameters, so no sample of a
+//! moving w costs a loop check (see the controller FMU).
 
 use plant_science::SoptdModel;
 use serde::{Deserialize, Serialize};
 
-/// The grid of w on which decisions are made, across [w_min, w_max] (uniform in ln w or w).
-pub const NODES: usize = 256;
+/// The grid of w on which decisions are made, across [w_min, w_max] (uniform in ln w or w):
+/// 1.4 % apart in w for the water heater's factor of 6; each a loop check (1-2 ms), all made
+/// at the end of initialization.
+pub const NODES: usize = 128;
 
 /// One operating point: its value of w and its reduced SOPTD model.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,7 +61,10 @@ impl MeasuredSchedule {
     fn check(&mut self) -> Result<(), String> {
         self.points.sort_by(|a, b| a.at.total_cmp(&b.at));
         if self.points.len() < 2 {
-            return Err(format!("{} point(s): scheduling on w needs two at least", self.points.len()));
+            return Err(format!(
+                "{} point(s): scheduling on w needs two at least",
+                self.points.len()
+            ));
         }
         for p in &self.points {
             let m = p.model;
@@ -73,7 +78,11 @@ impl MeasuredSchedule {
         if self.points.windows(2).any(|p| p[0].at == p[1].at) {
             return Err("two points have the same w".into());
         }
-        if self.points.iter().any(|p| (p.model.k > 0.0) != (self.points[0].model.k > 0.0)) {
+        if self
+            .points
+            .iter()
+            .any(|p| (p.model.k > 0.0) != (self.points[0].model.k > 0.0))
+        {
             return Err("the points' gains K differ in sign".into());
         }
         Ok(())
@@ -230,7 +239,8 @@ mod tests {
     #[test]
     fn bad_files_are_refused() {
         assert!(MeasuredSchedule::from_json(r#"{"name":"q","points":[]}"#).is_err());
-        let one_sign = r#"{"name":"q","points":[{"at":1,"K":1,"L":1,"tau1":1,"tau2":0},{"at":2,"K":-1,"L":1,"tau1":1,"tau2":0}]}"#;
+        let one_sign =
+            r#"{"name":"q","points":[{"at":1,"K":1,"L":1,"tau1":1,"tau2":0},{"at":2,"K":-1,"L":1,"tau1":1,"tau2":0}]}"#;
         assert!(MeasuredSchedule::from_json(one_sign).unwrap_err().contains("sign"));
     }
 }

@@ -378,7 +378,10 @@ impl FopidController {
         if let Some(d) = &self.nodes[i] {
             return d.clone();
         }
-        let s = self.measured.as_ref().expect("schedulingSource = 1 is refused without a schedule");
+        let s = self
+            .measured
+            .as_ref()
+            .expect("schedulingSource = 1 is refused without a schedule");
         let (m, _) = s.model_at(s.node_w(i));
         let d = self.schedule_model(m);
         self.nodes[i] = Some(d.clone());
@@ -386,14 +389,27 @@ impl FopidController {
     }
 
     /// The decision for w: the grid nodes on either side decide (map and supervisor), and
-    /// w between them interpolates their parameters; where either fell back, the nearer
+    /// w between them interpolates their gains; the orders are the nearer node's (a new
+    /// order re-discretizes the fractional operators, 20 µs for Oustaloup's, so they change
+    /// only where w passes half-way between nodes). Where either node fell back, the nearer
     /// node's decision holds. A clamped w is outside the domain.
     fn measured_decision(&mut self) -> Decision {
-        let s = self.measured.as_ref().expect("schedulingSource = 1 is refused without a schedule");
+        let s = self
+            .measured
+            .as_ref()
+            .expect("schedulingSource = 1 is refused without a schedule");
         let (_, clamped) = s.clamp(self.w);
         let (i, f) = s.node_of(self.w);
-        let (a, b) = (self.node_decision(i), self.node_decision(i + 1));
-        let nearer = if f < 0.5 { &a } else { &b };
+        for node in [i, i + 1] {
+            if self.nodes.get(node).is_none_or(|d| d.is_none()) {
+                self.node_decision(node);
+            }
+        }
+        let (a, b) = (
+            self.nodes[i].as_ref().expect("decided"),
+            self.nodes[i + 1].as_ref().expect("decided"),
+        );
+        let nearer = if f < 0.5 { a } else { b };
         let mut d = if a.source == Source::Network && b.source == Source::Network {
             let (p, q) = (a.params, b.params);
             let mix = |x: f64, y: f64| x + f * (y - x);
@@ -402,8 +418,8 @@ impl FopidController {
                     kp: mix(p.kp, q.kp),
                     ki: mix(p.ki, q.ki),
                     kd: mix(p.kd, q.kd),
-                    lambda: mix(p.lambda, q.lambda),
-                    mu: mix(p.mu, q.mu),
+                    lambda: nearer.params.lambda,
+                    mu: nearer.params.mu,
                 },
                 in_domain: a.in_domain && b.in_domain,
                 ..nearer.clone()
@@ -474,6 +490,16 @@ impl FopidController {
             self.scheduled = Some((key, d));
         }
         &self.scheduled.as_ref().expect("just scheduled").1
+    }
+
+    /// Scheduled on w: the decision at every grid node now (at the end of initialization,
+    /// and after a restored state), so a moving w costs a step no loop check.
+    fn decide_every_node(&mut self) {
+        if self.settings.scheduling && self.settings.scheduling_source == 1 {
+            for i in 0..NODES {
+                self.node_decision(i);
+            }
+        }
     }
 
     /// A setting the decisions depend on changed: they are made again when needed.
@@ -773,8 +799,23 @@ impl CoSimulation for FopidController {
     fn exit_initialization(&mut self, start_time: f64) -> ModelResult<()> {
         self.clock = SampleClock::new(start_time);
         self.u_cache = None;
+        self.decide_every_node();
         let p = self.target_params();
-        self.controller = Some(self.build(p, self.settings.sample_step)?);
+        let mut c = self.build(p, self.settings.sample_step)?;
+        // Scheduled on w, every node's orders are discretized now, while the operators are
+        // at rest (their memo keeps them: a moving w then re-discretizes nothing).
+        if self.settings.fractional {
+            for d in self.nodes.iter().flatten() {
+                let orders = FopidParams {
+                    lambda: d.params.lambda,
+                    mu: d.params.mu,
+                    ..p
+                };
+                c.set_params(orders).map_err(|e| e.to_string())?;
+            }
+            c.set_params(p).map_err(|e| e.to_string())?;
+        }
+        self.controller = Some(c);
         Ok(())
     }
 
@@ -829,6 +870,7 @@ impl CoSimulation for FopidController {
         self.w = s.w;
         self.clock = s.clock;
         self.forget_decisions();
+        self.decide_every_node();
         self.controller = match &s.running {
             None => None,
             Some((p, i, d)) => {
@@ -916,7 +958,10 @@ mod tests {
         for fractional in [false, true] {
             let u = ramp(fractional, 0.5, 30.0);
             let worst = u.windows(2).map(|p| (p[1] - p[0]).abs()).fold(0.0, f64::max);
-            assert!(worst <= 0.01 * 36.0, "fractional {fractional}: a jump of {worst} kW in one sample");
+            assert!(
+                worst <= 0.01 * 36.0,
+                "fractional {fractional}: a jump of {worst} kW in one sample"
+            );
         }
     }
 

@@ -10,6 +10,7 @@ pub mod report;
 use crate::mapfit;
 use crate::pipeline::{self, ReducedPlant, Scheduler, TunedFile, TunedPlant};
 use anyhow::{Context, Result};
+use controller_science::measured::{MeasuredPoint, MeasuredSchedule};
 use controller_science::schedule::{Decision, Network, Source};
 use controller_science::supervisor::{check_loop_on, LoopCheck};
 use controller_science::tuning::{
@@ -22,7 +23,6 @@ use plant_science::process::OPERATING_POINT_FAMILY;
 use plant_science::ReductionOptions;
 use plant_science::{Process, SoptdModel};
 use rayon::prelude::*;
-use controller_science::measured::{MeasuredPoint, MeasuredSchedule};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
