@@ -17,9 +17,12 @@ mkdir -p "$out"
 cc -O1 -g -Wall -Werror -o "$out/leak" tests/leak/leak.c -ldl
 data="file://$(pwd)/data"
 guid() { sed -n 's/.*guid="\([^"]*\)".*/\1/p' "modelDescription/$1.xml" | head -n 1; }
-for pair in "FopidController:fopid_controller_fmu" "TestBenchPlant:test_bench_plant_fmu" "WaterHeater:water_heater_fmu"; do
-  model=${pair%%:*}; lib=${pair##*:}
+# The libraries as shipped: taken out of dist/*.fmu (fopid package writes them, from the
+# builds tools/build.rs embeds).
+for model in FopidController TestBenchPlant WaterHeater; do
+  python3 -c "import sys, zipfile; open(sys.argv[3], 'wb').write(zipfile.ZipFile(sys.argv[1]).read(sys.argv[2]))" \
+    "dist/$model.fmu" "binaries/linux64/$model.so" "$out/$model.so"
   valgrind -q --leak-check=full --show-possibly-lost=no --errors-for-leak-kinds=definite,indirect --error-exitcode=1 \
-    "$out/leak" "target/release/lib$lib.so" "$(guid "$model")" "$data"
+    "$out/leak" "$out/$model.so" "$(guid "$model")" "$data"
 done
 echo "leak check: no definite or indirect leaks"

@@ -98,7 +98,7 @@ def test_same_seed_same_bytes(design):
     and seed give the same bytes, and the golden files are current."""
     shipped = ROOT / "examples" / design.name
     for name in ["reduced.json", "tuned.json", "rbf.json", "schedule.json", "schedule-report.json",
-                 "processes.json", "scenario.toml", "figures/schedule.svg", "figures/steps.svg",
+                 "processes.json", "scheduling.json", "scenario.toml", "figures/schedule.svg", "figures/steps.svg",
                  "scenario/scenario.svg"]:
         assert (design / name).read_bytes() == (shipped / name).read_bytes(), (
             f"examples/{design.name}/{name} differs from what `fopid design` writes now: run `bash tools/bless.sh`"

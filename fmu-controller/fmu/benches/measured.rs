@@ -75,7 +75,10 @@ fn measured(c: &mut Criterion) {
         group.bench_function(format!("{name}, end of initialization (every node decided)"), |b| {
             b.iter_batched(
                 || instance(fractional),
-                |mut c| black_box(c.exit_initialization(0.0).unwrap()),
+                |mut c| {
+                    c.exit_initialization(0.0).unwrap();
+                    black_box(c)
+                },
                 BatchSize::LargeInput,
             )
         });
