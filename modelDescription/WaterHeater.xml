@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="WaterHeater" guid="{6d41bf4d-f776-1dc3-109d-e28c884a7612}" description="Inline electric water heater: element lag, mixed chamber with a time-varying flow, plug-flow pipe, sensor lag (the nonlinear process of examples/water-heater.toml)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="WaterHeater" guid="{78bef64a-8510-7f33-0931-225372500815}" description="Inline electric water heater: element lag, mixed chamber with a time-varying flow, plug-flow pipe, sensor lag (the nonlinear process of examples/water-heater.toml)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="WaterHeater" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kW">
@@ -64,34 +64,38 @@
       <Real unit="kJ/(L.K)" start="4.186"/>
     </ScalarVariable>
     <!-- index 10 -->
+    <ScalarVariable name="steadyStart" valueReference="9" causality="parameter" variability="fixed" description="true: start at steady state for the inputs at the end of initialization; false: start cold (the element off, all water at T_in)">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 11 -->
     <ScalarVariable name="T" valueReference="10" causality="output" variability="continuous" initial="calculated" description="Measured outlet temperature (the sensor's)">
       <Real unit="degC"/>
     </ScalarVariable>
-    <!-- index 11 -->
+    <!-- index 12 -->
     <ScalarVariable name="T_chamber" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Temperature in the chamber">
       <Real unit="degC"/>
     </ScalarVariable>
-    <!-- index 12 -->
+    <!-- index 13 -->
     <ScalarVariable name="P_applied" valueReference="12" causality="output" variability="continuous" initial="calculated" description="Power the element is given: P limited to [0, P_max]">
       <Real unit="kW"/>
     </ScalarVariable>
-    <!-- index 13 -->
+    <!-- index 14 -->
     <ScalarVariable name="delay" valueReference="13" causality="output" variability="continuous" initial="calculated" description="Transport delay now: how long ago the water at the pipe's end left the chamber">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="10" dependencies="" dependenciesKind=""/>
       <Unknown index="11" dependencies="" dependenciesKind=""/>
-      <Unknown index="12" dependencies="1" dependenciesKind="dependent"/>
-      <Unknown index="13" dependencies="" dependenciesKind=""/>
+      <Unknown index="12" dependencies="" dependenciesKind=""/>
+      <Unknown index="13" dependencies="1" dependenciesKind="dependent"/>
+      <Unknown index="14" dependencies="" dependenciesKind=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="10" dependencies="4 5 6 7 8 9" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="11" dependencies="4 5 6 7 8 9" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="12" dependencies="1 4 5 6 7 8 9" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="13" dependencies="4 5 6 7 8 9" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="4 5 6 7 8 9 10" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="4 5 6 7 8 9 10" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="1 4 5 6 7 8 9 10" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="14" dependencies="4 5 6 7 8 9 10" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -54,4 +54,6 @@ step "examples/ (each process file designed, packaged and simulated)"
 for example in examples/*.toml; do
   "$fopid" design "$example" --out "${example%.toml}" -q >/dev/null
 done
+step "examples/water-heater-nonlinear/results/ (the nonlinear heater, scheduled on the flow)"
+"$fopid" simulate examples/water-heater-nonlinear/nonlinear.toml --compare pid,fopid --out examples/water-heater-nonlinear/results -q
 step "done; git status shows what changed"

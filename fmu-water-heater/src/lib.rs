@@ -205,6 +205,14 @@ impl WaterHeater {
         })
     }
 
+    /// Cold: the element off and all the water at the inlet temperature, whatever the power
+    /// demanded (a heater switched on at `time`).
+    pub fn cold(parameters: Parameters, inputs: Inputs, time: f64) -> Result<WaterHeater, String> {
+        let mut w = WaterHeater::at_steady_state(parameters, Inputs { power: 0.0, ..inputs }, time)?;
+        w.element = 0.0;
+        Ok(w)
+    }
+
     /// The power the element is given for a demand (kW).
     pub fn applied_power(&self, demand: f64) -> f64 {
         demand.clamp(0.0, self.parameters.p_max)
@@ -359,6 +367,20 @@ mod tests {
         }
         assert!((w.sensor - expected).abs() < 1e-9, "{}", w.sensor);
         assert!((w.pipe_outlet() - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_cold_start_is_at_the_inlet_temperature_and_heats_up() {
+        let mut w = WaterHeater::cold(Parameters::EXAMPLE, inputs(20.0, 0.1, 15.0), 0.0).unwrap();
+        assert_eq!((w.sensor, w.chamber, w.element), (15.0, 15.0, 0.0));
+        for _ in 0..2000 {
+            w.advance(inputs(20.0, 0.1, 15.0), 0.05).unwrap();
+        }
+        assert!(
+            (w.sensor - (15.0 + 20.0 / (RHO_CP_WATER * 0.1))).abs() < 1e-3,
+            "{}",
+            w.sensor
+        );
     }
 
     #[test]

@@ -113,6 +113,7 @@ def run(system_path, overrides=None, events=None, record=None):
         connections = ordered([(c["from"], c["to"]) for c in spec.get("connection", [])], instances)
         events = events or {}
         cursors = {k: 0 for k in events}
+        table = csv_input(system_path.parent / spec["input"]["csv"], instances) if "input" in spec else None
 
         def apply(k):
             for full, ev in events.items():
@@ -120,6 +121,10 @@ def run(system_path, overrides=None, events=None, record=None):
                     cursors[full] += 1
                 name, var = full.split(".", 1)
                 instances[name].set(var, ev[cursors[full]][1])
+            if table is not None:
+                for full, value in table(t0 + k * h, 1e-9 * h).items():
+                    name, var = full.split(".", 1)
+                    instances[name].set(var, value)
 
         def exchange():
             for src, dst in connections:
@@ -150,6 +155,39 @@ def run(system_path, overrides=None, events=None, record=None):
     finally:
         for inst in instances.values():
             inst.close()
+
+
+def csv_input(path, instances):
+    """fmpy's input layout as the Rust master reads it: the row in effect at t is the last
+    whose time is <= t (a repeated time is a jump, its later row wins); continuous Real
+    inputs are interpolated linearly to the next row, the others hold."""
+    import csv
+
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    names = rows[0][1:]
+    times = [float(r[0]) for r in rows[1:]]
+    values = [[float(x) for x in r[1:]] for r in rows[1:]]
+    interpolate = []
+    for full in names:
+        name, var = full.split(".", 1)
+        v = instances[name].vars[var]
+        interpolate.append(v.type == "Real" and v.variability == "continuous")
+
+    def at(t, tolerance):
+        row = 0
+        while row + 1 < len(times) and times[row + 1] <= t + tolerance:
+            row += 1
+        out = {}
+        for c, full in enumerate(names):
+            v = values[row][c]
+            if interpolate[c] and row + 1 < len(times) and t > times[row]:
+                t0, t1 = times[row], times[row + 1]
+                v = v + (values[row + 1][c] - v) * (t - t0) / (t1 - t0)
+            out[full] = v
+        return out
+
+    return at
 
 
 def scenario_events(system_path, realization):

@@ -6,7 +6,9 @@
 //! [0, `P_max`]), the flow `q` (L/s, >= 0) and the inlet temperature `T_in` (°C). Output: the
 //! measured outlet temperature `T` (°C), and for the curious the chamber's temperature, the
 //! power applied and the transport delay now. The heater starts at steady state for the
-//! inputs it has at the end of initialization.
+//! inputs it has at the end of initialization, or cold (`steadyStart` = false: the element
+//! off, the water at `T_in`), as a loop whose controller's first u is a proportional kick
+//! needs.
 
 use fmi2_slave::{
     Causality, CoSimulation, InstantiateContext, LogMessage, ModelInfo, ModelResult, Unit, VarType, Variability,
@@ -15,7 +17,7 @@ use fmi2_slave::{
 use water_heater_science::{Inputs, Parameters, WaterHeater as Physics};
 
 use Causality::{Input, Output, Parameter};
-use VarType::Real;
+use VarType::{Boolean, Real};
 use Variability::{Continuous, Fixed};
 
 fmi2_slave::variables! {
@@ -56,6 +58,9 @@ fmi2_slave::variables! {
             .start(Parameters::EXAMPLE.rho_cp)
             .unit("kJ/(L.K)")
             .describe("Volumetric heat capacity of the water, > 0"),
+        STEADY_START = 9 => Variable::named("steadyStart", Boolean, Parameter, Fixed)
+            .start(1.0)
+            .describe("true: start at steady state for the inputs at the end of initialization; false: start cold (the element off, all water at T_in)"),
         T = 10 => Variable::named("T", Real, Output, Continuous)
             .depends_on(&[])
             .unit("degC")
@@ -134,6 +139,7 @@ pub const INFO: ModelInfo = ModelInfo {
 
 pub struct WaterHeater {
     parameters: Parameters,
+    steady_start: bool,
     inputs: Inputs,
     /// The physics from the end of initialization on.
     physics: Option<Physics>,
@@ -143,6 +149,7 @@ pub struct WaterHeater {
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct HeaterState {
     parameters: Parameters,
+    steady_start: bool,
     inputs: Inputs,
     physics: Option<Physics>,
 }
@@ -158,6 +165,7 @@ impl WaterHeater {
                 p_max: start(vr::P_MAX),
                 rho_cp: start(vr::RHO_CP),
             },
+            steady_start: start(vr::STEADY_START) != 0.0,
             inputs: Inputs {
                 power: start(vr::P),
                 flow: start(vr::Q),
@@ -167,12 +175,21 @@ impl WaterHeater {
         }
     }
 
-    /// An output of the physics now, or at steady state for the current inputs before
-    /// initialization ends (what the outputs show in initialization mode).
+    /// The heater as it starts at `time` for the current inputs (`steadyStart`).
+    fn starting(&self, time: f64) -> ModelResult<Physics> {
+        Ok(if self.steady_start {
+            Physics::at_steady_state(self.parameters, self.inputs, time)?
+        } else {
+            Physics::cold(self.parameters, self.inputs, time)?
+        })
+    }
+
+    /// An output of the physics now, or of the heater as it would start with the current
+    /// inputs before initialization ends (what the outputs show in initialization mode).
     fn output(&self, of: impl Fn(&Physics) -> f64) -> ModelResult<f64> {
         match &self.physics {
             Some(p) => Ok(of(p)),
-            None => Ok(of(&Physics::at_steady_state(self.parameters, self.inputs, 0.0)?)),
+            None => Ok(of(&self.starting(0.0)?)),
         }
     }
 }
@@ -245,13 +262,28 @@ impl CoSimulation for WaterHeater {
     }
 
     fn exit_initialization(&mut self, start_time: f64) -> ModelResult<()> {
-        self.physics = Some(Physics::at_steady_state(self.parameters, self.inputs, start_time)?);
+        self.physics = Some(self.starting(start_time)?);
         Ok(())
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> ModelResult<()> {
         let physics = self.physics.as_mut().ok_or("the heater was not initialized")?;
         physics.advance(self.inputs, h)?;
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, vr: u32) -> ModelResult<bool> {
+        match vr {
+            vr::STEADY_START => Ok(self.steady_start),
+            _ => Err(format!("no Boolean variable {vr}").into()),
+        }
+    }
+
+    fn set_boolean(&mut self, vr: u32, value: bool) -> ModelResult<()> {
+        match vr {
+            vr::STEADY_START => self.steady_start = value,
+            _ => return Err(format!("Boolean variable {vr} cannot be set").into()),
+        }
         Ok(())
     }
 
@@ -263,6 +295,7 @@ impl CoSimulation for WaterHeater {
     fn state(&self) -> HeaterState {
         HeaterState {
             parameters: self.parameters,
+            steady_start: self.steady_start,
             inputs: self.inputs,
             physics: self.physics.clone(),
         }
@@ -276,6 +309,7 @@ impl CoSimulation for WaterHeater {
             }
         }
         self.parameters = s.parameters;
+        self.steady_start = s.steady_start;
         self.inputs = s.inputs;
         self.physics = s.physics.clone();
         Ok(())
