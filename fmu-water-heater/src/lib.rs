@@ -208,9 +208,8 @@ impl WaterHeater {
     /// Cold: the element off and all the water at the inlet temperature, whatever the power
     /// demanded (a heater switched on at `time`).
     pub fn cold(parameters: Parameters, inputs: Inputs, time: f64) -> Result<WaterHeater, String> {
-        let mut w = WaterHeater::at_steady_state(parameters, Inputs { power: 0.0, ..inputs }, time)?;
-        w.element = 0.0;
-        Ok(w)
+        // The steady state with the element off: everything at T_in, no heat flowing.
+        WaterHeater::at_steady_state(parameters, Inputs { power: 0.0, ..inputs }, time)
     }
 
     /// The power the element is given for a demand (kW).
@@ -288,8 +287,9 @@ impl WaterHeater {
             f64::INFINITY
         };
         let t0 = self.time;
+        // The pipe's outlet at the sub-step's start: the last one's end, carried over.
+        let mut outlet_before = self.pipe_outlet();
         for k in 0..n {
-            let outlet_before = self.pipe_outlet();
             let d = if beta.is_finite() { self.element - power } else { 0.0 };
             // The chamber, exactly, with the element's heat power + d exp(-beta s).
             let relax = -(-a * dt).exp_m1();
@@ -307,6 +307,7 @@ impl WaterHeater {
             self.record();
             let outlet_after = self.pipe_outlet();
             self.sensor = lag_with_ramp(self.sensor, outlet_before, outlet_after, p.tau_sensor, dt);
+            outlet_before = outlet_after;
         }
         if ![self.chamber, self.element, self.sensor].iter().all(|v| v.is_finite()) {
             return Err(format!(

@@ -44,7 +44,8 @@ use fmi2_slave::{
 use plant_science::SoptdModel;
 use serde::{Deserialize, Serialize};
 
-const SOPTD_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2, vr::W];
+/// What a schedule follows: the SOPTD inputs, or the measured w.
+const SCHEDULING_INPUTS: &[u32] = &[vr::K, vr::L, vr::TAU1, vr::TAU2, vr::W];
 const ERROR_INPUTS: &[u32] = &[vr::R, vr::Y];
 const ALL_INPUTS: &[u32] = &[vr::R, vr::Y, vr::K, vr::L, vr::TAU1, vr::TAU2, vr::W];
 
@@ -85,34 +86,34 @@ fmi2_slave::variables! {
             .depends_on(ERROR_INPUTS)
             .describe("Control error r - y"),
         KP = 12 => Variable::named("Kp", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("Proportional gain in force"),
         KI = 13 => Variable::named("Ki", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("Integral gain in force"),
         KD = 14 => Variable::named("Kd", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("Derivative gain in force"),
         LAMBDA = 15 => Variable::named("lambda", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("Integral order in force"),
         MU = 16 => Variable::named("mu", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("Derivative order in force"),
         IN_DOMAIN = 40 => Variable::named("inDomain", Boolean, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("The SOPTD inputs lie in the scheduling map's training domain"),
         FALLBACK = 41 => Variable::named("fallback", Boolean, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("The supervisor replaced the network's parameters (outside the domain, or the loop check failed)"),
         MS = 42 => Variable::named("Ms", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("Maximum sensitivity of the parameters in force with the SOPTD model (0 when unknown)"),
         GAIN_MARGIN = 43 => Variable::named("gainMargin", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .describe("Gain margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
         PHASE_MARGIN = 44 => Variable::named("phaseMargin", Real, Output, Discrete)
-            .depends_on(SOPTD_INPUTS)
+            .depends_on(SCHEDULING_INPUTS)
             .unit("deg")
             .describe("Phase margin of the parameters in force with the SOPTD model (1e300 when infinite, 0 when unknown)"),
         CONTROLLER_TYPE = 20 => Variable::named("controllerType", Integer, Parameter, Fixed)
@@ -370,22 +371,19 @@ impl FopidController {
         )
     }
 
-    /// The decision at grid node `i` of w, made once.
-    fn node_decision(&mut self, i: usize) -> Decision {
+    /// Makes the decision at grid node `i` of w, once.
+    fn decide_node(&mut self, i: usize) {
         if self.nodes.len() != NODES {
             self.nodes = vec![None; NODES];
         }
-        if let Some(d) = &self.nodes[i] {
-            return d.clone();
+        if self.nodes[i].is_none() {
+            let s = self
+                .measured
+                .as_ref()
+                .expect("schedulingSource = 1 is refused without a schedule");
+            let (m, _) = s.model_at(s.node_w(i));
+            self.nodes[i] = Some(self.schedule_model(m));
         }
-        let s = self
-            .measured
-            .as_ref()
-            .expect("schedulingSource = 1 is refused without a schedule");
-        let (m, _) = s.model_at(s.node_w(i));
-        let d = self.schedule_model(m);
-        self.nodes[i] = Some(d.clone());
-        d
     }
 
     /// The decision for w: the grid nodes on either side decide (map and supervisor), and
@@ -400,11 +398,8 @@ impl FopidController {
             .expect("schedulingSource = 1 is refused without a schedule");
         let (_, clamped) = s.clamp(self.w);
         let (i, f) = s.node_of(self.w);
-        for node in [i, i + 1] {
-            if self.nodes.get(node).is_none_or(|d| d.is_none()) {
-                self.node_decision(node);
-            }
-        }
+        self.decide_node(i);
+        self.decide_node(i + 1);
         let (a, b) = (
             self.nodes[i].as_ref().expect("decided"),
             self.nodes[i + 1].as_ref().expect("decided"),
@@ -497,7 +492,7 @@ impl FopidController {
     fn decide_every_node(&mut self) {
         if self.settings.scheduling && self.settings.scheduling_source == 1 {
             for i in 0..NODES {
-                self.node_decision(i);
+                self.decide_node(i);
             }
         }
     }
@@ -862,6 +857,9 @@ impl CoSimulation for FopidController {
             return Err("the saved state schedules on w, and this FMU has no operating points against w".into());
         }
         self.u_cache = None;
+        // The decisions depend on the settings alone: a state saved under the same ones
+        // keeps them (fmi2SetFMUstate in a loop must not re-run 128 loop checks each time).
+        let same_settings = s.settings == self.settings;
         self.settings = s.settings;
         self.fixed = s.fixed;
         self.r = s.r;
@@ -869,8 +867,12 @@ impl CoSimulation for FopidController {
         self.soptd = s.soptd;
         self.w = s.w;
         self.clock = s.clock;
-        self.forget_decisions();
-        self.decide_every_node();
+        if same_settings {
+            self.scheduled = None;
+        } else {
+            self.forget_decisions();
+            self.decide_every_node();
+        }
         self.controller = match &s.running {
             None => None,
             Some((p, i, d)) => {
@@ -962,6 +964,33 @@ mod tests {
                 worst <= 0.01 * 36.0,
                 "fractional {fractional}: a jump of {worst} kW in one sample"
             );
+        }
+    }
+
+    #[test]
+    fn a_restored_state_scheduled_on_w_continues_bit_for_bit() {
+        // B saves and restores its state half-way (the decisions per node kept, the same
+        // settings); A runs through. u agrees to the bit.
+        let (mut a, mut b) = (heater_controller(true), heater_controller(true));
+        a.set_real(vr::R, 1.0).unwrap();
+        b.set_real(vr::R, 1.0).unwrap();
+        for k in 0..400 {
+            let w = 0.05 + 0.25 * (k as f64 / 400.0);
+            if k == 200 {
+                let saved = b.state();
+                b.set_state(&saved).unwrap();
+            }
+            for c in [&mut a, &mut b] {
+                c.set_real(vr::W, w).unwrap();
+                c.set_real(vr::Y, 0.5 * (k as f64 * 0.01).sin()).unwrap();
+            }
+            assert_eq!(
+                a.get_real(vr::U).unwrap().to_bits(),
+                b.get_real(vr::U).unwrap().to_bits(),
+                "{k}"
+            );
+            a.do_step(k as f64 * 0.05, 0.05).unwrap();
+            b.do_step(k as f64 * 0.05, 0.05).unwrap();
         }
     }
 

@@ -65,16 +65,6 @@ pub struct SignalSpec {
 }
 
 impl SignalSpec {
-    /// "name (unit)", "name" or "(unit)" for a label, `fallback` for nothing.
-    pub fn label(spec: Option<&SignalSpec>, fallback: &str) -> String {
-        match spec {
-            Some(s) if !s.name.is_empty() && !s.unit.is_empty() => format!("{} ({})", s.name, s.unit),
-            Some(s) if !s.name.is_empty() => s.name.clone(),
-            Some(s) if !s.unit.is_empty() => format!("{fallback} ({})", s.unit),
-            _ => fallback.to_string(),
-        }
-    }
-
     /// The unit, if the file gives one.
     pub fn unit_of(spec: Option<&SignalSpec>) -> Option<&str> {
         spec.map(|s| s.unit.as_str()).filter(|u| !u.is_empty())
