@@ -995,6 +995,29 @@ mod tests {
     }
 
     #[test]
+    fn between_nodes_the_interpolated_loop_meets_the_supervisors_requirements() {
+        // The supervisor checks the loop at the grid's nodes; between them the controller
+        // runs interpolated gains. At every midpoint, with the model at that w, the loop as
+        // realized (Oustaloup at the sample step) is stable with the margins a node needs.
+        for fractional in [false, true] {
+            let mut c = heater_controller(fractional);
+            let s = c.measured.clone().unwrap();
+            let requirements = c.scheduler.maps.requirements;
+            for i in 0..NODES - 1 {
+                c.w = (s.node_w(i) * s.node_w(i + 1)).sqrt();
+                let d = c.measured_decision();
+                assert_eq!(d.source, Source::Network, "node {i}");
+                let check = controller_science::supervisor::check_loop(&d.params, &s.model_at(c.w).0, 0.05);
+                assert!(
+                    check.meets(&requirements),
+                    "fractional {fractional}, w = {}: {check:?}",
+                    c.w
+                );
+            }
+        }
+    }
+
+    #[test]
     fn w_outside_the_points_is_clamped_and_flagged() {
         let mut c = heater_controller(true);
         c.set_real(vr::W, 0.1).unwrap();
