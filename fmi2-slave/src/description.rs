@@ -1,8 +1,79 @@
 //! The modelDescription.xml of a model, generated from its variable table, so the two
 //! never drift apart. Safe Rust.
 
-use crate::model::{Causality, Initial, ModelInfo, VarType, Variability};
+use crate::model::{Causality, Initial, ModelInfo, VarType, Variability, Variable};
 use std::fmt::Write;
+use std::path::Path;
+
+/// Start values that a packaged FMU's `resources/start-values.json` gives some of its
+/// parameters in place of the variable table's: what a design knows of its process (the
+/// actuator's limits) becomes the FMU's own defaults. The model description says those
+/// starts (`model_description_with`), its GUID is the hash of that description, and the
+/// layer applies them right after the model is made and after every fmi2Reset, so the FMU
+/// starts where its description says. The file is a JSON object of parameter names to
+/// values: `{"limitOutput": true, "uMin": 0.0, "uMax": 36.0}`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StartOverrides {
+    /// (index in the variable table, value as the table writes starts: Booleans 0/1).
+    pub values: Vec<(usize, f64)>,
+}
+
+impl StartOverrides {
+    /// The resource file's name.
+    pub const FILE: &'static str = "start-values.json";
+
+    /// Reads `resources/start-values.json` when the FMU has one (none: no overrides).
+    pub fn read(info: &ModelInfo, resources: Option<&Path>) -> Result<StartOverrides, String> {
+        let Some(dir) = resources else {
+            return Ok(StartOverrides::default());
+        };
+        let path = dir.join(Self::FILE);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => Self::parse(info, &text).map_err(|e| format!("resources/{}: {e}", Self::FILE)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(StartOverrides::default()),
+            Err(e) => Err(format!("cannot read resources/{}: {e}", Self::FILE)),
+        }
+    }
+
+    /// Checks every entry: a parameter of the table with a start, a value of its type within
+    /// its min and max.
+    pub fn parse(info: &ModelInfo, text: &str) -> Result<StartOverrides, String> {
+        let map: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(text).map_err(|e| format!("not a JSON object of parameter names to values: {e}"))?;
+        let mut values = Vec::new();
+        for (name, value) in &map {
+            let (i, v) = info
+                .variables
+                .iter()
+                .enumerate()
+                .find(|(_, v)| v.name == name)
+                .ok_or_else(|| format!("{name:?} is not a variable of {}", info.model_identifier))?;
+            if v.causality != Causality::Parameter || v.start.is_none() {
+                return Err(format!("{name:?} is not a parameter with a start value"));
+            }
+            let x = match (v.ty, value) {
+                (VarType::Real, serde_json::Value::Number(n)) => n.as_f64().filter(|x| x.is_finite()),
+                (VarType::Integer, serde_json::Value::Number(n)) => {
+                    n.as_i64().filter(|x| i32::try_from(*x).is_ok()).map(|x| x as f64)
+                }
+                (VarType::Boolean, serde_json::Value::Bool(b)) => Some(if *b { 1.0 } else { 0.0 }),
+                _ => None,
+            }
+            .ok_or_else(|| format!("{name:?} = {value}: not a {:?} value", v.ty))?;
+            if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                return Err(format!("{name:?} = {value} is outside its range"));
+            }
+            values.push((i, x));
+        }
+        values.sort_by_key(|e| e.0);
+        Ok(StartOverrides { values })
+    }
+
+    /// The start the description writes for the table's variable `i`.
+    fn start(&self, i: usize, v: &Variable) -> Option<f64> {
+        self.values.iter().find(|e| e.0 == i).map(|e| e.1).or(v.start)
+    }
+}
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -24,9 +95,14 @@ fn number(v: f64, ty: VarType) -> String {
 /// gives another GUID, and an FMU whose binary and modelDescription.xml come from different
 /// tables is refused at fmi2Instantiate. (A name for a version, not a security measure.)
 pub fn guid(info: &ModelInfo) -> String {
+    guid_with(info, &StartOverrides::default())
+}
+
+/// The GUID of the model description with these start values (`StartOverrides`).
+pub fn guid_with(info: &ModelInfo, starts: &StartOverrides) -> String {
     const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
     const PRIME: u128 = 0x0000000001000000000000000000013b;
-    let h = write(info, "")
+    let h = write(info, "", starts)
         .bytes()
         .fold(OFFSET, |h, b| (h ^ b as u128).wrapping_mul(PRIME));
     let x = format!("{h:032x}");
@@ -42,10 +118,15 @@ pub fn guid(info: &ModelInfo) -> String {
 
 /// The model description, with the GUID derived from it (`guid`).
 pub fn model_description(info: &ModelInfo) -> String {
-    write(info, &guid(info))
+    model_description_with(info, &StartOverrides::default())
 }
 
-fn write(info: &ModelInfo, guid: &str) -> String {
+/// The model description with these start values, and its GUID.
+pub fn model_description_with(info: &ModelInfo, starts: &StartOverrides) -> String {
+    write(info, &guid_with(info, starts), starts)
+}
+
+fn write(info: &ModelInfo, guid: &str, starts: &StartOverrides) -> String {
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
@@ -152,7 +233,7 @@ fn write(info: &ModelInfo, guid: &str) -> String {
         if let Some(max) = v.max {
             let _ = write!(t, r#" max="{}""#, number(max, v.ty));
         }
-        if let Some(start) = v.start {
+        if let Some(start) = starts.start(i, v) {
             let _ = write!(t, r#" start="{}""#, number(start, v.ty));
         }
         let _ = writeln!(x, "      <{tag}{t}/>");

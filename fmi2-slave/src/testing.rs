@@ -210,14 +210,19 @@ impl Target {
 
     /// Instantiates; NULL where the GUID or the location is wrong.
     pub fn instantiate(&self, bad_guid: bool, bad_location: bool) -> fmi2Component {
-        let name = c"test";
         let own = crate::description::guid(self.info);
-        let guid = CString::new(if bad_guid { "{not-the-guid}" } else { own.as_str() }).expect("guid");
         let location = if bad_location {
             CString::new("file:///no/such/place").expect("static")
         } else {
             self.location()
         };
+        self.instantiate_at(if bad_guid { "{not-the-guid}" } else { own.as_str() }, &location)
+    }
+
+    /// Instantiates with this GUID and resource location.
+    fn instantiate_at(&self, guid: &str, location: &CString) -> fmi2Component {
+        let name = c"test";
+        let guid = CString::new(guid).expect("guid");
         let callbacks = fmi2CallbackFunctions {
             logger: quiet_logger(),
             allocateMemory: Some(test_calloc),
@@ -319,24 +324,103 @@ impl Target {
     /// Every variable with a declared start reads back exactly that start after
     /// instantiation (in initialization mode, the first state getters are allowed in).
     pub fn check_starts(&self) -> Result<(), String> {
-        let api = &self.api;
-        let c = self.instantiate(false, false);
+        self.check_starts_at(
+            &crate::description::guid(self.info),
+            &self.location(),
+            &crate::description::StartOverrides::default(),
+            false,
+        )
+    }
+
+    /// A packaged FMU's start values (`description::StartOverrides`): with
+    /// `resources/start-values.json` = `json` in a copy of the resources folder, the FMU is
+    /// refused under its plain GUID and accepted under the GUID of the description with those
+    /// starts; every variable then reads the start that description writes, and again after
+    /// fmi2Reset.
+    pub fn check_start_overrides(&self, json: &str) -> Result<(), String> {
+        use crate::description::{guid, guid_with, StartOverrides};
+        let starts = StartOverrides::parse(self.info, json)?;
+        if starts.values.is_empty() {
+            return Err("the overrides are empty: they would test nothing".into());
+        }
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let dir = std::env::temp_dir().join(format!("fmi2-slave-starts-{}-{nanos}", std::process::id()));
+        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+        for entry in std::fs::read_dir(&self.resources).map_err(|e| e.to_string())? {
+            let entry = entry.map_err(|e| e.to_string())?;
+            if entry.path().is_file() {
+                std::fs::copy(entry.path(), dir.join(entry.file_name())).map_err(|e| e.to_string())?;
+            }
+        }
+        std::fs::write(dir.join(StartOverrides::FILE), json).map_err(|e| e.to_string())?;
+        let location = CString::new(format!("file://{}", dir.display())).expect("path without NUL");
+        let plain = self.instantiate_at(&guid(self.info), &location);
+        let result = if !plain.is_null() {
+            // SAFETY: a live instance from instantiate_at.
+            unsafe { (self.api.free_instance)(plain) };
+            Err("the plain GUID was accepted beside start-values.json".to_string())
+        } else {
+            self.check_starts_at(&guid_with(self.info, &starts), &location, &starts, true)
+        };
+        let _ = std::fs::remove_dir_all(&dir);
+        result
+    }
+
+    fn check_starts_at(
+        &self,
+        guid: &str,
+        location: &CString,
+        starts: &crate::description::StartOverrides,
+        reset_too: bool,
+    ) -> Result<(), String> {
+        let c = self.instantiate_at(guid, location);
         if c.is_null() {
             return Err("instantiate gave NULL".into());
         }
+        let mut result = self.read_starts(c, starts);
+        if result.is_ok() && reset_too {
+            // SAFETY: c is live; after fmi2Reset it is in the Instantiated state again.
+            let status = unsafe { (self.api.reset)(c) };
+            result = if status == fmi2Status_fmi2OK {
+                self.read_starts(c, starts).map_err(|e| format!("after fmi2Reset: {e}"))
+            } else {
+                Err(format!("fmi2Reset returned {status}"))
+            };
+        }
+        // SAFETY: c is live; nothing uses it after.
+        unsafe { (self.api.free_instance)(c) };
+        result
+    }
+
+    /// Enters initialization and reads every variable with a start: each must be the start
+    /// the description (with `starts`) writes. Leaves `c` in initialization mode.
+    fn read_starts(&self, c: fmi2Component, starts: &crate::description::StartOverrides) -> Result<(), String> {
+        let api = &self.api;
         let mut result = Ok(());
-        // SAFETY: c is live until the free below; every buffer holds the one value asked for.
+        // SAFETY: c is live (the caller frees it); every buffer holds the one value asked for.
         unsafe {
             if (api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0) != fmi2Status_fmi2OK
                 || (api.enter_initialization_mode)(c) != fmi2Status_fmi2OK
             {
                 result = Err("setup or entering initialization failed".to_string());
             }
-            for v in self.info.variables.iter().filter(|v| v.start.is_some()) {
+            for (i, v) in self
+                .info
+                .variables
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.start.is_some())
+            {
                 if result.is_err() {
                     break;
                 }
-                let start = v.start.expect("filtered");
+                let start = starts
+                    .values
+                    .iter()
+                    .find(|e| e.0 == i)
+                    .map_or(v.start.expect("filtered"), |e| e.1);
                 let (status, got) = match v.ty {
                     VarType::Real => {
                         let mut x = f64::NAN;
@@ -358,7 +442,6 @@ impl Target {
                     ));
                 }
             }
-            (api.free_instance)(c);
         }
         result
     }

@@ -3,6 +3,7 @@
 //! Plain safe Rust, no FFI.
 #![forbid(unsafe_code)]
 
+pub mod fixed;
 pub mod fo;
 pub mod fopid;
 pub mod ga;

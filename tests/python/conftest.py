@@ -33,6 +33,18 @@ def controller_fmu():
     return fmu_path("FopidController")
 
 
+def designed_water_heater():
+    """examples/water-heater/ as `fopid design` writes it now (its FMUs are not shipped):
+    designed again when its controller FMU is missing or older than the fopid binary."""
+    folder = ROOT / "examples" / "water-heater"
+    controller = folder / "FopidController.fmu"
+    if not controller.exists() or controller.stat().st_mtime < FOPID.stat().st_mtime:
+        p = subprocess.run([str(FOPID), "design", ROOT / "examples" / "water-heater.toml", "--out", folder, "-q"],
+                           capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+    return folder
+
+
 def fopid(*args):
     """Runs the fopid CLI and returns its stdout."""
     out = subprocess.run([str(FOPID), *args], check=True, capture_output=True, text=True)

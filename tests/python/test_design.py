@@ -4,9 +4,12 @@ is deterministic, and every kind of bad process file is refused with its message
 2 and nothing written."""
 
 import json
+import shutil
 import subprocess
 
 import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 import master_loop
@@ -98,7 +101,7 @@ def test_same_seed_same_bytes(design):
     and seed give the same bytes, and the golden files are current."""
     shipped = ROOT / "examples" / design.name
     for name in ["reduced.json", "tuned.json", "rbf.json", "schedule.json", "schedule-report.json",
-                 "processes.json", "scheduling.json", "scenario.toml", "figures/schedule.svg", "figures/steps.svg",
+                 "processes.json", "scheduling.json", "start-values.json", "scenario.toml", "figures/schedule.svg", "figures/steps.svg",
                  "scenario/scenario.svg"]:
         assert (design / name).read_bytes() == (shipped / name).read_bytes(), (
             f"examples/{design.name}/{name} differs from what `fopid design` writes now: run `bash tools/bless.sh`"
@@ -122,6 +125,40 @@ def test_a_designs_figures_carry_its_names_and_units(design):
     assert f"outlet temperature ({y}/{u})" in steps and "full - SOPTD" in steps
     metrics = json.loads((design / "scenario" / "scenario-metrics.json").read_text())
     assert metrics["units"]["plant.y"] == y and metrics["units"]["controller.u"] == u
+
+
+def test_the_designed_controller_has_the_actuators_limits(design):
+    """[actuator] min and max become the designed controller FMU's own defaults (and a
+    direct-acting design's action = -1): in its model description and as fmpy reads them
+    from an instance (the GUID, a hash of that description, accepted)."""
+    limits = {"water-heater": (0.0, 36.0, 1), "cooler": (0.0, 100.0, -1)}
+    lo, hi, action = limits[design.name]
+    fmu = str(design / "FopidController.fmu")
+    md = read_model_description(fmu)
+    start = {v.name: v.start for v in md.modelVariables}
+    assert (start["limitOutput"], float(start["uMin"]), float(start["uMax"])) == ("true", lo, hi), start
+    assert int(start["action"]) == action
+    assert validate_fmu(fmu) == []
+    unzipdir = extract(fmu)
+    try:
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="FopidController",
+                          instanceName="limits")
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        assert slave.getReal([vr["uMin"], vr["uMax"]]) == [lo, hi]
+        assert slave.getBoolean([vr["limitOutput"]]) == [True]
+        assert slave.getInteger([vr["action"]]) == [action]
+        slave.exitInitializationMode()
+        slave.terminate()
+        slave.freeInstance()
+    finally:
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    # The design's scenario plays the linearized points in deviation variables, where the
+    # absolute limits do not apply: it says so and turns them off.
+    scenario = (design / "scenario.toml").read_text()
+    assert "limitOutput = false" in scenario and "deviation variables" in scenario
 
 
 GOOD = "gain = 3\nlags = [3, 1]\ndelay = 0.5\n"

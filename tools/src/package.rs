@@ -46,6 +46,7 @@ pub const FMUS: [FmuSpec; 3] = [
             ("rbf.json", Resource::Data("rbf.json")),
             ("schedule.json", Resource::Data("schedule.json")),
             ("scheduling.json", Resource::OptionalData("scheduling.json")),
+            (START_VALUES, Resource::OptionalData(START_VALUES)),
         ],
     },
     FmuSpec {
@@ -95,14 +96,79 @@ from = "controller.u"
 to = "plant.u"
 "#;
 
+/// A packaged FMU's own start values (the FMI layer's `description::StartOverrides`): a
+/// design's actuator limits and action.
+pub const START_VALUES: &str = "start-values.json";
+
+/// The model description with the start values of `start-values.json` (a JSON object of
+/// parameter names to values) and the GUID of that text: what the FMI layer's
+/// `description::model_description_with` writes, by which its binary checks the GUID at
+/// fmi2Instantiate. The layer is not linked here, so this edits the built description:
+/// each named variable's `start` attribute, then the GUID, FNV-1a (128 bit) of the text
+/// with an empty GUID, the layer's `description::guid`. The tests instantiate designed
+/// FMUs, so a difference between the two is a refused GUID there.
+pub fn with_start_values(description: &str, json: &str) -> Result<String> {
+    let map: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(json).with_context(|| format!("{START_VALUES} is not a JSON object"))?;
+    let mut text = description.to_string();
+    for (name, value) in &map {
+        let tag = format!("<ScalarVariable name=\"{name}\" ");
+        let at = text
+            .find(&tag)
+            .with_context(|| format!("{START_VALUES}: {name:?} is not a variable of the model description"))?;
+        let element = text[at..]
+            .find("\n      <")
+            .map(|i| at + i + 8)
+            .with_context(|| format!("{START_VALUES}: {name:?} has no type element"))?;
+        let line_end = element + text[element..].find('\n').unwrap_or(text.len() - element);
+        let line = &text[element..line_end];
+        let formatted = match (line.split([' ', '/']).next(), value) {
+            (Some("Real"), serde_json::Value::Number(n)) => n.as_f64().map(|x| format!("{x:?}")),
+            (Some("Integer"), serde_json::Value::Number(n)) => n.as_i64().map(|x| x.to_string()),
+            (Some("Boolean"), serde_json::Value::Bool(b)) => Some(b.to_string()),
+            _ => None,
+        }
+        .with_context(|| format!("{START_VALUES}: {name:?} = {value} does not fit its type ({line})"))?;
+        let start = line
+            .find(" start=\"")
+            .with_context(|| format!("{START_VALUES}: {name:?} has no start value to replace"))?;
+        let close = line[start + 8..].find('"').expect("a closed attribute") + start + 8;
+        let new_line = format!("{}{formatted}{}", &line[..start + 8], &line[close..]);
+        text.replace_range(element..line_end, &new_line);
+    }
+    let guid_at = text.find(" guid=\"").context("the model description has no guid")? + 7;
+    let guid_end = guid_at + text[guid_at..].find('"').context("an unclosed guid")?;
+    text.replace_range(guid_at..guid_end, "");
+    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
+    const PRIME: u128 = 0x0000000001000000000000000000013b;
+    let h = text.bytes().fold(OFFSET, |h, b| (h ^ b as u128).wrapping_mul(PRIME));
+    let x = format!("{h:032x}");
+    let guid = format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &x[0..8],
+        &x[8..12],
+        &x[12..16],
+        &x[16..20],
+        &x[20..32]
+    );
+    text.insert_str(guid_at, &guid);
+    Ok(text)
+}
+
 /// Writes one .fmu: fixed timestamps and sorted entries, so equal inputs give equal bytes.
 pub fn write_fmu(path: &Path, spec: &FmuSpec, data: &Path) -> Result<()> {
     let id = spec.model_identifier;
+    let description = match spec.resources.iter().any(|(name, _)| *name == START_VALUES) {
+        true => match std::fs::read_to_string(data.join(START_VALUES)) {
+            Ok(json) => with_start_values(spec.model_description, &json)
+                .with_context(|| format!("{}", data.join(START_VALUES).display()))?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => spec.model_description.to_string(),
+            Err(e) => return Err(e).with_context(|| format!("cannot read {}", data.join(START_VALUES).display())),
+        },
+        false => spec.model_description.to_string(),
+    };
     let mut entries: Vec<(String, Vec<u8>)> = vec![
-        (
-            "modelDescription.xml".into(),
-            spec.model_description.as_bytes().to_vec(),
-        ),
+        ("modelDescription.xml".into(), description.into_bytes()),
         (format!("binaries/linux64/{id}.so"), spec.library.to_vec()),
     ];
     for (name, source) in spec.resources {
@@ -167,4 +233,58 @@ pub fn package_these(out: &Path, data: &Path, identifiers: &[&str]) -> Result<Ve
             Ok(path)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn controller() -> &'static str {
+        FMUS.iter()
+            .find(|f| f.model_identifier == "FopidController")
+            .expect("the controller")
+            .model_description
+    }
+
+    fn guid_of(xml: &str) -> &str {
+        let at = xml.find(" guid=\"").unwrap() + 7;
+        &xml[at..at + xml[at..].find('"').unwrap()]
+    }
+
+    #[test]
+    fn no_start_values_give_back_the_layers_guid() {
+        // The layer wrote these descriptions and their GUIDs: recomputed here over the same
+        // text, each must come out the same, or designed FMUs would be refused.
+        for f in &FMUS {
+            let again = with_start_values(f.model_description, "{}").unwrap();
+            assert_eq!(again, f.model_description, "{}", f.model_identifier);
+        }
+    }
+
+    #[test]
+    fn start_values_change_the_starts_and_the_guid() {
+        let xml = with_start_values(
+            controller(),
+            r#"{"limitOutput": true, "uMin": 0.0, "uMax": 36.5, "action": -1}"#,
+        )
+        .unwrap();
+        assert_ne!(guid_of(&xml), guid_of(controller()));
+        for (name, start) in [
+            ("limitOutput", "true"),
+            ("uMin", "0.0"),
+            ("uMax", "36.5"),
+            ("action", "-1"),
+        ] {
+            let at = xml.find(&format!("<ScalarVariable name=\"{name}\" ")).unwrap();
+            let line = xml[at..].lines().nth(1).unwrap();
+            assert!(line.contains(&format!(" start=\"{start}\"")), "{name}: {line}");
+        }
+        // Only those four lines and the GUID differ.
+        let changed = xml.lines().zip(controller().lines()).filter(|(a, b)| a != b).count();
+        assert_eq!(changed, 5);
+        let e = with_start_values(controller(), r#"{"uMax": true}"#).unwrap_err();
+        assert!(format!("{e:#}").contains("does not fit its type"), "{e:#}");
+        let e = with_start_values(controller(), r#"{"uMaxx": 1.0}"#).unwrap_err();
+        assert!(format!("{e:#}").contains("is not a variable"), "{e:#}");
+    }
 }

@@ -73,7 +73,20 @@ pub unsafe fn instantiate<M: CoSimulation>(
                 info.model_identifier
             ));
         }
-        let own_guid = crate::description::guid(info);
+        let resources = match to_string(resource_location) {
+            Some(uri) => match crate::uri::resource_path(&uri) {
+                Ok(p) => Some(p),
+                Err(e) => return fail(e),
+            },
+            None => None,
+        };
+        // A packaged FMU's start values (resources/start-values.json) are part of what its
+        // model description says, so of its GUID.
+        let starts = match StartOverrides::read(info, resources.as_deref()) {
+            Ok(s) => s,
+            Err(e) => return fail(e),
+        };
+        let own_guid = crate::description::guid_with(info, &starts);
         match to_string(guid) {
             Some(g) if g == own_guid => {}
             Some(g) => {
@@ -84,20 +97,16 @@ pub unsafe fn instantiate<M: CoSimulation>(
             }
             None => return fail("fmuGUID is NULL".into()),
         }
-        let resources = match to_string(resource_location) {
-            Some(uri) => match crate::uri::resource_path(&uri) {
-                Ok(p) => Some(p),
-                Err(e) => return fail(e),
-            },
-            None => None,
-        };
-        let model = match M::instantiate(&InstantiateContext {
+        let mut model = match M::instantiate(&InstantiateContext {
             instance_name: name,
             resources,
         }) {
             Ok(m) => m,
             Err(e) => return fail(e.message().to_string()),
         };
+        if let Err(e) = apply_starts(&mut model, info, &starts) {
+            return fail(format!("resources/{}: {e}", StartOverrides::FILE));
+        }
         let mut instance = Instance::<M> {
             model,
             reporter,
@@ -106,6 +115,7 @@ pub unsafe fn instantiate<M: CoSimulation>(
             start_time: 0.0,
             busy: AtomicBool::new(false),
             variables: VariableIndex::new(M::info()),
+            starts,
         };
         instance.flush_messages();
         let p = Box::into_raw(Box::new(instance)) as fmi2Component;
@@ -113,6 +123,20 @@ pub unsafe fn instantiate<M: CoSimulation>(
         p
     }));
     result.unwrap_or(std::ptr::null_mut())
+}
+
+/// Sets the packaged start values on a model just made or reset, as an importer would set
+/// them in the Instantiated state.
+fn apply_starts<M: CoSimulation>(model: &mut M, info: &ModelInfo, starts: &StartOverrides) -> ModelResult<()> {
+    for &(i, value) in &starts.values {
+        let v = &info.variables[i];
+        match v.ty {
+            VarType::Real => model.set_real(v.vr, value)?,
+            VarType::Integer => model.set_integer(v.vr, value as i32)?,
+            VarType::Boolean => model.set_boolean(v.vr, value != 0.0)?,
+        }
+    }
+    Ok(())
 }
 
 /// # Safety
@@ -269,7 +293,11 @@ pub unsafe fn reset<M: CoSimulation>(c: fmi2Component) -> fmi2Status {
     // NULL before it is read, sized by the count passed with it.
     unsafe {
         with_instance::<M>(c, "fmi2Reset", mask::RESET, |inst| {
-            let result = inst.model.reset();
+            // The state after fmi2Instantiate includes the packaged start values.
+            let result = inst
+                .model
+                .reset()
+                .and_then(|()| apply_starts(&mut inst.model, M::info(), &inst.starts));
             let (done, status) = inst.outcome("fmi2Reset", result);
             if done {
                 inst.state = State::Instantiated;

@@ -51,6 +51,8 @@ pub struct Instance<M: CoSimulation> {
     pub(crate) start_time: f64,
     pub(crate) busy: AtomicBool,
     pub(crate) variables: VariableIndex,
+    /// The packaged start values (`StartOverrides`), applied again at fmi2Reset.
+    pub(crate) starts: crate::description::StartOverrides,
 }
 
 pub(crate) struct SavedState<M: CoSimulation> {

@@ -21,8 +21,11 @@ use registry::*;
 use state::*;
 pub use state::{mask, State};
 
+use crate::description::StartOverrides;
 use crate::fmi2::*;
-use crate::model::{CoSimulation, InstantiateContext, LogMessage, ModelError, ModelResult, VarType, VariableIndex};
+use crate::model::{
+    CoSimulation, InstantiateContext, LogMessage, ModelError, ModelInfo, ModelResult, VarType, VariableIndex,
+};
 use std::collections::HashMap;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::hash::BuildHasherDefault;

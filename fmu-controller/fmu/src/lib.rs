@@ -17,6 +17,21 @@ mod tests {
     );
 
     #[test]
+    fn a_designs_actuator_limits_are_the_fmus_starts() {
+        // What `fopid design` packages for a process with [actuator] min and max.
+        let json = r#"{"limitOutput": true, "uMin": 0.0, "uMax": 36.0}"#;
+        assert_eq!(target().check_start_overrides(json), Ok(()));
+        // A bad file is refused at fmi2Instantiate, with the reason.
+        let info = <crate::model::FopidController as fmi2_slave::CoSimulation>::info();
+        let e = fmi2_slave::description::StartOverrides::parse(info, r#"{"uMax": "36"}"#).unwrap_err();
+        assert!(e.contains("not a Real value"), "{e}");
+        let e = fmi2_slave::description::StartOverrides::parse(info, r#"{"u": 1.0}"#).unwrap_err();
+        assert!(e.contains("not a parameter"), "{e}");
+        let e = fmi2_slave::description::StartOverrides::parse(info, r#"{"uMix": 1.0}"#).unwrap_err();
+        assert!(e.contains("not a variable"), "{e}");
+    }
+
+    #[test]
     fn instances_on_threads_are_independent() {
         // Two threads each run their own instance with different set-points; each must
         // match a lone instance run with the same inputs.

@@ -568,7 +568,10 @@ impl FopidController {
             .as_mut()
             .ok_or("the controller is not initialized (call fmi2ExitInitializationMode)")?;
         if c.params() != target {
-            let before = c.output(e);
+            // The unlimited output: matching the limited one would move the integral by
+            // whatever the limit cut off (a set-point step's derivative kick clamped to the
+            // limit became windup of the other sign).
+            let before = c.unlimited_output(e);
             c.set_params(target).map_err(|err| err.to_string())?;
             if bumpless {
                 c.match_output(e, before);
@@ -895,6 +898,13 @@ mod tests {
 
     /// The water-heater example's controller (its map and its points against the flow).
     fn heater_controller(fractional: bool) -> FopidController {
+        let mut c = heater_controller_instantiated(fractional);
+        c.exit_initialization(0.0).unwrap();
+        c
+    }
+
+    /// `heater_controller` before the end of initialization (parameters still settable).
+    fn heater_controller_instantiated(fractional: bool) -> FopidController {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/water-heater");
         let context = InstantiateContext {
             instance_name: "c".into(),
@@ -904,7 +914,6 @@ mod tests {
         c.set_integer(vr::SCHEDULING_SOURCE, 1).unwrap();
         c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
         c.set_real(vr::W, 0.05).unwrap();
-        c.exit_initialization(0.0).unwrap();
         c
     }
 
@@ -964,6 +973,46 @@ mod tests {
                 worst <= 0.01 * 36.0,
                 "fractional {fractional}: a jump of {worst} kW in one sample"
             );
+        }
+    }
+
+    #[test]
+    fn a_set_point_fall_at_the_limit_while_w_moves_winds_nothing_up() {
+        // Found in the random operating days: with u limited to the element's 0-36 kW, a
+        // set-point step of -14 degC while the flow moved (so the parameters changed in the
+        // same sample) drove u to +36 kW and the outlet to 115 degC. The bumpless match had
+        // kept the *limited* output (0, the derivative's kick clamped) and moved the integral
+        // to make the new parameters give it: +40 kW of windup. It must keep the unlimited
+        // output, so a parameter change moves nothing, limited or not.
+        for fractional in [false, true] {
+            let mut c = heater_controller_instantiated(fractional);
+            c.set_boolean(vr::LIMIT_OUTPUT, true).unwrap();
+            c.set_real(vr::U_MIN, 0.0).unwrap();
+            c.set_real(vr::U_MAX, 36.0).unwrap();
+            c.exit_initialization(0.0).unwrap();
+            c.set_real(vr::W, 0.06).unwrap();
+            c.set_real(vr::R, 49.8).unwrap();
+            c.set_real(vr::Y, 49.0).unwrap();
+            let mut t = 0.0;
+            // 200 s below the set-point: the integral builds u up (within the limits).
+            for _ in 0..4000 {
+                c.do_step(t, 0.05).unwrap();
+                t += 0.05;
+            }
+            let before = c.get_real(vr::U).unwrap();
+            assert!(before > 1.0, "{before}");
+            // The set-point falls below y while w keeps moving: u may only fall.
+            c.set_real(vr::R, 36.0).unwrap();
+            for k in 0..400 {
+                c.set_real(vr::W, 0.06 - 1e-5 * k as f64).unwrap();
+                let u = c.get_real(vr::U).unwrap();
+                assert!(
+                    u <= before + 1e-9,
+                    "fractional {fractional}, sample {k}: u rose from {before} to {u}"
+                );
+                c.do_step(t, 0.05).unwrap();
+                t += 0.05;
+            }
         }
     }
 

@@ -54,7 +54,8 @@ pub struct SchedulingSpec {
 
 /// The process's measured output (`[output]`) or its actuator, the controller's output u
 /// (`[actuator]`): a name and a unit, for the figures' axes and titles, the units beside
-/// the scenario's CSV and the report.
+/// the scenario's CSV and the report; the actuator's limits, which the designed controller
+/// FMU gets as its own `uMin`/`uMax` with `limitOutput` (and anti-windup) on.
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SignalSpec {
@@ -62,6 +63,12 @@ pub struct SignalSpec {
     pub name: String,
     #[serde(default)]
     pub unit: String,
+    /// The actuator's lower limit, in its unit (`[actuator]` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+    /// The actuator's upper limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
 }
 
 impl SignalSpec {
@@ -220,6 +227,23 @@ pub fn parse(text: &str) -> Result<ProcessFile> {
     }
     if spec.design.cost == CostKind::Paper {
         check_paper_cost_gains(points.iter().chain(&checks))?;
+    }
+    if spec.output.as_ref().is_some_and(|o| o.min.is_some() || o.max.is_some()) {
+        bail!(
+            "[output] min/max: limits belong to the [actuator] (the controller's output u), not to the measured output"
+        );
+    }
+    if let Some(a) = &spec.actuator {
+        match (a.min, a.max) {
+            (None, None) => {}
+            (Some(lo), Some(hi)) if lo.is_finite() && hi.is_finite() && lo < hi => {}
+            (Some(_), Some(_)) => bail!(
+                "[actuator] min = {}, max = {}: need finite limits with min < max",
+                a.min.unwrap_or(f64::NAN),
+                a.max.unwrap_or(f64::NAN)
+            ),
+            _ => bail!("[actuator] has one of min and max: give both (the actuator's range, in its unit), or neither"),
+        }
     }
     Ok(ProcessFile {
         name: spec.name,

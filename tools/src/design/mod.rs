@@ -10,9 +10,10 @@ pub mod report;
 use crate::mapfit;
 use crate::pipeline::{self, ReducedPlant, Scheduler, TunedFile, TunedPlant};
 use anyhow::{Context, Result};
+use controller_science::fixed::{best_fixed, FixedController, FixedPoint};
 use controller_science::measured::{MeasuredPoint, MeasuredSchedule};
 use controller_science::schedule::{Decision, Network, Source};
-use controller_science::supervisor::{check_loop_on, LoopCheck};
+use controller_science::supervisor::{check_loop_on, LoopCheck, Requirements};
 use controller_science::tuning::{
     closed_loop, closed_loop_tracked, final_error, optimize_on_process, CostKind, TunedController, TuningSettings,
 };
@@ -63,9 +64,12 @@ fn evaluations_per_point(settings: &TuningSettings) -> (f64, f64) {
 
 /// The design's run time in seconds, estimated before it starts: one unit-step loop timed
 /// on each point's process (nearly all the work is such loops), times the evaluations a
-/// point costs (`evaluations_per_point`), over the threads. On this project's 2-core
-/// machine it came to 19 s for the example's 17 s and 58 s for a 40-point design's 53 s
-/// (the reductions and the map's fits, left out, are small beside the loops).
+/// point costs (`evaluations_per_point`), over the threads, and the fixed PID's search (one
+/// thread, at its whole budget: an upper bound, its GA and simplex usually stop earlier). On
+/// this project's 2-core machine it came to 19 s for the example's 17 s and 58 s for a
+/// 40-point design's 53 s before the fixed PID was added; with it, 61 s for the example's
+/// 33 s (the fixed search stopped after 2 876 of its 5 000 evaluations). The reductions and
+/// the map's fits, left out, are small beside the loops.
 pub fn estimate_seconds(file: &ProcessFile) -> f64 {
     let settings = settings_for(&file.points, file.design.cost);
     let (per_point, per_check) = evaluations_per_point(&settings);
@@ -77,9 +81,24 @@ pub fn estimate_seconds(file: &ProcessFile) -> f64 {
         closed_loop(&p.process, &params, &settings.cost, horizon, None);
         started.elapsed().as_secs_f64()
     };
-    let points: f64 = file.points.iter().map(timed).sum::<f64>() * per_point;
+    let loops: f64 = file.points.iter().map(timed).sum();
+    let points = loops * per_point;
     let checks: f64 = file.checks.iter().map(timed).sum::<f64>() * per_check;
-    (points + checks) / rayon::current_num_threads() as f64
+    // The fixed PID's search runs on one thread: every evaluation is a loop and a loop
+    // check at each point (the checks cost the more).
+    let check_time: f64 = file
+        .points
+        .iter()
+        .map(|p| {
+            let params = controller_science::fopid::FopidParams::pid(0.5 / p.process.gain, 0.05 / p.process.gain, 0.0);
+            let started = std::time::Instant::now();
+            check_loop_on(&params, &p.process, settings.cost.h);
+            started.elapsed().as_secs_f64()
+        })
+        .sum();
+    let fixed =
+        (settings.ga.population * settings.ga.generations + settings.polish_evaluations) as f64 * (loops + check_time);
+    (points + checks) / rayon::current_num_threads() as f64 + fixed
 }
 
 /// One tuned loop judged on the full process.
@@ -162,6 +181,9 @@ pub struct Design {
     pub points: Vec<PointResult>,
     pub checks: Vec<CheckResult>,
     pub map: mapfit::MapReport,
+    /// The best fixed PID: one controller for every design point, the baseline the
+    /// scheduled ones are compared with (`controller_science::fixed`).
+    pub fixed_pid: FixedController,
     #[serde(skip)]
     pub tuned: TunedFile,
     #[serde(skip)]
@@ -410,6 +432,7 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
         })
         .collect();
     bar.finish_and_clear();
+    let fixed_pid = fixed_pid(&file.points, &tuned, &settings, action, seed);
     Ok(Design {
         name: file.name.clone(),
         description: file.description.clone(),
@@ -423,9 +446,51 @@ pub fn compute(file: &ProcessFile, seed: u64, quiet: bool) -> Result<Design> {
         points,
         checks,
         map: map_report,
+        fixed_pid,
         tuned,
         scheduler,
     })
+}
+
+/// Seed offset of the fixed PID's GA (after the points' and the check points' seeds).
+const FIXED_SEED_OFFSET: u64 = 2_000_000;
+
+/// The best fixed PID over the design points, searched as the controller acts (K > 0) from
+/// every point's own PID optimum, returned in the user's sign.
+fn fixed_pid(
+    points: &[OperatingPoint],
+    tuned: &TunedFile,
+    settings: &TuningSettings,
+    action: f64,
+    seed: u64,
+) -> FixedController {
+    let fixed_points: Vec<FixedPoint> = points
+        .iter()
+        .zip(&tuned.plants)
+        .map(|(p, t)| FixedPoint {
+            process: Process {
+                gain: p.process.gain * action,
+                ..p.process.clone()
+            },
+            horizon: t.horizon,
+            j_best: t.pid.j_full.unwrap_or(t.pid.cost.j),
+        })
+        .collect();
+    let starts: Vec<_> = tuned
+        .plants
+        .iter()
+        .map(|t| t.pid.params.map_gains(|g| g * action))
+        .collect();
+    let mut found = best_fixed(
+        &fixed_points,
+        &starts,
+        false,
+        settings,
+        &Requirements::default(),
+        seed.wrapping_add(FIXED_SEED_OFFSET),
+    );
+    found.params = found.params.map_gains(|g| g * action);
+    found
 }
 
 /// The plant FMU's `processes.json` for a design.
@@ -470,6 +535,23 @@ pub fn measured_schedule(design: &Design) -> Result<Option<MeasuredSchedule>> {
     ))
 }
 
+/// The controller FMU's own start values for a design (`resources/start-values.json`, see
+/// `fmi2_slave::description::StartOverrides`): the actuator's limits as `uMin`/`uMax` with
+/// `limitOutput` (anti-windup included), and `action` = -1 for a direct-acting design, so
+/// the designed FMU is right for the process in any tool without a parameter set.
+pub fn start_values(design: &Design) -> serde_json::Map<String, serde_json::Value> {
+    let mut m = serde_json::Map::new();
+    if let Some((lo, hi)) = design.actuator.as_ref().and_then(|a| Some((a.min?, a.max?))) {
+        m.insert("limitOutput".into(), true.into());
+        m.insert("uMin".into(), lo.into());
+        m.insert("uMax".into(), hi.into());
+    }
+    if design.action < 0.0 {
+        m.insert("action".into(), (-1).into());
+    }
+    m
+}
+
 /// Writes the design's data files into `out` (the formats of `data/`, plus
 /// `processes.json` and, when the points give `at`, `scheduling.json`) and returns their paths.
 pub fn write_data(design: &Design, out: &Path) -> Result<Vec<PathBuf>> {
@@ -484,6 +566,16 @@ pub fn write_data(design: &Design, out: &Path) -> Result<Vec<PathBuf>> {
     ];
     if let Some(m) = measured_schedule(design)? {
         files.push(("scheduling.json", serde_json::to_value(&m)?));
+    }
+    let starts = start_values(design);
+    if starts.is_empty() {
+        // A folder designed before with other limits keeps no stale defaults.
+        let stale = out.join("start-values.json");
+        if stale.exists() {
+            std::fs::remove_file(&stale).with_context(|| format!("cannot remove {}", stale.display()))?;
+        }
+    } else {
+        files.push(("start-values.json", serde_json::Value::Object(starts)));
     }
     files
         .iter()
@@ -512,6 +604,12 @@ pub fn scenario_text(design: &Design) -> String {
 # slowest point), and with it the plant switches to another of the {n} points (family 5 of the
 # plant FMU plays them; plantParameter is the point's number).
 #
+# The points are linearized models in deviation variables: u = 0 is each point's own
+# operating input and r, y are deviations from its output, so the actuator's absolute limits
+# (the controller FMU's defaults when the process file gives [actuator] min and max) do not
+# apply here, and the controller runs unlimited (limitOutput = false). A nonlinear model of
+# the process is where the limits act.
+#
 #   fopid simulate scenario.toml --compare pid,fopid --out scenario
 #
 # Paths are relative to this file.
@@ -536,7 +634,7 @@ start = {{ family = 5, plantParameter = 1, switchMode = 1 }}
 [[fmu]]
 name = "controller"
 path = "FopidController.fmu"
-start = {{ controllerType = 1, scheduling = true, bumpless = false{action} }}
+start = {{ controllerType = 1, scheduling = true, bumpless = false, limitOutput = false{action} }}
 
 {wiring}
 [scenario]

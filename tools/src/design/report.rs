@@ -245,6 +245,42 @@ fn final_error_cell(e: f64, tracks: bool) -> String {
     }
 }
 
+/// The best fixed PID: one controller for all the design points, each point's J over its
+/// own optimum's and its margins on the full process.
+fn fixed_section(s: &mut String, design: &Design) {
+    let f = &design.fixed_pid;
+    let q = f.params;
+    let _ = writeln!(
+        s,
+        "## The best fixed PID\n\nOne PID for every design point, the baseline a scheduled controller has to beat: \
+         the GA and Nelder-Mead minimize the largest J / J* over the points (J* the point's own PID optimum, both on \
+         the full process), with the supervisor's requirements (stable, GM >= 2, PM >= 29 deg, Ms <= 2) at every \
+         point. Kp {}, Ki {}, Kd {}: worst J / J* {}, requirements {}.\n",
+        num(q.kp),
+        num(q.ki),
+        num(q.kd),
+        num(f.worst_ratio),
+        if f.meets_requirements {
+            "met at every point"
+        } else {
+            "NOT met at every point"
+        }
+    );
+    let _ = writeln!(s, "| # | point | J / J* | GM | PM | Ms |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for (i, ((p, r), c)) in design.points.iter().zip(&f.ratios).zip(&f.checks).enumerate() {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            i + 1,
+            cell(&p.point.name),
+            num(*r),
+            margins(c)
+        );
+    }
+    let _ = writeln!(s);
+}
+
 /// The Markdown report.
 pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
     let mut s = String::new();
@@ -509,6 +545,7 @@ pub fn markdown(design: &Design, scenario: Option<&ScenarioOutcome>) -> String {
         }
         let _ = writeln!(s);
     }
+    fixed_section(&mut s, design);
     let _ = writeln!(s, "## Scenario\n");
     match scenario {
         Some(sc) => {
