@@ -56,4 +56,6 @@ for example in examples/*.toml; do
 done
 step "examples/water-heater-nonlinear/results/ (the nonlinear heater, scheduled on the flow)"
 "$fopid" simulate examples/water-heater-nonlinear/nonlinear.toml --compare pid,fopid --out examples/water-heater-nonlinear/results -q
+"$fopid" simulate examples/water-heater-nonlinear/random.toml --compare fixed-pid,pid,fopid --runs 50 \
+  --out examples/water-heater-nonlinear/results -q
 step "done; git status shows what changed"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import master_loop
-from conftest import FOPID, ROOT, fmu_path
+from conftest import FOPID, ROOT, designed_water_heater, fmu_path
 
 SYSTEM = ROOT / "examples" / "water-heater-nonlinear" / "nonlinear.toml"
 
@@ -20,11 +20,7 @@ SYSTEM = ROOT / "examples" / "water-heater-nonlinear" / "nonlinear.toml"
 @pytest.fixture(scope="module")
 def simulated(tmp_path_factory):
     fmu_path("WaterHeater")
-    controller = ROOT / "examples" / "water-heater" / "FopidController.fmu"
-    if not controller.exists():
-        p = subprocess.run([str(FOPID), "design", ROOT / "examples" / "water-heater.toml", "--out",
-                            ROOT / "examples" / "water-heater", "-q"], capture_output=True, text=True)
-        assert p.returncode == 0, p.stderr
+    designed_water_heater()
     out = tmp_path_factory.mktemp("nonlinear")
     p = subprocess.run([str(FOPID), "simulate", SYSTEM, "--compare", "pid,fopid", "--out", out, "-q"],
                        capture_output=True, text=True)

@@ -425,6 +425,22 @@ impl System {
         resolve_name(full, what, &names, &self.instances)
     }
 
+    /// A start value an application sets on top of the file's (`instance.variable` and a
+    /// TOML value), checked as the file's `start` tables are: the variable exists, can be
+    /// set, and the value has its type.
+    pub fn start_value(&self, full: &str, value: &toml::Value, what: &str) -> Result<(VarRef, Value), MasterError> {
+        let var = self.lookup(full, what)?;
+        let info = &self.instances[var.instance].fmu.info.variables[var.index];
+        if info.variability == Variability::Constant || info.causality == Causality::Output {
+            return Err(config(format!(
+                "{what} {full}: it is a {:?} {:?} variable, which cannot be set",
+                info.variability, info.causality
+            )));
+        }
+        let value = toml_value(value, var.ty).map_err(|e| config(format!("{what} {full}: {e}")))?;
+        Ok((var, value))
+    }
+
     pub fn is_input(&self, v: VarRef) -> bool {
         self.instances[v.instance].fmu.info.variables[v.index].causality == Causality::Input
     }

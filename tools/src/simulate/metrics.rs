@@ -13,7 +13,13 @@
 //! twice the larger of the peak over the three quarters before it and the set-point step.
 //! (A switching transient of a slow plant can peak late in a segment, so the comparison is
 //! with everything before the last quarter, not with its start, and the factor is 2.)
+//! A process scenario's loop is never quiet, so `Judge` can narrow the envelope test: a
+//! segment shorter than `envelope_min` steps (a set-point change a few seconds before a
+//! flow move) has no envelope to judge, the transient it starts peaking in the next
+//! segment; and growth counts only above `envelope_floor` (in the output's unit), the level
+//! a slow random walk of the operating point keeps the error at.
 
+use super::process_scenario::Cause;
 use serde::Serialize;
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -48,6 +54,30 @@ pub struct RunMetrics {
 
 /// `switches` are step indices (> 0) where a new segment starts.
 pub fn compute(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, switches: &[usize]) -> RunMetrics {
+    compute_judged(t, r, y, u, h, switches, Judge::default())
+}
+
+/// How the growing-envelope test judges a segment (see the module docs); the default
+/// judges every segment from zero error, as the paper's scenarios are judged.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Judge {
+    /// Segments shorter than this many steps are not judged by the envelope.
+    pub envelope_min: usize,
+    /// The envelope grows only when its last quarter's peak exceeds twice the larger of
+    /// the peak before, the set-point step and this.
+    pub envelope_floor: f64,
+}
+
+/// `compute`, with the envelope test as `judge` says (see the module docs).
+pub fn compute_judged(
+    t: &[f64],
+    r: &[f64],
+    y: &[f64],
+    u: &[f64],
+    h: f64,
+    switches: &[usize],
+    judge: Judge,
+) -> RunMetrics {
     let n = t.len().min(r.len()).min(y.len()).min(u.len());
     let mut bounds = vec![0];
     bounds.extend(switches.iter().copied().filter(|&k| k > 0 && k < n));
@@ -56,9 +86,9 @@ pub fn compute(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, switches: &[u
     let segments = bounds
         .windows(2)
         .filter(|w| w[1] > w[0])
-        .map(|w| segment(t, r, y, u, h, w[0], w[1]))
+        .map(|w| segment(t, r, y, u, h, w[0], w[1], judge))
         .collect::<Vec<_>>();
-    let mut whole = segment(t, r, y, u, h, 0, n);
+    let mut whole = segment(t, r, y, u, h, 0, n, judge);
     whole.u_jump = segments.iter().filter_map(|s| s.u_jump).reduce(f64::max);
     whole.overshoot = segments.iter().filter_map(|s| s.overshoot).reduce(f64::max);
     whole.settling_time = None;
@@ -66,7 +96,8 @@ pub fn compute(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, switches: &[u
     RunMetrics { whole, segments }
 }
 
-fn segment(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, a: usize, b: usize) -> SegmentMetrics {
+#[allow(clippy::too_many_arguments)]
+fn segment(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, a: usize, b: usize, judge: Judge) -> SegmentMetrics {
     let ta = t[a];
     let previous_r = if a == 0 { 0.0 } else { r[a - 1] };
     let step = r[a] - previous_r;
@@ -92,7 +123,9 @@ fn segment(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, a: usize, b: usiz
     let quarter = (b - a) / 4;
     let peak_e = |from: usize, to: usize| (from..to).map(|k| (r[k] - y[k]).abs()).fold(0.0, f64::max);
     let finite = (a..b).all(|k| r[k].is_finite() && y[k].is_finite() && u[k].is_finite());
-    let growing = quarter >= 2 && peak_e(b - quarter, b) > 2.0 * peak_e(a, b - quarter).max(step.abs());
+    let growing = quarter >= 2
+        && b - a >= judge.envelope_min
+        && peak_e(b - quarter, b) > 2.0 * peak_e(a, b - quarter).max(step.abs()).max(judge.envelope_floor);
     let diverged = !finite || peak_e(a, b) > DIVERGED_ERROR || growing;
     SegmentMetrics {
         start: ta,
@@ -229,6 +262,131 @@ pub fn compare(pid: &RunMetrics, fopid: &RunMetrics) -> Comparison {
     }
 }
 
+/// A real process's loop over one realization of a `[process-scenario]`: what a control
+/// engineer compares controllers by, in the process's units.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ProcessMetrics {
+    /// Σ over the segments of each segment's ITAE (time from the segment's start: each
+    /// set-point change and each operating-point move is a transient of its own).
+    pub itae: f64,
+    /// The largest overshoot beyond a new set-point, in the output's unit (None: no
+    /// set-point change). Not per cent of the step: a process's set-point moves by small
+    /// steps too, and a disturbance's error over a step of 0.1 degC is no 300 % overshoot.
+    pub overshoot: Option<f64>,
+    /// Σ |u_k − u_(k−1)| over the run, in the unit of u.
+    pub total_variation: f64,
+    /// Seconds u spends at the actuator's limits (within 1e-9 of the range; None without
+    /// `[metrics] limits`).
+    pub time_at_limit: Option<f64>,
+    /// The largest |e| in a segment that an operating-point move started (None: no move).
+    pub max_abs_e_after_move: Option<f64>,
+    /// The smallest and largest u of the run (the actuator's range is what it may use).
+    pub u_min: f64,
+    pub u_max: f64,
+    /// Operating-point moves, set-point changes and disturbance moves in the run.
+    pub moves: usize,
+    pub setpoint_changes: usize,
+    pub disturbances: usize,
+}
+
+/// `causes[i]` is what started segment i + 1 (the segment after the i-th switch).
+pub fn process_metrics(
+    run: &RunMetrics,
+    y: &[f64],
+    r: &[f64],
+    u: &[f64],
+    h: f64,
+    causes: &[Cause],
+    limits: Option<[f64; 2]>,
+) -> ProcessMetrics {
+    let n = y.len().min(r.len()).min(u.len());
+    let after_moves: Vec<&SegmentMetrics> = run
+        .segments
+        .iter()
+        .skip(1)
+        .zip(causes)
+        .filter(|(_, &c)| c == Cause::OperatingPoint)
+        .map(|(s, _)| s)
+        .collect();
+    let index = |t: f64| ((t - run.whole.start) / h).round() as usize;
+    let max_e = |s: &SegmentMetrics| {
+        (index(s.start)..=index(s.end).min(n.saturating_sub(1)))
+            .map(|k| (r[k] - y[k]).abs())
+            .fold(0.0, f64::max)
+    };
+    let time_at_limit = limits.map(|[lo, hi]| {
+        let tol = 1e-9 * (hi - lo);
+        h * u[..n].iter().filter(|&&v| v <= lo + tol || v >= hi - tol).count() as f64
+    });
+    let setpoint_changes = causes.iter().filter(|&&c| c == Cause::Setpoint).count();
+    ProcessMetrics {
+        itae: run.segments.iter().map(|s| s.itae).sum(),
+        overshoot: run
+            .segments
+            .iter()
+            .skip(1)
+            .zip(causes)
+            .filter(|(_, &c)| c == Cause::Setpoint)
+            .filter_map(|(s, _)| s.overshoot.map(|o| o * s.setpoint_step.abs() / 100.0))
+            .reduce(f64::max),
+        total_variation: run.whole.total_variation,
+        u_min: u[..n].iter().copied().fold(f64::INFINITY, f64::min),
+        u_max: u[..n].iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        time_at_limit,
+        max_abs_e_after_move: after_moves.iter().map(|s| max_e(s)).reduce(f64::max),
+        moves: after_moves.len(),
+        setpoint_changes,
+        disturbances: causes.iter().filter(|&&c| c == Cause::Disturbance).count(),
+    }
+}
+
+/// A process metric, as the comparison with the fixed PID names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProcessMetric {
+    Itae,
+    Overshoot,
+    TotalVariation,
+    TimeAtLimit,
+    MaxAbsEAfterMove,
+}
+
+impl ProcessMetric {
+    pub const ALL: [ProcessMetric; 5] = [
+        ProcessMetric::Itae,
+        ProcessMetric::Overshoot,
+        ProcessMetric::TotalVariation,
+        ProcessMetric::TimeAtLimit,
+        ProcessMetric::MaxAbsEAfterMove,
+    ];
+
+    pub fn of(self, m: &ProcessMetrics) -> Option<f64> {
+        match self {
+            ProcessMetric::Itae => Some(m.itae),
+            ProcessMetric::Overshoot => m.overshoot,
+            ProcessMetric::TotalVariation => Some(m.total_variation),
+            ProcessMetric::TimeAtLimit => m.time_at_limit,
+            ProcessMetric::MaxAbsEAfterMove => m.max_abs_e_after_move,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ProcessMetric::Itae => "itae",
+            ProcessMetric::Overshoot => "overshoot",
+            ProcessMetric::TotalVariation => "total_variation",
+            ProcessMetric::TimeAtLimit => "time_at_limit",
+            ProcessMetric::MaxAbsEAfterMove => "max_abs_e_after_move",
+        }
+    }
+}
+
+impl std::fmt::Display for ProcessMetric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -279,8 +437,75 @@ mod tests {
         let mut huge = decaying.clone();
         huge[700] = -5e3;
         assert!(compute(&t, &r, &huge, &u, h, &[]).whole.diverged);
-        let mut nan = decaying;
+        let mut nan = decaying.clone();
         nan[900] = f64::NAN;
         assert!(compute(&t, &r, &nan, &u, h, &[]).whole.diverged);
+        // A short segment whose transient has just begun (the error rising over its 20
+        // samples) looks like a growing envelope; with a minimum length it is not judged by
+        // it, and a long one still is.
+        let rising: Vec<f64> = (0..n)
+            .map(|k| {
+                if k < 600 {
+                    1.0
+                } else {
+                    1.0 - 1e-3 * (0.3 * (k - 600) as f64).exp()
+                }
+            })
+            .collect();
+        assert!(compute(&t, &r, &rising, &u, h, &[600, 620]).segments[1].diverged);
+        let short = Judge {
+            envelope_min: 100,
+            envelope_floor: 0.0,
+        };
+        assert!(!compute_judged(&t, &r, &rising, &u, h, &[600, 620], short).segments[1].diverged);
+        assert!(compute_judged(&t, &r, &growing, &u, h, &[600], short).segments[1].diverged);
+        // A wobble of the error from 0.3 to 0.9 late in a quiet segment: a growth by 3, but
+        // below a floor of 1 it is the process's disturbance level, not a divergence; the
+        // growing oscillation (to e^30) is one with any floor.
+        let wobble: Vec<f64> = (0..n)
+            .map(|k| 1.0 - if k < 1000 { 0.3 } else { 0.9 } * (0.5 * k as f64).sin())
+            .collect();
+        assert!(compute(&t, &r, &wobble, &u, h, &[100]).segments[1].diverged);
+        let floor = Judge {
+            envelope_min: 0,
+            envelope_floor: 1.0,
+        };
+        assert!(!compute_judged(&t, &r, &wobble, &u, h, &[100], floor).whole.diverged);
+        assert!(compute_judged(&t, &r, &growing, &u, h, &[600], floor).segments[1].diverged);
+    }
+
+    #[test]
+    fn process_metrics_of_a_known_run() {
+        // A set-point step at k = 0 (from 0), a move at k = 100 that kicks e to 0.5 and a
+        // set-point step at k = 200; u at its upper limit for the first 10 samples.
+        let h = 0.1;
+        let n = 300;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * h).collect();
+        let r: Vec<f64> = (0..n).map(|k| if k < 200 { 1.0 } else { 2.0 }).collect();
+        let y: Vec<f64> = (0..n)
+            .map(|k| match k {
+                0..100 => 1.0 - (-(k as f64) * h).exp(),
+                100..200 => 1.0 - 0.5 * (-((k - 100) as f64) * h).exp(),
+                _ => 2.1,
+            })
+            .collect();
+        let u: Vec<f64> = (0..n).map(|k| if k < 10 { 36.0 } else { 10.0 }).collect();
+        let run = compute(&t, &r, &y, &u, h, &[100, 200]);
+        let causes = [Cause::OperatingPoint, Cause::Setpoint];
+        let m = process_metrics(&run, &y, &r, &u, h, &causes, Some([0.0, 36.0]));
+        assert_eq!(m.moves, 1);
+        assert_eq!((m.u_min, m.u_max), (10.0, 36.0));
+        assert_eq!(m.setpoint_changes, 1);
+        assert!((m.max_abs_e_after_move.unwrap() - 0.5).abs() < 1e-12);
+        assert!((m.time_at_limit.unwrap() - 1.0).abs() < 1e-12);
+        // The overshoot of the set-point step at k = 200: 0.1 beyond the new set-point.
+        assert!((m.overshoot.unwrap() - 0.1).abs() < 1e-9, "{:?}", m.overshoot);
+        let sum: f64 = run.segments.iter().map(|s| s.itae).sum();
+        assert_eq!(m.itae, sum);
+        assert!(
+            m.itae < run.whole.itae,
+            "per-segment time weights are smaller than from t = 0"
+        );
+        assert_eq!(process_metrics(&run, &y, &r, &u, h, &causes, None).time_at_limit, None);
     }
 }

@@ -382,6 +382,138 @@ fn thin(time: &[f64], values: &[f64], buckets: usize) -> Vec<(f64, f64)> {
     out
 }
 
+/// One controller's values of the process metrics, one per realization, for `process_figure`.
+pub struct ProcessSeries {
+    pub name: String,
+    /// Per realization (by seed): ITAE, largest |e| after a move, TV(u), time at the
+    /// limits, largest overshoot (in the output's unit); NaN where undefined.
+    pub values: Vec<[f64; 5]>,
+}
+
+/// The process metrics over the realizations: a panel per metric, a marker per
+/// realization and controller (in the process's units), and the ITAE over the first
+/// series' (the fixed PID's) in the last panel.
+pub fn process_figure(
+    path: &Path,
+    title: &str,
+    series: &[ProcessSeries],
+    y_unit: &str,
+    u_unit: &str,
+) -> Result<(), MasterError> {
+    let labels = [
+        format!("ITAE over the segments ({y_unit} s^2)"),
+        format!("largest |e| after a move ({y_unit})"),
+        format!("total variation of u ({u_unit})"),
+        "time at the limits (s)".to_string(),
+        format!("largest overshoot ({y_unit})"),
+        "ITAE / the fixed PID's (-)".to_string(),
+    ];
+    let n = series.iter().map(|s| s.values.len()).max().unwrap_or(0);
+    if n == 0 {
+        return Ok(());
+    }
+    let root = SVGBackend::new(path, (760 + LEGEND_WIDTH, 230 * labels.len() as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
+    let reference = series.first();
+    for (p, (area, label)) in root.split_evenly((labels.len(), 1)).iter().zip(&labels).enumerate() {
+        // (series index, realization, value)
+        let points: Vec<(usize, usize, f64)> = series
+            .iter()
+            .enumerate()
+            .skip(if p == 5 { 1 } else { 0 })
+            .flat_map(|(i, s)| {
+                s.values.iter().enumerate().map(move |(k, v)| {
+                    let value = if p == 5 {
+                        reference.map_or(f64::NAN, |r| v[0] / r.values.get(k).map_or(f64::NAN, |x| x[0]))
+                    } else {
+                        v[p]
+                    };
+                    (i, k, value)
+                })
+            })
+            .filter(|x| x.2.is_finite())
+            .collect();
+        let (mut lo, mut hi) = full_range(&points.iter().map(|x| x.2).collect::<Vec<_>>());
+        if p == 5 {
+            (lo, hi) = (lo.min(1.0), hi.max(1.0));
+        }
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 1.0);
+        }
+        let pad = ((hi - lo) * 0.08).max(1e-3);
+        let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_WIDTH));
+        let mut chart = ChartBuilder::on(&plot_area)
+            .margin(8)
+            .margin_right(16)
+            .x_label_area_size(30)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.5..n as f64 + 0.5, (lo - pad)..(hi + pad))
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_desc("realization")
+            .y_desc(label.as_str())
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| compact(*y))
+            .draw()
+            .map_err(plot_err)?;
+        if p == 5 {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(0.5, 1.0), (n as f64 + 0.5, 1.0)],
+                    6,
+                    4,
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(plot_err)?;
+        }
+        // Markers of different shapes as well as colours: the series stay apart in grey.
+        for &(i, k, v) in &points {
+            let at = ((k + 1) as f64, v);
+            let color = crate::palette::pick(i);
+            match i % 3 {
+                0 => chart.draw_series(std::iter::once(Circle::new(at, 4, color.filled()))),
+                1 => chart.draw_series(std::iter::once(TriangleMarker::new(at, 5, color.filled()))),
+                _ => chart.draw_series(std::iter::once(Cross::new(at, 4, color.stroke_width(2)))),
+            }
+            .map_err(plot_err)?;
+        }
+        for (i, s) in series.iter().enumerate().skip(if p == 5 { 1 } else { 0 }) {
+            let y = 20 + 18 * i as i32;
+            let color = crate::palette::pick(i);
+            match i % 3 {
+                0 => legend_area.draw(&Circle::new((15, y), 4, color.filled())),
+                1 => legend_area.draw(&TriangleMarker::new((15, y), 5, color.filled())),
+                _ => legend_area.draw(&Cross::new((15, y), 4, color.stroke_width(2))),
+            }
+            .map_err(plot_err)?;
+            legend_area
+                .draw(&Text::new(s.name.clone(), (32, y - 6), ("sans-serif", 12)))
+                .map_err(plot_err)?;
+        }
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// An axis number in at most about six characters: 123456 as 1.23e5, 0.25 as 0.25.
+fn compact(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-2..1e4).contains(&a) {
+        format!("{v:.2e}")
+    } else {
+        let s = format!("{v:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
