@@ -83,3 +83,53 @@ def test_the_shipped_results_are_what_simulate_writes(study):
         assert (out / name).read_bytes() == (SHIPPED / name).read_bytes(), (
             f"examples/water-heater-nonlinear/results/{name} is stale: run `bash tools/bless.sh`"
         )
+
+
+def knot_value(knots, t):
+    """A signal of the realization at t: linear between knots, at a repeated time (a step)
+    the later value; written apart from the Rust generator, from its documented rule."""
+    import bisect
+
+    times = [k[0] for k in knots]
+    i = bisect.bisect_right(times, t)
+    if i == 0:
+        return knots[0][1]
+    if i == len(knots):
+        return knots[-1][1]
+    (t0, v0), (t1, v1) = knots[i - 1], knots[i]
+    return v1 if t1 <= t0 else v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+
+@pytest.mark.parametrize("controller", ["fixed-pid", "pid", "fopid"])
+def test_the_fmpy_loop_gives_the_masters_trajectories(study, controller):
+    """The first realization (seed 1) replayed by the fmpy master from the knots in the
+    metrics JSON, each signal sampled at every communication point: every recorded column
+    within 1e-9 of the Rust master's, for each of the three controllers."""
+    import master_loop
+    import numpy as np
+
+    out, _ = study
+    spec = tomllib.loads(SYSTEM.read_text())
+    metrics = json.loads((out / "random-metrics.json").read_text())
+    real = metrics["realizations"][0]["process_realization"]
+    assert real["seed"] == spec["process-scenario"]["seed"]
+    h, stop = spec["experiment"]["step"], spec["experiment"]["stop"]
+    n = round(stop / h)
+    events = {}
+    for signal in [real["setpoint"], real["operating_point"], *real["disturbance"]]:
+        values = [(k, knot_value(signal["knots"], k * h)) for k in range(n + 1)]
+        for target in signal["targets"]:
+            events[target] = values
+    overrides = {spec["compare"]["variable"]: spec["compare"]["fopid" if controller == "fopid" else "pid"]}
+    if controller == "fixed-pid":
+        overrides.update(spec["compare"]["fixed-pid"])
+    names, py_rows = master_loop.run(SYSTEM, overrides=overrides, events=events)
+    with open(out / f"random-{controller}.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == names
+    rust = np.array([[float(x) for x in r] for r in rows[1:]])
+    py = np.array(py_rows)
+    assert rust.shape == py.shape
+    diff = np.abs(rust - py).max(axis=0)
+    worst = {name: d for name, d in zip(names, diff) if d > 1e-9}
+    assert not worst, worst

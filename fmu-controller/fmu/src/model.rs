@@ -964,14 +964,34 @@ mod tests {
 
     #[test]
     fn with_an_error_u_changes_by_under_one_percent_of_the_actuators_range_per_sample() {
-        // e = 0.5 degC held while the flow ramps over the whole range in 30 s: u moves as the
-        // integral and the scheduled gains say, smoothly (range: the heater's 36 kW).
+        // e = 0.5 degC held while the flow ramps over the whole range in 30 s, and in 10 s
+        // (the random operating days' fastest ramp, examples/water-heater-nonlinear/
+        // random.toml): u moves as the integral and the scheduled gains say, smoothly (range:
+        // the heater's 36 kW).
+        for seconds in [30.0, 10.0] {
+            for fractional in [false, true] {
+                let u = ramp(fractional, 0.5, seconds);
+                let worst = u.windows(2).map(|p| (p[1] - p[0]).abs()).fold(0.0, f64::max);
+                assert!(
+                    worst <= 0.01 * 36.0,
+                    "{seconds} s, fractional {fractional}: a jump of {worst} kW in one sample"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_of_w_across_the_range_moves_no_u() {
+        // The operating days' flow steps too (one move in three): w from 0.05 to 0.3 L/s in
+        // one sample with r = y, the parameters jump six-fold and u stays (bumpless).
         for fractional in [false, true] {
-            let u = ramp(fractional, 0.5, 30.0);
-            let worst = u.windows(2).map(|p| (p[1] - p[0]).abs()).fold(0.0, f64::max);
+            let u = ramp(fractional, 0.0, 0.05);
+            let jump = (u[1] - u[0]).abs();
             assert!(
-                worst <= 0.01 * 36.0,
-                "fractional {fractional}: a jump of {worst} kW in one sample"
+                jump <= 1e-3 * u[0].abs(),
+                "fractional {fractional}: u {} -> {} at the step",
+                u[0],
+                u[1]
             );
         }
     }
