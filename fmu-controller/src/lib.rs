@@ -9,6 +9,7 @@ pub mod fopid;
 pub mod ga;
 pub mod map;
 pub mod measured;
+pub mod monitor;
 pub mod rbf;
 pub mod sampling;
 pub mod schedule;

@@ -35,6 +35,7 @@
 use controller_science::fo::{Approximation, MAX_ORDER};
 use controller_science::fopid::{Fopid, FopidParams, Limits};
 use controller_science::measured::{MeasuredSchedule, NODES};
+use controller_science::monitor::{Alarm, Monitor, MonitorSettings};
 use controller_science::sampling::SampleClock;
 use controller_science::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmi2_slave::{
@@ -185,6 +186,15 @@ fmi2_slave::variables! {
             .start(1.0)
             .range(-1.0, 1.0)
             .describe("1 = reverse acting (u rises while y is below r: a process whose output rises with u, K > 0), -1 = direct acting (a process whose output falls as u rises, K < 0: cooling, a valve that closes on signal)"),
+        MONITOR = 46 => Variable::named("monitor", Boolean, Parameter, Fixed)
+            .start(0.0)
+            .describe("Performance monitor: watch the control error for a growing or sustained oscillation and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change"),
+        MONITOR_ALARM = 47 => Variable::named("monitorAlarm", Boolean, Output, Discrete)
+            .depends_on(&[])
+            .describe("The performance monitor fired: the gains in force are the schedule's times monitorBackoff"),
+        MONITOR_BACKOFF = 48 => Variable::named("monitorBackoff", Real, Output, Discrete)
+            .depends_on(&[])
+            .describe("The factor the monitor put on the gains (1 until it fires, a quarter of it at each alarm, at least 1/256)"),
         SCHEDULING_SOURCE = 45 => Variable::named("schedulingSource", Integer, Parameter, Fixed)
             .start(0.0)
             .range(0.0, 1.0)
@@ -246,6 +256,50 @@ struct Settings {
     /// 0 the SOPTD inputs, 1 the measured w (`measured`).
     #[serde(default)]
     scheduling_source: i32,
+    /// The performance monitor is on.
+    #[serde(default)]
+    monitor: bool,
+}
+
+/// What one alarm multiplies the gains by: a quarter, 12 dB of gain margin, since the loop
+/// keeps moving for a while after the alarm (a slow process's lags) and a halving, 6 dB,
+/// came too late on P1(12) handed K x 0.2 (|e| 5.2 after the second halving).
+const BACKOFF_STEP: f64 = 0.25;
+/// The smallest factor the monitor puts on the gains (four alarms).
+const MIN_BACKOFF: f64 = 1.0 / 256.0;
+
+/// The performance monitor's state in the controller: what it has seen and the factor on
+/// the gains it set.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Watch {
+    monitor: Monitor,
+    backoff: f64,
+    /// The SOPTD inputs the back-off was set under: new ones (a new model) end the episode.
+    soptd: [f64; 4],
+    /// Sum and count of u over the current half-wave of e and over the one before: their
+    /// mean is the oscillation's midline, where u is put at an alarm.
+    current: (f64, u32),
+    previous: (f64, u32),
+    crossings: u64,
+}
+
+impl Watch {
+    fn new(soptd: [f64; 4]) -> Watch {
+        Watch {
+            monitor: Monitor::new(MonitorSettings::default()),
+            backoff: 1.0,
+            soptd,
+            current: (0.0, 0),
+            previous: (0.0, 0),
+            crossings: 0,
+        }
+    }
+
+    /// The mean of u over the last two half-waves (None before any sample).
+    fn midline(&self) -> Option<f64> {
+        let (s, n) = (self.current.0 + self.previous.0, self.current.1 + self.previous.1);
+        (n > 0).then(|| s / n as f64)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -260,6 +314,8 @@ pub struct ControllerState {
     clock: SampleClock,
     /// The parameters in force and the controller's memory, once initialized.
     running: Option<(FopidParams, Vec<f64>, Vec<f64>)>,
+    #[serde(default)]
+    watch: Option<Watch>,
 }
 
 /// What a decision was made for: the SOPTD inputs, or a value of w.
@@ -287,6 +343,13 @@ pub struct FopidController {
     nodes: Vec<Option<Decision>>,
     /// The supervisor is in a fallback episode (one warning per episode).
     in_fallback: bool,
+    /// The performance monitor (with `monitor` on, from the end of initialization).
+    watch: Option<Watch>,
+    /// At a monitor alarm: the u the next parameter change matches (the midline).
+    reset_to: Option<f64>,
+    /// The monitor's back-off just ended (new SOPTD inputs): the gains return bumplessly,
+    /// or the integral, grown to hold u under the smaller gains, would kick u by their ratio.
+    backoff_ended: bool,
     messages: Vec<LogMessage>,
     /// u for the current inputs and state: a master reads u for the connection and again to
     /// record it. Cleared by every call that changes an input, a parameter or the state.
@@ -315,6 +378,7 @@ impl FopidController {
                 supervisor: start(vr::SUPERVISOR) != 0.0,
                 action: start(vr::ACTION) as i32,
                 scheduling_source: start(vr::SCHEDULING_SOURCE) as i32,
+                monitor: start(vr::MONITOR) != 0.0,
             },
             fixed: FopidParams {
                 kp: start(vr::FIXED_KP),
@@ -332,6 +396,9 @@ impl FopidController {
             scheduled: None,
             nodes: Vec::new(),
             in_fallback: false,
+            watch: None,
+            reset_to: None,
+            backoff_ended: false,
             messages: Vec::new(),
             u_cache: None,
         }
@@ -503,13 +570,20 @@ impl FopidController {
         self.nodes.clear();
     }
 
-    /// The parameters the inputs call for now.
+    /// The factor the monitor puts on the gains now (1 without an alarm).
+    fn backoff(&self) -> f64 {
+        self.watch.map_or(1.0, |w| w.backoff)
+    }
+
+    /// The parameters the inputs call for now (the monitor's back-off included).
     fn target_params(&mut self) -> FopidParams {
+        let backoff = self.backoff();
         let p = if self.settings.scheduling {
             self.decision().params
         } else {
             self.fixed
         };
+        let p = if backoff < 1.0 { p.map_gains(|g| g * backoff) } else { p };
         if self.settings.fractional {
             p
         } else {
@@ -561,8 +635,13 @@ impl FopidController {
     fn refresh(&mut self) -> Result<&mut Fopid, String> {
         let target = self.target_params();
         let e = self.acting_error();
-        // Scheduled on w, the parameters move with every sample of w: always bumpless.
-        let bumpless = self.settings.bumpless || self.settings.scheduling_source == 1;
+        // Scheduled on w, the parameters move with every sample of w: always bumpless; and
+        // the monitor's back-off never kicks the actuator.
+        let bumpless = self.settings.bumpless
+            || self.settings.scheduling_source == 1
+            || self.backoff() < 1.0
+            || std::mem::take(&mut self.backoff_ended);
+        let reset_to = self.reset_to.take();
         let c = self
             .controller
             .as_mut()
@@ -570,14 +649,81 @@ impl FopidController {
         if c.params() != target {
             // The unlimited output: matching the limited one would move the integral by
             // whatever the limit cut off (a set-point step's derivative kick clamped to the
-            // limit became windup of the other sign).
-            let before = c.unlimited_output(e);
+            // limit became windup of the other sign). At a monitor alarm, the midline.
+            let before = reset_to.unwrap_or_else(|| c.unlimited_output(e));
             c.set_params(target).map_err(|err| err.to_string())?;
             if bumpless {
                 c.match_output(e, before);
             }
         }
         Ok(c)
+    }
+
+    /// The performance monitor's sample: on an alarm the gains in force are multiplied by
+    /// `BACKOFF_STEP` (at most down to `MIN_BACKOFF`), one warning per episode; new SOPTD inputs (a new model,
+    /// scheduling on them) end the episode.
+    fn watch_loop(&mut self, e: f64, u: f64) {
+        if !self.settings.monitor {
+            return;
+        }
+        let soptd = self.soptd;
+        let r = self.r;
+        let new_model = self.settings.scheduling_source == 0;
+        let watch = self.watch.get_or_insert_with(|| Watch::new(soptd));
+        if new_model && watch.soptd != soptd {
+            if watch.backoff < 1.0 {
+                self.backoff_ended = true;
+                self.messages.push(LogMessage {
+                    category: "logEvents",
+                    warning: false,
+                    text: "monitor: new SOPTD inputs, the schedule's gains are back in force".into(),
+                });
+            }
+            watch.monitor.end_episode();
+            watch.backoff = 1.0;
+            watch.soptd = soptd;
+        }
+        let alarm = watch.monitor.observe(e, r);
+        if watch.monitor.crossings != watch.crossings {
+            watch.crossings = watch.monitor.crossings;
+            watch.previous = watch.current;
+            watch.current = (0.0, 0);
+        }
+        if u.is_finite() {
+            watch.current.0 += u;
+            watch.current.1 = watch.current.1.saturating_add(1);
+        }
+        let Some(alarm) = alarm else {
+            return;
+        };
+        // The gains fall, and u goes to the oscillation's midline (where the loop was
+        // oscillating about), not kept where the swing had carried it: the integral holds
+        // that u, and with gains a quarter as large it would hold it four times as long.
+        self.reset_to = watch.midline();
+        let first = watch.backoff == 1.0;
+        let before = watch.backoff;
+        watch.backoff = (watch.backoff * BACKOFF_STEP).max(MIN_BACKOFF);
+        let why = match alarm {
+            Alarm::Growth => "a growing oscillation of the control error",
+            Alarm::Sustained => "a sustained oscillation of the control error",
+        };
+        let text = format!(
+            "monitor: {why} at t = {:.3} s; the gains in force are the schedule's times {} (were {}){}",
+            self.clock.time,
+            watch.backoff,
+            before,
+            if first {
+                " (one warning per episode; it ends when the SOPTD inputs change)"
+            } else {
+                ""
+            }
+        );
+        self.messages.push(LogMessage {
+            category: if first { "logStatusWarning" } else { "logEvents" },
+            warning: first,
+            text,
+        });
+        self.u_cache = None;
     }
 
     fn output(&mut self, vr: u32) -> ModelResult<f64> {
@@ -656,6 +802,7 @@ impl CoSimulation for FopidController {
                 return self.output(vr);
             }
             vr::MS..=vr::PHASE_MARGIN => self.supervision().2[(vr - vr::MS) as usize],
+            vr::MONITOR_BACKOFF => self.backoff(),
             vr::FIXED_KP => self.fixed.kp,
             vr::FIXED_KI => self.fixed.ki,
             vr::FIXED_KD => self.fixed.kd,
@@ -777,6 +924,8 @@ impl CoSimulation for FopidController {
             vr::SUPERVISOR => Ok(self.settings.supervisor),
             vr::IN_DOMAIN => Ok(self.supervision().0),
             vr::FALLBACK => Ok(self.supervision().1),
+            vr::MONITOR => Ok(self.settings.monitor),
+            vr::MONITOR_ALARM => Ok(self.backoff() < 1.0),
             _ => Err(format!("no Boolean variable {vr}").into()),
         }
     }
@@ -788,6 +937,7 @@ impl CoSimulation for FopidController {
             vr::LIMIT_OUTPUT => self.settings.limit_output = value,
             vr::BUMPLESS => self.settings.bumpless = value,
             vr::SUPERVISOR => self.settings.supervisor = value,
+            vr::MONITOR => self.settings.monitor = value,
             _ => return Err(format!("Boolean variable {vr} cannot be set").into()),
         }
         self.forget_decisions();
@@ -825,6 +975,10 @@ impl CoSimulation for FopidController {
         self.clock.samples_in(t, h, ts).map_err(|e| e.to_string())?;
         // The inputs are held over the step: every sample in it sees the same error.
         let e = self.acting_error();
+        if self.settings.monitor && self.clock.samples_in(t, h, ts).map_err(|e| e.to_string())? > 0 {
+            let u = self.refresh()?.output(e);
+            self.watch_loop(e, u);
+        }
         let mut clock = self.clock;
         let c = self.refresh()?;
         clock.step(c, e, t, h, ts).map_err(|e| e.to_string())?;
@@ -852,6 +1006,7 @@ impl CoSimulation for FopidController {
                 let (i, d) = c.memory();
                 (c.params(), i, d)
             }),
+            watch: self.watch,
         }
     }
 
@@ -870,6 +1025,7 @@ impl CoSimulation for FopidController {
         self.soptd = s.soptd;
         self.w = s.w;
         self.clock = s.clock;
+        self.watch = s.watch;
         if same_settings {
             self.scheduled = None;
         } else {
@@ -1033,6 +1189,123 @@ mod tests {
                 c.do_step(t, 0.05).unwrap();
                 t += 0.05;
             }
+        }
+    }
+
+    /// The test bench's controller (the shipped map) handed P1(12)'s SOPTD model of eq. 1
+    /// (the training set's) with its gain times `k_factor`, in a loop with P1(12) itself, or
+    /// with that SOPTD model with its delay times `delay_factor` when that is not 1: a unit
+    /// set-point step at t = 0 for 600 s. Returns max |e| up to the monitor's first warning
+    /// (all of it without one), max |e| over the run, max |e| over the last 100 s, the
+    /// back-off and the warnings.
+    fn wrong_model(k_factor: f64, delay_factor: f64, monitor: bool, fractional: bool) -> (f64, f64, f64, f64, usize) {
+        use plant_science::{Family, Plant, ProcessSimulator};
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+        let reduced: Vec<serde_json::Value> =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("training-reduced.json")).unwrap()).unwrap();
+        let m = reduced
+            .iter()
+            .find(|p| p["family"] == 1 && p["parameter"] == 12.0)
+            .expect("P1(12) in data/training-reduced.json");
+        let context = InstantiateContext {
+            instance_name: "c".into(),
+            resources: Some(dir.canonicalize().unwrap()),
+        };
+        let mut c = FopidController::instantiate(&context).unwrap();
+        c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
+        c.set_boolean(vr::MONITOR, monitor).unwrap();
+        let [k, l, tau1, tau2] = ["K", "L", "tau1", "tau2"].map(|n| m[n].as_f64().unwrap());
+        let model = [k * k_factor, l, tau1, tau2];
+        for (v, x) in [vr::K, vr::L, vr::TAU1, vr::TAU2].into_iter().zip(model) {
+            c.set_real(v, x).unwrap();
+        }
+        c.exit_initialization(0.0).unwrap();
+        c.take_messages();
+        let process = if delay_factor == 1.0 {
+            Plant::TestBench {
+                family: Family::P1,
+                parameter: 12.0,
+            }
+            .process()
+        } else {
+            Plant::Soptd(SoptdModel {
+                k,
+                l: l * delay_factor,
+                tau1,
+                tau2,
+            })
+            .process()
+        };
+        let mut plant = ProcessSimulator::new(&process);
+        c.set_real(vr::R, 1.0).unwrap();
+        let (h, n) = (0.05, 12_000);
+        let (mut worst, mut late, mut before_alarm) = (0.0f64, 0.0f64, 0.0f64);
+        let mut warnings = 0;
+        for k in 0..n {
+            let t = k as f64 * h;
+            let y = plant.output();
+            let e = (1.0 - y).abs();
+            if !e.is_finite() || e > 1e6 {
+                return (f64::INFINITY, f64::INFINITY, f64::INFINITY, c.backoff(), warnings);
+            }
+            worst = worst.max(e);
+            if warnings == 0 {
+                before_alarm = worst;
+            }
+            if k >= n - 2000 {
+                late = late.max(e);
+            }
+            c.set_real(vr::Y, y).unwrap();
+            let u = c.get_real(vr::U).unwrap();
+            c.do_step(t, h).unwrap();
+            warnings += c.take_messages().iter().filter(|m| m.warning).count();
+            plant.advance(t, u, h);
+        }
+        (before_alarm, worst, late, c.backoff(), warnings)
+    }
+
+    #[test]
+    fn the_monitor_acts_before_a_wrong_model_destabilizes_the_loop() {
+        // The model check passes (it sees only the model it was handed), the real loop is
+        // unstable: K x 0.2 (gains 5x too high), and a process whose delay is 5 times the
+        // model's.
+        for (k_factor, l_factor) in [(0.2, 1.0), (1.0, 5.0)] {
+            for fractional in [false, true] {
+                let (_, unmonitored, _, _, _) = wrong_model(k_factor, l_factor, false, fractional);
+                let worst = unmonitored;
+                assert!(
+                    worst > 10.0,
+                    "K x {k_factor}, L x {l_factor}, fractional {fractional}: without the monitor |e| peaks at only {worst}"
+                );
+                let (at_alarm, worst, late, backoff, warnings) = wrong_model(k_factor, l_factor, true, fractional);
+                assert!(
+                    at_alarm < 3.0,
+                    "K x {k_factor}, L x {l_factor}, fractional {fractional}: |e| reached {at_alarm} before the alarm (3 x the step allowed)"
+                );
+                // The half-wave in progress runs its course (P1(12)'s twelve lags), then the
+                // loop settles.
+                assert!(
+                    worst < 10.0,
+                    "K x {k_factor}, L x {l_factor}, fractional {fractional}: |e| {worst}"
+                );
+                eprintln!(
+                    "monitor: K x {k_factor}, delay x {l_factor}, fractional {fractional}: without it |e| {unmonitored:.3e}; \
+                     with it |e| {at_alarm:.3} at the alarm, peak {worst:.3}, backoff {backoff}"
+                );
+                assert!(
+                    late < 0.05,
+                    "K x {k_factor}, L x {l_factor}, fractional {fractional}: no recovery, |e| {late} in the last 100 s"
+                );
+                assert!(backoff < 1.0 && warnings == 1, "backoff {backoff}, {warnings} warnings");
+            }
+        }
+        // The right model: the monitor never fires.
+        for fractional in [false, true] {
+            let (_, worst, late, backoff, warnings) = wrong_model(1.0, 1.0, true, fractional);
+            assert!(
+                backoff == 1.0 && warnings == 0 && late < 0.01,
+                "{worst} {late} {backoff}"
+            );
         }
     }
 
