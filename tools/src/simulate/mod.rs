@@ -113,6 +113,13 @@ pub struct Spread {
 }
 
 impl Spread {
+    /// The five numbers as the summary's columns (8 wide each, one space apart).
+    fn cells(&self) -> String {
+        [self.min, self.q25, self.median, self.q75, self.max]
+            .map(|v| format!("{:>8}", ratio_text(v)))
+            .join(" ")
+    }
+
     /// Of a sample, sorted here (None when it is empty).
     pub fn of(mut values: Vec<f64>) -> Option<Spread> {
         if values.is_empty() {
@@ -866,13 +873,9 @@ pub fn summary(report: &SimulateReport) -> String {
             };
             let _ = writeln!(
                 s,
-                "  {:<16} {:>8} {:>8} {:>8} {:>8} {:>8}  {}/{} runs{left}",
+                "  {:<16} {}  {}/{} runs{left}",
                 d.metric,
-                ratio_text(d.spread.min),
-                ratio_text(d.spread.q25),
-                ratio_text(d.spread.median),
-                ratio_text(d.spread.q75),
-                ratio_text(d.spread.max),
+                d.spread.cells(),
                 d.fopid_smaller_in_runs,
                 d.runs
             );
@@ -892,14 +895,10 @@ pub fn summary(report: &SimulateReport) -> String {
         for d in &report.versus_fixed {
             let _ = writeln!(
                 s,
-                "  {:<10} {:<22} {:>8} {:>8} {:>8} {:>8} {:>8}  {}/{} runs",
+                "  {:<10} {:<22} {}  {}/{} runs",
                 d.controller.name(),
                 d.metric,
-                ratio_text(d.spread.min),
-                ratio_text(d.spread.q25),
-                ratio_text(d.spread.median),
-                ratio_text(d.spread.q75),
-                ratio_text(d.spread.max),
+                d.spread.cells(),
                 d.smaller_in_runs,
                 d.runs
             );

@@ -269,7 +269,7 @@ impl SignalConfig {
             let mut t = t0;
             while t <= stop + dt {
                 walk.push((t, w));
-                w = a * w + innovation * normal(rng);
+                w = a * w + innovation * super::scenario::standard_normal(rng);
                 t += dt;
             }
         }
@@ -308,13 +308,6 @@ impl SignalConfig {
             moves,
         }
     }
-}
-
-/// A standard normal (Box-Muller).
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 impl ProcessScenarioConfig {

@@ -222,11 +222,7 @@ impl ScenarioConfig {
             Distribution::Normal => {
                 let (mean, sd) = (0.5 * (lo + hi), (hi - lo) / 6.0);
                 loop {
-                    // Box-Muller: two uniforms give one standard normal.
-                    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
-                    let u2: f64 = rng.random();
-                    let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                    let x = mean + sd * z;
+                    let x = mean + sd * standard_normal(rng);
                     if (lo..=hi).contains(&x) {
                         return x;
                     }
@@ -269,6 +265,13 @@ impl ScenarioConfig {
         }
         current.expect("a first draw always returns")
     }
+}
+
+/// A standard normal from two uniforms (Box-Muller), for every generator of scenarios.
+pub(crate) fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 #[cfg(test)]
