@@ -133,3 +133,23 @@ def test_the_fmpy_loop_gives_the_masters_trajectories(study, controller):
     diff = np.abs(rust - py).max(axis=0)
     worst = {name: d for name, d in zip(names, diff) if d > 1e-9}
     assert not worst, worst
+
+
+@pytest.mark.parametrize("edit,message", [
+    (('targets = ["heater.q", "controller.w"]', 'targets = ["heater.q", "controller.u"]'), "is not a Real input"),
+    (('targets = ["heater.T_in"]', 'targets = ["heater.q"]'), "is the target of two signals"),
+    (('targets = ["heater.T_in"]', 'targets = ["heater.Tin"]'), "did you mean"),
+    (('range = [0.05, 0.3]', 'range = [0.0, 0.3]'), "log = true needs a positive range"),
+    (('"controller.fixed_Kd" = 0.7401861117150301', '"controller.fixed_Kd" = true'), "[compare.fixed-pid]"),
+])
+def test_a_bad_process_scenario_says_what_to_fix(tmp_path, edit, message):
+    old, new = edit
+    text = SYSTEM.read_text()
+    assert old in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(old, new, 1).replace('"../', f'"{SYSTEM.parent.parent}/'))
+    p = subprocess.run([str(FOPID), "simulate", bad, "--compare", "fixed-pid,pid,fopid", "--out", tmp_path / "o", "-q"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert message in p.stderr, p.stderr
+    assert not (tmp_path / "o").exists()

@@ -105,7 +105,13 @@ impl PaperTables {
                 ));
             }
             s.validate().map_err(MasterError::Config)?;
+            let mut seen = std::collections::HashSet::new();
             for name in s.targets() {
+                if !seen.insert(name) {
+                    return Err(MasterError::Config(format!(
+                        "[process-scenario]: {name} is the target of two signals; give each input one signal"
+                    )));
+                }
                 let v = system.lookup(name, "[process-scenario] target")?;
                 system.check_not_connected(v, name, "the [process-scenario]")?;
                 if !system.is_input(v) || v.ty != ValueType::Real {
