@@ -622,7 +622,12 @@ pub fn simulate(system_path: &Path, options: &SimulateOptions) -> Result<Simulat
                     .collect(),
                 (None, None) => Vec::new(),
             };
-            plot::scenario_figure(&path, &columns, m, &switch_times).map_err(|e| in_file(&path, e))?;
+            let mark = if tables.process_scenario.is_some() {
+                "move"
+            } else {
+                "switch"
+            };
+            plot::scenario_figure(&path, &columns, m, &switch_times, mark).map_err(|e| in_file(&path, e))?;
         }
         None => plot::recorded_figure(&path, &columns).map_err(|e| in_file(&path, e))?,
     }

@@ -32,13 +32,16 @@ fn unit_or_dash(unit: Option<&str>) -> &str {
     unit.unwrap_or("-")
 }
 
-/// One column of panels per (title, trajectories); `switch_times` are marked in every panel.
+/// One column of panels per (title, trajectories); `switch_times` are marked in every panel,
+/// named `mark` in the legend ("switch" for the paper's plant switches, "move" for a process
+/// scenario's moves).
 /// Axis labels carry the units the trajectories know (model descriptions or `[units]`).
 pub fn scenario_figure(
     path: &Path,
     columns: &[(&str, &Trajectories)],
     signals: &MetricsEntry,
     switch_times: &[f64],
+    mark: &str,
 ) -> Result<(), MasterError> {
     let gains: Vec<&String> = signals
         .schedule
@@ -124,7 +127,7 @@ pub fn scenario_figure(
                     })
                 })
                 .collect();
-            panel_plot(row, &panel.label, &time, &series, *range, switch_times)?;
+            panel_plot(row, &panel.label, &time, &series, *range, switch_times, mark)?;
         }
     }
     root.present().map_err(plot_err)?;
@@ -197,7 +200,7 @@ pub fn recorded_figure(path: &Path, columns: &[(&str, &Trajectories)]) -> Result
                 values,
                 steps: traj.is_whole(name),
             }];
-            panel_plot(panel, &label, &time, &series, range, &[])?;
+            panel_plot(panel, &label, &time, &series, range, &[], "")?;
         }
     }
     root.present().map_err(plot_err)?;
@@ -211,6 +214,7 @@ fn panel_plot(
     series: &[Series],
     (mut lo, mut hi): (f64, f64),
     switch_times: &[f64],
+    mark: &str,
 ) -> Result<(), MasterError> {
     if time.is_empty() {
         return Ok(());
@@ -295,7 +299,7 @@ fn panel_plot(
             .map_err(plot_err)?;
     }
     if !switch_times.is_empty() {
-        legend.push(("switch".into(), SWITCH.to_rgba(), true));
+        legend.push((mark.into(), SWITCH.to_rgba(), true));
     }
     for (i, (name, color, dashed)) in legend.iter().enumerate() {
         let y = 20 + 18 * i as i32;
