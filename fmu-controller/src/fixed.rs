@@ -10,15 +10,14 @@
 //! requirements (stability, gain and phase margin, Ms, on the sampled full process) at
 //! every point, the same that a scheduled controller must meet to go into force.
 //!
-//! The search: the GA from the points' own optima (and SIMC seeds), then Nelder-Mead,
-//! on the gains as they are (the processes carry their own units; the bounds scale with the
+//! The search: the GA from the points' own optima and detuned copies of them, then
+//! Nelder-Mead, on the gains as they are (the processes carry their own units; the bounds scale with the
 //! smallest |K|, as `settings_for` does for eq. 8).
 
 use crate::fopid::FopidParams;
 use crate::ga;
 use crate::supervisor::{check_loop_on, LoopCheck, Requirements};
-use crate::tuning::{closed_loop, TuningSettings};
-use plant_science::numerics::optim::{Bounds, NelderMead};
+use crate::tuning::{closed_loop, polisher, TuningSettings};
 use plant_science::Process;
 use serde::Serialize;
 
@@ -90,19 +89,11 @@ pub fn best_fixed(
         .fold(f64::INFINITY, f64::min);
     // The tuning bounds hold the gains times K (the normalized cost's search space): a fixed
     // controller's gains may reach them at the point with the smallest gain.
-    let (g0, g1) = settings.gain_bounds;
-    let (o0, o1) = settings.order_bounds;
-    let mut lower = vec![g0 / k_min; 3];
-    let mut upper = vec![g1 / k_min; 3];
-    if fractional {
-        lower.extend([o0, o0]);
-        upper.extend([o1, o1]);
+    let mut bounds = settings.bounds(fractional);
+    for i in 0..3 {
+        bounds.lower[i] /= k_min;
+        bounds.upper[i] /= k_min;
     }
-    let bounds = Bounds::new(lower, upper);
-    // The loop checks cost more than the simulations, and most infeasible candidates fail
-    // at the same point (the largest gain and delay): the point that failed last is checked
-    // first, so `all` stops there. The order changes only the cost, not the value.
-    let mut order: Vec<usize> = (0..points.len()).collect();
     let mut objective = |x: &[f64]| {
         let p = FopidParams::from_slice(x);
         let worst = points
@@ -112,16 +103,13 @@ pub fn best_fixed(
         if !worst.is_finite() {
             return f64::MAX;
         }
-        let failed = order
+        let feasible = points
             .iter()
-            .position(|&i| !check_loop_on(&p, &points[i].process, settings.cost.h).meets(requirements));
-        match failed {
-            None => worst,
-            Some(at) => {
-                let i = order.remove(at);
-                order.insert(0, i);
-                INFEASIBLE + worst
-            }
+            .all(|pt| check_loop_on(&p, &pt.process, settings.cost.h).meets(requirements));
+        if feasible {
+            worst
+        } else {
+            INFEASIBLE + worst
         }
     };
     let mut seeds: Vec<Vec<f64>> = starts
@@ -152,12 +140,7 @@ pub fn best_fixed(
     let found = ga::minimize(&mut objective, &bounds, &seeds, &settings.ga, seed);
     let (mut best, mut value, mut evaluations) = (found.best, found.value, found.evaluations);
     if settings.polish {
-        let nm = NelderMead {
-            max_evaluations: settings.polish_evaluations,
-            tolerance: 1e-10,
-            initial_step: 0.02,
-        };
-        let m = nm.minimize(&mut objective, &best, &bounds);
+        let m = polisher(settings.polish_evaluations).minimize(&mut objective, &best, &bounds);
         evaluations += m.evaluations;
         if m.value < value {
             best = m.x;

@@ -252,9 +252,10 @@ pub fn simc_seeds(model: &SoptdModel, fractional: bool) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The local search after the GA, and on a full process (`optimize_on_process`): small
-/// steps (2 % of each bound's width) from a point already near the optimum.
-fn polisher(max_evaluations: usize) -> NelderMead {
+/// The local search after the GA, and on a full process (`optimize_on_process`) and for the
+/// fixed controller (`fixed`): small steps (2 % of each bound's width) from a point already
+/// near the optimum.
+pub(crate) fn polisher(max_evaluations: usize) -> NelderMead {
     NelderMead {
         max_evaluations,
         tolerance: 1e-10,

@@ -345,11 +345,6 @@ pub struct FopidController {
     in_fallback: bool,
     /// The performance monitor (with `monitor` on, from the end of initialization).
     watch: Option<Watch>,
-    /// At a monitor alarm: the u the next parameter change matches (the midline).
-    reset_to: Option<f64>,
-    /// The monitor's back-off just ended (new SOPTD inputs): the gains return bumplessly,
-    /// or the integral, grown to hold u under the smaller gains, would kick u by their ratio.
-    backoff_ended: bool,
     messages: Vec<LogMessage>,
     /// u for the current inputs and state: a master reads u for the connection and again to
     /// record it. Cleared by every call that changes an input, a parameter or the state.
@@ -397,8 +392,6 @@ impl FopidController {
             nodes: Vec::new(),
             in_fallback: false,
             watch: None,
-            reset_to: None,
-            backoff_ended: false,
             messages: Vec::new(),
             u_cache: None,
         }
@@ -633,15 +626,17 @@ impl FopidController {
 
     /// Brings the controller's parameters up to date with the inputs.
     fn refresh(&mut self) -> Result<&mut Fopid, String> {
+        self.refresh_holding(None)
+    }
+
+    /// `refresh`; with `hold`, a parameter change puts the unlimited u there (the monitor's
+    /// corrective actions) whatever `bumpless` says.
+    fn refresh_holding(&mut self, hold: Option<f64>) -> Result<&mut Fopid, String> {
         let target = self.target_params();
         let e = self.acting_error();
         // Scheduled on w, the parameters move with every sample of w: always bumpless; and
         // the monitor's back-off never kicks the actuator.
-        let bumpless = self.settings.bumpless
-            || self.settings.scheduling_source == 1
-            || self.backoff() < 1.0
-            || std::mem::take(&mut self.backoff_ended);
-        let reset_to = self.reset_to.take();
+        let bumpless = self.settings.bumpless || self.settings.scheduling_source == 1 || self.backoff() < 1.0;
         let c = self
             .controller
             .as_mut()
@@ -649,10 +644,10 @@ impl FopidController {
         if c.params() != target {
             // The unlimited output: matching the limited one would move the integral by
             // whatever the limit cut off (a set-point step's derivative kick clamped to the
-            // limit became windup of the other sign). At a monitor alarm, the midline.
-            let before = reset_to.unwrap_or_else(|| c.unlimited_output(e));
+            // limit became windup of the other sign).
+            let before = hold.unwrap_or_else(|| c.unlimited_output(e));
             c.set_params(target).map_err(|err| err.to_string())?;
-            if bumpless {
+            if bumpless || hold.is_some() {
                 c.match_output(e, before);
             }
         }
@@ -661,18 +656,23 @@ impl FopidController {
 
     /// The performance monitor's sample: on an alarm the gains in force are multiplied by
     /// `BACKOFF_STEP` (at most down to `MIN_BACKOFF`), one warning per episode; new SOPTD inputs (a new model,
-    /// scheduling on them) end the episode.
-    fn watch_loop(&mut self, e: f64, u: f64) {
+    /// scheduling on them) end the episode. Returns the u a change of the back-off holds:
+    /// the oscillation's midline at an alarm, u as it is when the back-off ends (the gains
+    /// return bumplessly, or the integral, grown to hold u under the smaller gains, would kick
+    /// u by their ratio).
+    fn watch_loop(&mut self, e: f64, u: f64) -> Option<f64> {
         if !self.settings.monitor {
-            return;
+            return None;
         }
+        let unlimited = self.controller.as_ref().map(|c| c.unlimited_output(e));
         let soptd = self.soptd;
         let r = self.r;
         let new_model = self.settings.scheduling_source == 0;
         let watch = self.watch.get_or_insert_with(|| Watch::new(soptd));
+        let mut hold = None;
         if new_model && watch.soptd != soptd {
             if watch.backoff < 1.0 {
-                self.backoff_ended = true;
+                hold = unlimited;
                 self.messages.push(LogMessage {
                     category: "logEvents",
                     warning: false,
@@ -694,12 +694,12 @@ impl FopidController {
             watch.current.1 = watch.current.1.saturating_add(1);
         }
         let Some(alarm) = alarm else {
-            return;
+            return hold;
         };
         // The gains fall, and u goes to the oscillation's midline (where the loop was
         // oscillating about), not kept where the swing had carried it: the integral holds
         // that u, and with gains a quarter as large it would hold it four times as long.
-        self.reset_to = watch.midline();
+        let hold = watch.midline();
         let first = watch.backoff == 1.0;
         let before = watch.backoff;
         watch.backoff = (watch.backoff * BACKOFF_STEP).max(MIN_BACKOFF);
@@ -724,6 +724,7 @@ impl FopidController {
             text,
         });
         self.u_cache = None;
+        hold
     }
 
     fn output(&mut self, vr: u32) -> ModelResult<f64> {
@@ -977,7 +978,9 @@ impl CoSimulation for FopidController {
         let e = self.acting_error();
         if self.settings.monitor && self.clock.samples_in(t, h, ts).map_err(|e| e.to_string())? > 0 {
             let u = self.refresh()?.output(e);
-            self.watch_loop(e, u);
+            if let Some(hold) = self.watch_loop(e, u) {
+                self.refresh_holding(Some(hold))?;
+            }
         }
         let mut clock = self.clock;
         let c = self.refresh()?;
