@@ -249,6 +249,8 @@ struct Plan {
     record: Vec<Batch>,
     /// (column, connection slot) of recorded connection sources.
     record_from_buffer: Vec<(usize, usize)>,
+    /// By connection slot: the measurement noise its source's readers see.
+    noise: Vec<Option<crate::system::Noise>>,
 }
 
 fn plan(system: &System, events: &[EventSignal]) -> Plan {
@@ -308,7 +310,13 @@ fn plan(system: &System, events: &[EventSignal]) -> Plan {
         }
     }
     let record = group(fetched);
+    let noise = system
+        .connections
+        .iter()
+        .map(|c| system.noise.iter().find(|n| n.source == c.from).copied())
+        .collect();
     Plan {
+        noise,
         levels,
         buffer: vec![0.0; system.connections.len()],
         inputs,
@@ -362,7 +370,9 @@ impl Runner<'_> {
         Ok(())
     }
 
-    fn exchange(&mut self, t: f64) -> Result<(), StopReason> {
+    /// The connections at communication point k (time t). The buffer keeps the outputs as
+    /// read (recorded noise-free); a noisy source's readers are set the value plus its noise.
+    fn exchange(&mut self, k: usize, t: f64) -> Result<(), StopReason> {
         for l in 0..self.plan.levels.len() {
             for b in 0..self.plan.levels[l].gets.len() {
                 let status = self.plan.levels[l].gets[b].get(&mut self.instances);
@@ -375,8 +385,9 @@ impl Runner<'_> {
             for b in 0..self.plan.levels[l].sets.len() {
                 let batch = &mut self.plan.levels[l].sets[b];
                 for i in 0..batch.slots.len() {
-                    let v = self.plan.buffer[batch.slots[i]];
-                    batch.store(i, v);
+                    let slot = batch.slots[i];
+                    let noise = self.plan.noise[slot].map_or(0.0, |n| n.at(k));
+                    batch.store(i, self.plan.buffer[slot] + noise);
                 }
                 let status = batch.set(&mut self.instances);
                 let instance = batch.instance;
@@ -468,7 +479,7 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
         event_cursors: vec![0; options.events.len()],
     };
     let t0 = system.start;
-    if let Err(reason) = runner.apply_inputs(0, t0).and_then(|_| runner.exchange(t0)) {
+    if let Err(reason) = runner.apply_inputs(0, t0).and_then(|_| runner.exchange(0, t0)) {
         return Err(MasterError::Init(format!("during initialization, {reason}")));
     }
     for (spec, inst) in system.instances.iter().zip(runner.instances.iter_mut()) {
@@ -493,7 +504,7 @@ pub fn run(system: &System, options: RunOptions) -> Result<Trajectories, MasterE
     let mut ticked = 0;
     for k in 0..=n {
         let t = system.time(k);
-        let step = runner.apply_inputs(k, t).and_then(|_| runner.exchange(t));
+        let step = runner.apply_inputs(k, t).and_then(|_| runner.exchange(k, t));
         let step = step.and_then(|_| {
             if capacity > 0 && system.records(k) {
                 let row = &mut data[rows * columns..(rows + 1) * columns];

@@ -17,6 +17,9 @@
 //! from = "plant.y"
 //! to = "controller.y"
 //!
+//! [noise]                                 # optional: measurement noise on outputs, as
+//! "plant.y" = { sd = 0.01, seed = 1 }     # their connections see them (recorded: noise-free)
+//!
 //! [input]                                 # optional: signals in fmpy's input CSV layout
 //! csv = "input.csv"                       # columns: time, then instance.variable names
 //!
@@ -47,6 +50,10 @@ pub struct SystemFile {
     #[serde(default, rename = "connection")]
     pub connections: Vec<ConnectionEntry>,
     pub input: Option<InputEntry>,
+    /// `"instance.variable" = { sd, seed }`: white Gaussian measurement noise added to a Real
+    /// output where its connections read it.
+    #[serde(default)]
+    pub noise: std::collections::BTreeMap<String, NoiseEntry>,
     /// `"instance.variable" = "unit"`: units the model descriptions do not give (a generic
     /// controller FMU in a user's process), or that replace theirs, for the plots' axes and
     /// the units written beside the CSV.
@@ -86,6 +93,50 @@ pub struct FmuEntry {
 pub struct ConnectionEntry {
     pub from: String,
     pub to: String,
+}
+
+/// Measurement noise on one output: standard deviation (in the output's unit) and seed.
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseEntry {
+    pub sd: f64,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// Noise on a connection source, resolved.
+#[derive(Clone, Copy, Debug)]
+pub struct Noise {
+    pub source: VarRef,
+    pub sd: f64,
+    pub seed: u64,
+}
+
+impl Noise {
+    /// The noise at communication point k: a function of (seed, source, k) only, so every
+    /// connection from the source sees the same value, and a run reproduces bit for bit.
+    pub fn at(&self, k: usize) -> f64 {
+        let key = self.seed ^ ((self.source.instance as u64) << 48) ^ ((self.source.vr as u64) << 20);
+        let u1 = unit_interval(splitmix(
+            key.wrapping_add((2 * k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+        ));
+        let u2 = unit_interval(splitmix(
+            key.wrapping_add((2 * k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+        ));
+        self.sd * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// SplitMix64's output function: a counter-based generator (no state to carry between steps).
+fn splitmix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// (0, 1]: never 0, so its logarithm is finite.
+fn unit_interval(bits: u64) -> f64 {
+    ((bits >> 11) as f64 + 1.0) / (1u64 << 53) as f64
 }
 
 #[derive(Debug, Deserialize)]
@@ -146,6 +197,8 @@ pub struct System {
     pub csv_input: Option<crate::signals::CsvInput>,
     /// The file's `[units]`, resolved (see `unit_of`).
     pub units: HashMap<VarRef, String>,
+    /// The file's `[noise]`, resolved: each source a Real output feeding a connection.
+    pub noise: Vec<Noise>,
     /// The application's tables of the file, by name, unresolved.
     pub extensions: toml::Table,
 }
@@ -340,6 +393,27 @@ impl System {
             connections.push(Connection { from, to });
         }
         let (connections, levels) = order_connections(&connections, &instances)?;
+        let mut noise = Vec::new();
+        for (name, entry) in &file.noise {
+            let source = lookup(name, "noise source")?;
+            if source.ty != ValueType::Real || !connections.iter().any(|c| c.from == source) {
+                return Err(config(format!(
+                    "[noise] {name}: noise is added where connections read an output; {name} must be a Real \
+                     output that is the source of a connection"
+                )));
+            }
+            if !(entry.sd.is_finite() && entry.sd >= 0.0) {
+                return Err(config(format!(
+                    "[noise] {name}: sd = {} must be finite and >= 0",
+                    entry.sd
+                )));
+            }
+            noise.push(Noise {
+                source,
+                sd: entry.sd,
+                seed: entry.seed,
+            });
+        }
         let mut record = Vec::new();
         for name in file.record.iter().flatten() {
             let v = lookup(name, "recorded variable")?;
@@ -406,6 +480,7 @@ impl System {
             record,
             csv_input,
             units,
+            noise,
             extensions: file.extensions,
         })
     }
