@@ -19,7 +19,7 @@ data="file://$(pwd)/data"
 guid() { sed -n 's/.*guid="\([^"]*\)".*/\1/p' "modelDescription/$1.xml" | head -n 1; }
 # The libraries as shipped: taken out of dist/*.fmu (fopid package writes them, from the
 # builds tools/build.rs embeds).
-for model in FopidController TestBenchPlant WaterHeater; do
+for model in FopidController TestBenchPlant WaterHeater SoptdEstimator; do
   python3 -c "import sys, zipfile; open(sys.argv[3], 'wb').write(zipfile.ZipFile(sys.argv[1]).read(sys.argv[2]))" \
     "dist/$model.fmu" "binaries/linux64/$model.so" "$out/$model.so"
   valgrind -q --leak-check=full --show-possibly-lost=no --errors-for-leak-kinds=definite,indirect --error-exitcode=1 \

@@ -36,7 +36,7 @@ pub struct FmuSpec {
 /// its crate (a cdylib with `export_fmi2!`, see README's architecture) and an entry here
 /// (`tools/build.rs` builds every cdylib of the workspace and names it
 /// `FOPID_FMU_LIBRARY_<PACKAGE>`).
-pub const FMUS: [FmuSpec; 3] = [
+pub const FMUS: [FmuSpec; 4] = [
     FmuSpec {
         model_identifier: "FopidController",
         package: "fopid-controller-fmu",
@@ -64,6 +64,13 @@ pub const FMUS: [FmuSpec; 3] = [
         package: "water-heater-fmu",
         library: include_bytes!(env!("FOPID_FMU_LIBRARY_WATER_HEATER_FMU")),
         model_description: include_str!("../../modelDescription/WaterHeater.xml"),
+        resources: &[],
+    },
+    FmuSpec {
+        model_identifier: "SoptdEstimator",
+        package: "soptd-estimator-fmu",
+        library: include_bytes!(env!("FOPID_FMU_LIBRARY_SOPTD_ESTIMATOR_FMU")),
+        model_description: include_str!("../../modelDescription/SoptdEstimator.xml"),
         resources: &[],
     },
 ];

@@ -1,0 +1,804 @@
+//! Online identification of the SOPTD model of eq. 2, `K e^{-Ls} / ((tau1 s + 1)(tau2 s + 1))`,
+//! from the loop's measurements alone: the controller's output u and the process output y,
+//! in closed loop, at whatever communication steps an importer takes. No model output of
+//! the plant is needed: this is the supervisor's "extracts the corresponding reduced order
+//! SOPTD model parameters" of the paper's Fig. 2 for a process that hands out none.
+//!
+//! # Method: state-variable-filter least squares with a bank of delays
+//! The continuous model itself is estimated, not a discrete one converted afterwards: both
+//! signals pass through the same filter `F(s) = w^3 / (s + w)^3` (three equal lags, the
+//! state-variable filter of continuous-time identification), which gives the filtered y
+//! and its first two derivatives without differentiating noise beyond `w`. The SOPTD
+//! equation `tau1 tau2 y'' + (tau1 + tau2) y' + y = K u(t - L) + c` holds for the filtered
+//! signals too, so at each sample (a grid of `sample_period`)
+//!
+//! ```text
+//! y_f = -a2 y_f'' - a1 y_f' + K u_f(t - L) + c,     a2 = tau1 tau2, a1 = tau1 + tau2,
+//! ```
+//!
+//! linear in `(a2, a1, K, c)` for a given L. The offset c is the operating point (a real
+//! process is not at y = 0 for u = 0). A bank of candidate delays (`delays`, quadratic
+//! spacing up to `max_delay`: fine where a small delay matters most) each has its own least
+//! squares; the delay is the candidate with the smallest residual, refined between its
+//! neighbours by a parabola through the three residuals (sub-sample resolution).
+//!
+//! **The hold is accounted for exactly**: the filter is propagated over each communication
+//! interval by the matrix exponential with u held (the zero-order hold the plant sees) and y
+//! linear between its samples, so the model identified is the continuous plant, not its
+//! sampled equivalent.
+//!
+//! **Closed loop, and what it assumes**: least squares on the filtered equation error, with
+//! u and y from the loop. Set-point changes are the excitation, as in the paper; u is then
+//! driven by the reference as well as by y's noise, which identifies the plant (the
+//! controller is of higher order than the model and changes with it). Measurement noise on
+//! y enters the regressors `y_f'`, `y_f''` (errors in variables) and, through the feedback,
+//! u: both bias the estimate by terms of order (filtered noise / filtered signal)^2. With
+//! the filter's bandwidth at the loop's (default w = 1 rad/s, the bench's crossovers
+//! 0.1-1 rad/s) and the test bench's noise (sd 0.01 on set-point steps of 0.1-1.5) that is
+//! below 1e-3 in K: measured in this crate's tests against the noise-free estimate, so the
+//! plain least squares is kept and no instrumental variable was needed.
+//!
+//! **No information, no drift**: the information is accumulated only while the loop is
+//! excited (the filtered activity `|y_f'| + |K u_f'|` above a threshold that tracks the
+//! noise floor and the size of the last excitation); forgetting (time constant `memory`,
+//! in seconds of excited data) happens only then too. At a constant set-point the
+//! information and the estimate stay exactly as they were, and the covariance cannot wind
+//! up: without excitation nothing is forgotten.
+//!
+//! **Validity, and the last good model held**: an estimate is published (and `valid`) only
+//! when the fit explains the excited data (residual below `fit_tolerance` of its variance),
+//! K is determined to `gain_tolerance` relative standard error, the model is physical
+//! (a1 > 0, a2 >= 0, real poles or the critically damped model of the same a1) and enough
+//! excited time is in memory. Otherwise the last published model is held and `valid` is
+//! false. After a plant change the old data make a poor fit of the new, so the old model
+//! is held until forgetting has replaced them.
+
+use nalgebra::{SMatrix, SVector};
+use plant_science::SoptdModel;
+use serde::{Deserialize, Serialize};
+
+/// Why an estimator cannot be made or fed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EstimatorError {
+    #[error("invalid estimator setting: {0}")]
+    Setting(String),
+    #[error("{name} = {value}: a measurement must be finite (the estimate is unchanged)")]
+    NotFinite { name: &'static str, value: f64 },
+    #[error("time went from {from} back to {to}: samples must come in order (the estimate is unchanged)")]
+    TimeBackwards { from: f64, to: f64 },
+    #[error("the saved state does not fit these settings: {0}")]
+    State(String),
+}
+
+/// The estimator's settings (the FMU's parameters).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Period of the identification grid, s (> 0).
+    pub sample_period: f64,
+    /// Bandwidth w of the state-variable filter, rad/s (> 0): about the loop's crossover.
+    pub bandwidth: f64,
+    /// Largest delay considered, s (>= 0).
+    pub max_delay: f64,
+    /// Candidate delays in the bank, 2 to 256.
+    pub delays: usize,
+    /// Time constant of forgetting, s of excited data (> 0).
+    pub memory: f64,
+    /// Largest residual of a valid fit, as a fraction of the excited data's variance.
+    pub fit_tolerance: f64,
+    /// Largest relative standard error of K in a valid fit.
+    pub gain_tolerance: f64,
+    /// Least excited time in memory for a valid fit, s.
+    pub min_excited_time: f64,
+    /// The model published before the first valid estimate.
+    pub initial: SoptdModel,
+}
+
+impl Settings {
+    pub const DEFAULT: Settings = Settings {
+        sample_period: 0.05,
+        bandwidth: 1.0,
+        max_delay: 40.0,
+        delays: 64,
+        memory: 10.0,
+        fit_tolerance: 0.01,
+        gain_tolerance: 0.05,
+        min_excited_time: 2.0,
+        initial: SoptdModel::DEFAULT_START,
+    };
+
+    /// The most samples of delayed input a setting may keep (the memory bound).
+    pub const MAX_HISTORY: usize = 1 << 16;
+
+    pub fn check(&self) -> Result<(), EstimatorError> {
+        let bad = |m: String| Err(EstimatorError::Setting(m));
+        let positive = [
+            ("samplePeriod", self.sample_period),
+            ("bandwidth", self.bandwidth),
+            ("memory", self.memory),
+            ("fitTolerance", self.fit_tolerance),
+            ("gainTolerance", self.gain_tolerance),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} = {v}: must be finite and > 0"));
+            }
+        }
+        if !(self.max_delay.is_finite() && self.max_delay >= 0.0) {
+            return bad(format!("maxDelay = {}: must be finite and >= 0", self.max_delay));
+        }
+        if !(self.min_excited_time.is_finite() && self.min_excited_time >= 0.0) {
+            return bad(format!(
+                "minExcitedTime = {}: must be finite and >= 0",
+                self.min_excited_time
+            ));
+        }
+        if !(2..=256).contains(&self.delays) {
+            return bad(format!("delays = {}: the bank holds 2 to 256 candidates", self.delays));
+        }
+        if self.history_len() > Self::MAX_HISTORY {
+            return bad(format!(
+                "maxDelay / samplePeriod = {:.0} samples: at most {} (raise samplePeriod or lower maxDelay)",
+                self.max_delay / self.sample_period,
+                Self::MAX_HISTORY - 3
+            ));
+        }
+        // w h is what the filter's discretization resolves: a filter far faster than the
+        // grid sees only the grid.
+        if self.bandwidth * self.sample_period > 1.0 {
+            return bad(format!(
+                "bandwidth * samplePeriod = {}: must be <= 1 (the filter must be slower than the grid)",
+                self.bandwidth * self.sample_period
+            ));
+        }
+        self.initial
+            .validate()
+            .map_err(|e| EstimatorError::Setting(format!("initial model: {e}")))?;
+        Ok(())
+    }
+
+    /// Samples of u_f kept: enough for the largest delay and its interpolation.
+    fn history_len(&self) -> usize {
+        let n = (self.max_delay / self.sample_period).ceil();
+        if n.is_finite() && n < (Self::MAX_HISTORY as f64) {
+            n as usize + 3
+        } else {
+            usize::MAX
+        }
+    }
+
+    /// The candidate delays, 0 to `max_delay`, quadratically spaced.
+    pub fn candidate_delays(&self) -> Vec<f64> {
+        let m = (self.delays - 1) as f64;
+        (0..self.delays)
+            .map(|j| self.max_delay * (j as f64 / m).powi(2))
+            .collect()
+    }
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings::DEFAULT
+    }
+}
+
+/// The three-lag filter's state for one signal: `x1, x2, x3` with `x3 = v_f`.
+type Lags = [f64; 3];
+
+/// Filtered value and its first two derivatives from the lags' states.
+fn derivatives(x: &Lags, w: f64) -> (f64, f64, f64) {
+    (x[2], w * (x[1] - x[2]), w * w * (x[0] - 2.0 * x[1] + x[2]))
+}
+
+/// The filter's transition over `delta` with the input `v0 + slope tau`: the exponential
+/// of the augmented system `[x; v; slope]`, so a held input and a ramp are exact.
+#[derive(Clone, Debug)]
+struct Transition {
+    delta: f64,
+    e: SMatrix<f64, 5, 5>,
+}
+
+impl Transition {
+    fn new(w: f64, delta: f64) -> Transition {
+        let mut m = SMatrix::<f64, 5, 5>::zeros();
+        // x1' = w (v - x1), x2' = w (x1 - x2), x3' = w (x2 - x3), v' = slope, slope' = 0.
+        m[(0, 0)] = -w;
+        m[(0, 3)] = w;
+        m[(1, 0)] = w;
+        m[(1, 1)] = -w;
+        m[(2, 1)] = w;
+        m[(2, 2)] = -w;
+        m[(3, 4)] = 1.0;
+        Transition {
+            delta,
+            e: (m * delta).exp(),
+        }
+    }
+
+    fn apply(&self, x: &mut Lags, v0: f64, slope: f64) {
+        let old = *x;
+        for (i, xi) in x.iter_mut().enumerate() {
+            *xi = self.e[(i, 0)] * old[0]
+                + self.e[(i, 1)] * old[1]
+                + self.e[(i, 2)] * old[2]
+                + self.e[(i, 3)] * v0
+                + self.e[(i, 4)] * slope;
+        }
+    }
+}
+
+/// Regressors of one candidate: (-y_f'', -y_f', u_f(t - L_a), u_f(t - L_b), 1).
+const N: usize = 5;
+/// Entries of the upper triangle of an N x N matrix.
+const TRIANGLE: usize = N * (N + 1) / 2;
+
+/// One candidate of the delay bank: the interval between two neighbouring delays L_a < L_b,
+/// whose least squares has the delayed input at both, `K_a u_f(t - L_a) + K_b u_f(t - L_b)`
+/// (an over-sized numerator): `K = K_a + K_b`, and the delay between them, `L_a + (L_b -
+/// L_a) K_b / K`, at sub-sample resolution. Each keeps its own exponentially weighted
+/// statistics, since each looks back by its own delays and the input before the first
+/// sample is not known: a candidate starts accumulating only once its delayed inputs lie
+/// after the start (and the filters' start-up has settled).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Candidate {
+    /// Upper triangle of the sums of products of the regressors, row by row.
+    info: Vec<f64>,
+    /// Sums of the regressors times y_f.
+    rhs: Vec<f64>,
+    /// Sum of y_f^2.
+    yy: f64,
+    /// Weighted count of samples.
+    count: f64,
+}
+
+impl Default for Candidate {
+    fn default() -> Self {
+        Candidate {
+            info: vec![0.0; TRIANGLE],
+            rhs: vec![0.0; N],
+            yy: 0.0,
+            count: 0.0,
+        }
+    }
+}
+
+/// The least-squares fit of one candidate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fit {
+    /// a2 = tau1 tau2, a1 = tau1 + tau2, K, c (the offset).
+    pub a2: f64,
+    pub a1: f64,
+    pub k: f64,
+    pub offset: f64,
+    /// Where the delay lies between the candidate's two: K_b / K (0: at L_a, 1: at L_b).
+    pub between: f64,
+    /// Residual sum of squares of y_f.
+    pub residual: f64,
+    /// Residual per weighted sample: comparable between candidates that have seen
+    /// different numbers of samples.
+    pub mean_square: f64,
+    /// Residual over the variance sum of y_f about its mean (1: nothing explained).
+    pub fit_error: f64,
+    /// Relative standard error of K.
+    pub gain_error: f64,
+    /// Weighted count of samples.
+    pub count: f64,
+}
+
+impl Candidate {
+    fn discount(&mut self, factor: f64) {
+        self.info
+            .iter_mut()
+            .chain(self.rhs.iter_mut())
+            .for_each(|v| *v *= factor);
+        self.yy *= factor;
+        self.count *= factor;
+    }
+
+    fn add(&mut self, phi: &[f64; N], y: f64, lambda: f64) {
+        let mut n = 0;
+        for i in 0..N {
+            for k in i..N {
+                self.info[n] = lambda * self.info[n] + phi[i] * phi[k];
+                n += 1;
+            }
+            self.rhs[i] = lambda * self.rhs[i] + phi[i] * y;
+        }
+        self.yy = lambda * self.yy + y * y;
+        self.count = lambda * self.count + 1.0;
+    }
+
+    /// Least squares, with a tiny ridge relative to the diagonal so a direction without
+    /// information stays finite (its estimate is then not trusted: `gain_error` says so).
+    fn fit(&self) -> Option<Fit> {
+        if self.count < 2.0 * N as f64 {
+            return None;
+        }
+        let mut r = SMatrix::<f64, N, N>::zeros();
+        let mut n = 0;
+        for i in 0..N {
+            for k in i..N {
+                r[(i, k)] = self.info[n];
+                r[(k, i)] = self.info[n];
+                n += 1;
+            }
+        }
+        let f = SVector::<f64, N>::from_column_slice(&self.rhs);
+        for i in 0..N {
+            r[(i, i)] += 1e-12 * r[(i, i)].abs() + 1e-300;
+        }
+        let chol = r.cholesky()?;
+        let theta = chol.solve(&f);
+        let residual = (self.yy - theta.dot(&f)).max(0.0);
+        let spread = (self.yy - self.rhs[N - 1] * self.rhs[N - 1] / self.count).max(0.0);
+        let p = chol.inverse();
+        let variance = residual / (self.count - N as f64).max(1.0);
+        let k = theta[2] + theta[3];
+        let gain_error = (variance * (p[(2, 2)] + 2.0 * p[(2, 3)] + p[(3, 3)]).max(0.0)).sqrt() / k.abs();
+        Some(Fit {
+            a2: theta[0],
+            a1: theta[1],
+            k,
+            offset: theta[4],
+            between: theta[3] / k,
+            residual,
+            mean_square: residual / self.count,
+            fit_error: if spread > 0.0 {
+                (residual / spread).min(1.0)
+            } else {
+                1.0
+            },
+            gain_error: if gain_error.is_finite() { gain_error } else { f64::MAX },
+            count: self.count,
+        })
+    }
+}
+
+/// What "excited" means in this loop. The activity `|y_f'| + |K u_f'|` (how fast the
+/// filtered signals move, in y's unit per second) is compared with what measurement noise
+/// alone makes of it, from a robust running level of the second differences of y and u at
+/// the grid (smooth signals have almost none; white noise of sd s has E|d2| = 2.76 s), and
+/// with the size of the last excitation (a slowly decaying peak): a loop at rest, noise or
+/// not, does not open the gate, so it neither forgets nor learns.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Gate {
+    /// Running mean of |second difference| of y and of u.
+    level_y: f64,
+    level_u: f64,
+    /// The last two grid samples of y and u (second differences need them).
+    y_prev: [f64; 2],
+    u_prev: [f64; 2],
+    /// Grid samples seen (the levels are primed over the first ones).
+    samples: u64,
+    peak: f64,
+}
+
+impl Gate {
+    /// Time constant of the noise levels' average, s.
+    const LEVEL_TIME: f64 = 100.0;
+    /// Samples over which the levels are primed (a plain mean, no clipping).
+    const PRIMING: u64 = 20;
+    /// A second difference counts at most this many levels (a step's spike does not
+    /// raise the noise level much; true noise of a larger sd raises it in a few times
+    /// LEVEL_TIME).
+    const CLIP: f64 = 4.0;
+    /// E|second difference of white noise| / its sd: sqrt(6) sqrt(2 / pi).
+    const D2_PER_SD: f64 = 1.954;
+    /// Noise standard deviations of the activity that excitation must exceed.
+    const SIGMAS: f64 = 8.0;
+    /// Fraction of the last excitation's peak below which activity is rest.
+    const PEAK_FRACTION: f64 = 1e-3;
+    /// Time constant of the peak's decay, s.
+    const PEAK_TIME: f64 = 1000.0;
+
+    fn new() -> Gate {
+        Gate {
+            level_y: 0.0,
+            level_u: 0.0,
+            y_prev: [0.0; 2],
+            u_prev: [0.0; 2],
+            samples: 0,
+            peak: 0.0,
+        }
+    }
+
+    fn level(level: f64, d2: f64, samples: u64, a: f64) -> f64 {
+        let d2 = d2.abs();
+        if samples <= Self::PRIMING {
+            level + (d2 - level) / samples as f64
+        } else {
+            a * level + (1.0 - a) * d2.min(Self::CLIP * level)
+        }
+    }
+
+    /// Whether the loop is excited at this grid sample; updates the trackers. `y`, `u`:
+    /// the raw samples; `activity` from the filters; `gain` the model's K; `w`, `h` the
+    /// filter bandwidth and grid period.
+    fn open(&mut self, y: f64, u: f64, activity: f64, gain: f64, w: f64, h: f64) -> bool {
+        self.samples += 1;
+        if self.samples >= 3 {
+            let a = (-h / Self::LEVEL_TIME).exp();
+            let n = self.samples - 2;
+            self.level_y = Self::level(self.level_y, y - 2.0 * self.y_prev[1] + self.y_prev[0], n, a);
+            self.level_u = Self::level(self.level_u, u - 2.0 * self.u_prev[1] + self.u_prev[0], n, a);
+        }
+        self.y_prev = [self.y_prev[1], y];
+        self.u_prev = [self.u_prev[1], u];
+        self.peak = activity.max(self.peak * (-h / Self::PEAK_TIME).exp());
+        if self.samples <= Self::PRIMING + 2 {
+            return false;
+        }
+        // The filtered derivative of white noise of sd s sampled at h: sd s (h w^3 / 16)^0.5.
+        let derivative_noise = (h * w * w * w / 16.0).sqrt();
+        let noise = (self.level_y + gain.abs() * self.level_u) / Self::D2_PER_SD * derivative_noise;
+        activity > (Self::SIGMAS * noise).max(Self::PEAK_FRACTION * self.peak)
+    }
+}
+
+/// The estimator's whole state: what a saved FMU state holds.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Estimator {
+    settings: Settings,
+    /// Time, u (held from it) and y of the last sample; None before the first.
+    last: Option<(f64, f64, f64)>,
+    /// Time of the next grid instant.
+    next_grid: f64,
+    u_lags: Lags,
+    y_lags: Lags,
+    /// u_f at the grid instants, a ring of `history_len` (the newest at `head`).
+    history: Vec<f64>,
+    head: usize,
+    bank: Vec<Candidate>,
+    /// The first time a candidate's delayed input may come from: the first sample plus
+    /// the filters' start-up (before the first sample the input is not known).
+    known_from: f64,
+    gate: Gate,
+    published: SoptdModel,
+    /// Whether the published model came from data.
+    identified: bool,
+    /// Whether the latest fit passed every check.
+    valid: bool,
+    /// Residual / variance of the latest fit (1 before any).
+    fit_error: f64,
+    /// Relative standard error of K of the latest fit.
+    gain_error: f64,
+    /// How many grid samples were excited (a count, for the curious and the tests).
+    excited_samples: u64,
+    /// Grid samples at rest since the last excited one.
+    rest_samples: u64,
+    /// The estimate a run of agreeing estimates started from, and the run's length in
+    /// excited samples: a model is published only once the estimate has settled.
+    reference: Option<SoptdModel>,
+    agreeing: u64,
+    #[serde(skip)]
+    transitions: Option<(Transition, Transition)>,
+}
+
+/// What the latest fit says, published or not.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    pub model: SoptdModel,
+    pub fit: Fit,
+}
+
+impl Estimator {
+    /// Filter time constants (1 / bandwidth) after the first sample before any is used:
+    /// the filters start at rest at the first sample, which the loop may not have been.
+    const SETTLE: f64 = 12.0;
+    /// Rest before an excitation that starts a new experiment, s.
+    const REST_TIME: f64 = 5.0;
+    /// Weight left to the data before a new experiment.
+    const EPISODE_DISCOUNT: f64 = 0.02;
+    /// How far (relative) the estimate's K and residence time may wander in a run of
+    /// agreeing estimates.
+    const AGREEMENT: f64 = 0.05;
+
+    pub fn new(settings: Settings) -> Result<Estimator, EstimatorError> {
+        settings.check()?;
+        Ok(Estimator {
+            settings,
+            last: None,
+            next_grid: 0.0,
+            u_lags: [0.0; 3],
+            y_lags: [0.0; 3],
+            history: vec![0.0; settings.history_len()],
+            head: 0,
+            bank: vec![Candidate::default(); settings.delays - 1],
+            known_from: 0.0,
+            gate: Gate::new(),
+            published: settings.initial,
+            identified: false,
+            valid: false,
+            fit_error: 1.0,
+            gain_error: f64::MAX,
+            excited_samples: 0,
+            rest_samples: 0,
+            reference: None,
+            agreeing: 0,
+            transitions: None,
+        })
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The model to schedule on: the last valid estimate, or the initial model.
+    pub fn model(&self) -> SoptdModel {
+        self.published
+    }
+
+    /// Whether the latest fit is valid (and so is the published model).
+    pub fn valid(&self) -> bool {
+        self.valid
+    }
+
+    /// Whether the published model was identified from data (not the initial one).
+    pub fn identified(&self) -> bool {
+        self.identified
+    }
+
+    /// Residual of the latest fit over the variance of the excited data in memory.
+    pub fn fit_error(&self) -> f64 {
+        self.fit_error
+    }
+
+    /// Relative standard error of the latest fit's K.
+    pub fn gain_error(&self) -> f64 {
+        self.gain_error
+    }
+
+    /// Excited data in memory, in seconds (the weighted count of excited samples times
+    /// the grid period): the measure of excitation.
+    pub fn excited_time(&self) -> f64 {
+        self.bank.iter().map(|c| c.count).fold(0.0, f64::max) * self.settings.sample_period
+    }
+
+    /// Excited grid samples since the start.
+    pub fn excited_samples(&self) -> u64 {
+        self.excited_samples
+    }
+
+    /// The largest entry of the normalized inverse information: the covariance's size, to
+    /// show it stays bounded.
+    pub fn covariance_scale(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        for f in self.bank.iter().filter_map(Candidate::fit) {
+            worst = worst.max(f.gain_error);
+        }
+        worst
+    }
+
+    /// The measurement at `t`: the input u applied from t on (held until the next sample),
+    /// the output y measured at t. Samples must come at non-decreasing times; the
+    /// estimator's grid instants between two samples are processed when the second comes.
+    pub fn sample(&mut self, t: f64, u: f64, y: f64) -> Result<(), EstimatorError> {
+        for (name, value) in [("t", t), ("u", u), ("y", y)] {
+            if !value.is_finite() {
+                return Err(EstimatorError::NotFinite { name, value });
+            }
+        }
+        let Some((t0, u0, y0)) = self.last else {
+            // At rest before the first sample: every lag at its input, the history full.
+            self.u_lags = [u; 3];
+            self.y_lags = [y; 3];
+            self.history.fill(u);
+            self.next_grid = t + self.settings.sample_period;
+            self.known_from = t + Self::SETTLE / self.settings.bandwidth;
+            self.last = Some((t, u, y));
+            return Ok(());
+        };
+        if t < t0 {
+            return Err(EstimatorError::TimeBackwards { from: t0, to: t });
+        }
+        let h = self.settings.sample_period;
+        let span = t - t0;
+        let slope = if span > 0.0 { (y - y0) / span } else { 0.0 };
+        let snap = 1e-9 * h;
+        let mut at = t0;
+        // Each grid instant in (t0, t]: filter to it, then the regression there.
+        while self.next_grid <= t + snap {
+            let g = self.next_grid.min(t);
+            self.propagate(g - at, u0, y0 + slope * (at - t0), slope);
+            at = g;
+            self.grid_sample(u0, y0 + slope * (g - t0));
+            self.next_grid += h;
+        }
+        if t > at {
+            self.propagate(t - at, u0, y0 + slope * (at - t0), slope);
+        }
+        self.last = Some((t, u, y));
+        Ok(())
+    }
+
+    /// The filters over `delta` with u held at `u` and y = `y_start + slope tau`.
+    fn propagate(&mut self, delta: f64, u: f64, y_start: f64, slope: f64) {
+        if delta <= 0.0 {
+            return;
+        }
+        let w = self.settings.bandwidth;
+        let h = self.settings.sample_period;
+        let (grid, other) = self
+            .transitions
+            .get_or_insert_with(|| (Transition::new(w, h), Transition::new(w, h)));
+        // The grid's transition when delta is the grid period (up to rounding of the
+        // importer's time); otherwise the last other one, made again when delta changes.
+        let step = if (delta - h).abs() <= 1e-9 * h {
+            &*grid
+        } else {
+            if other.delta != delta {
+                *other = Transition::new(w, delta);
+            }
+            &*other
+        };
+        step.apply(&mut self.u_lags, u, 0.0);
+        step.apply(&mut self.y_lags, y_start, slope);
+    }
+
+    /// The regression at a grid instant, where the raw input is `u` and the output `y`.
+    fn grid_sample(&mut self, u: f64, y: f64) {
+        let s = &self.settings;
+        let (w, h) = (s.bandwidth, s.sample_period);
+        let (uf, ud, _) = derivatives(&self.u_lags, w);
+        let (yf, yd, ydd) = derivatives(&self.y_lags, w);
+        let n = self.history.len();
+        self.head = (self.head + 1) % n;
+        self.history[self.head] = uf;
+
+        let activity = yd.abs() + (self.published.k * ud).abs();
+        if !self.gate.open(y, u, activity, self.published.k, w, h) {
+            self.rest_samples += 1;
+            return;
+        }
+        // A new excitation after a rest is a new experiment (in the paper's scenario the
+        // plant switches with the set-point): what the loop did before it is discounted,
+        // so a changed process is not fitted together with the old one for long.
+        if self.rest_samples as f64 * h >= Self::REST_TIME {
+            for c in &mut self.bank {
+                c.discount(Self::EPISODE_DISCOUNT);
+            }
+            self.reference = None;
+            self.agreeing = 0;
+        }
+        self.rest_samples = 0;
+        self.excited_samples += 1;
+        let lambda = (-h / s.memory).exp();
+        let g = self.next_grid;
+        let delays = s.candidate_delays();
+        for (c, pair) in self.bank.iter_mut().zip(delays.windows(2)) {
+            if g - pair[1] < self.known_from {
+                continue;
+            }
+            let ua = delayed(&self.history, self.head, pair[0] / h);
+            let ub = delayed(&self.history, self.head, pair[1] / h);
+            c.add(&[-ydd, -yd, ua, ub, 1.0], yf, lambda);
+        }
+        self.judge();
+    }
+
+    /// The best candidate's fit and its model (None before any fit, or when the best is
+    /// not a physical SOPTD).
+    pub fn estimate(&self) -> Option<Estimate> {
+        let delays = self.settings.candidate_delays();
+        let fits: Vec<Option<Fit>> = self.bank.iter().map(Candidate::fit).collect();
+        // Candidates that have seen (nearly) as much excited data as the most: one still
+        // waiting for its delayed inputs to be known is not compared on less data.
+        let most = fits.iter().flatten().map(|f| f.count).fold(0.0, f64::max);
+        // The best physical model among them, of the process's action (K0's sign): an
+        // estimate of the other sign is a transient (an inverse response's start, a mixture
+        // of two processes), not the process.
+        let sign = self.settings.initial.k.signum();
+        let (model, fit) = fits
+            .iter()
+            .zip(delays.windows(2))
+            .filter_map(|(f, pair)| {
+                let f = f.filter(|f| f.count >= 0.9 * most && f.k * sign > 0.0)?;
+                let l = pair[0] + (pair[1] - pair[0]) * f.between.clamp(0.0, 1.0);
+                soptd_of(f.a2, f.a1, f.k, l).map(|m| (m, f))
+            })
+            .min_by(|a, b| a.1.mean_square.total_cmp(&b.1.mean_square))?;
+        Some(Estimate { model, fit })
+    }
+
+    fn judge(&mut self) {
+        let s = self.settings;
+        let estimate = self.estimate();
+        let (fit_error, gain_error) = match &estimate {
+            Some(e) => (e.fit.fit_error, e.fit.gain_error),
+            None => (1.0, f64::MAX),
+        };
+        self.fit_error = fit_error;
+        self.gain_error = gain_error;
+        // The run of agreeing estimates: K and the residence time within AGREEMENT of where
+        // the run started.
+        match (&estimate, self.reference) {
+            (Some(e), Some(r))
+                if (e.model.k / r.k - 1.0).abs() <= Self::AGREEMENT
+                    && (e.model.residence_time() / r.residence_time() - 1.0).abs() <= Self::AGREEMENT =>
+            {
+                self.agreeing += 1;
+            }
+            (Some(e), _) => {
+                self.reference = Some(e.model);
+                self.agreeing = 0;
+            }
+            (None, _) => {
+                self.reference = None;
+                self.agreeing = 0;
+            }
+        }
+        // Settled: the run of agreeing estimates lasts min_excited_time and half the model's
+        // residence time (a slow process's early estimates extrapolate a response that has
+        // barely begun).
+        let needed = self
+            .reference
+            .map_or(s.min_excited_time, |r| s.min_excited_time.max(0.5 * r.residence_time()));
+        let settled = self.agreeing as f64 * s.sample_period >= needed;
+        self.valid = estimate.is_some()
+            && fit_error <= s.fit_tolerance
+            && gain_error <= s.gain_tolerance
+            && settled
+            && self.excited_time() >= s.min_excited_time;
+        if self.valid {
+            if let Some(e) = estimate {
+                self.published = e.model;
+                self.identified = true;
+            }
+        }
+    }
+
+    /// Checks a state read back from outside (fmi2SetFMUstate) against these settings.
+    pub fn check_state(&self) -> Result<(), EstimatorError> {
+        self.settings.check()?;
+        if self.history.len() != self.settings.history_len() || self.head >= self.history.len() {
+            return Err(EstimatorError::State("the delay history has the wrong length".into()));
+        }
+        if self.bank.len() + 1 != self.settings.delays {
+            return Err(EstimatorError::State("the delay bank has the wrong size".into()));
+        }
+        self.published
+            .validate()
+            .map_err(|e| EstimatorError::State(format!("published model: {e}")))
+    }
+}
+
+/// u_f `samples` grid periods before the newest entry, linear between two entries.
+fn delayed(history: &[f64], head: usize, samples: f64) -> f64 {
+    let n = history.len();
+    let i = samples.floor() as usize;
+    let frac = samples - i as f64;
+    let at = |back: usize| history[(head + n - back.min(n - 1)) % n];
+    let (a, b) = (at(i), at(i + 1));
+    a + frac * (b - a)
+}
+
+/// Eq. 2's model from `a2 = tau1 tau2`, `a1 = tau1 + tau2`, K and L; None when it is not a
+/// stable, physical SOPTD. Complex poles (an underdamped fit, which eq. 2 cannot be) become
+/// the critically damped pair with the same a1 (the same mean residence time).
+pub fn soptd_of(a2: f64, a1: f64, k: f64, l: f64) -> Option<SoptdModel> {
+    if !(a1 > 0.0 && k.is_finite() && k != 0.0 && l.is_finite() && l >= 0.0 && a2.is_finite()) {
+        return None;
+    }
+    let a2 = if a2 < 0.0 {
+        // A slightly negative product is a first-order fit's noise; a large one is an
+        // unstable or non-minimum-phase pole pair.
+        if a2 > -1e-3 * a1 * a1 {
+            0.0
+        } else {
+            return None;
+        }
+    } else {
+        a2
+    };
+    let disc = a1 * a1 - 4.0 * a2;
+    let (tau1, tau2) = if disc > 0.0 {
+        let tau1 = 0.5 * (a1 + disc.sqrt());
+        (tau1, a2 / tau1)
+    } else {
+        (0.5 * a1, 0.5 * a1)
+    };
+    let model = SoptdModel { k, l, tau1, tau2 };
+    model.validate().ok().map(|_| model)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,322 @@
+//! The estimator against analytic and test-bench processes in closed loop.
+
+use super::*;
+use plant_science::{reduce, Family, Plant, Process, ProcessSimulator, ReductionOptions};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A PI loop (SIMC tuning from `model`, the controller's knowledge) around `process`,
+/// stepped at `h`, with set-points `steps` (time, value), noise of sd `noise` on the
+/// measured y. Calls `each(t, estimator)` after every sample.
+pub(crate) struct Loop {
+    pub sim: ProcessSimulator,
+    pub kc: f64,
+    pub ti: f64,
+    pub integral: f64,
+    pub u: f64,
+    pub rng: ChaCha8Rng,
+    pub noise: f64,
+}
+
+impl Loop {
+    pub fn new(process: &Process, model: &SoptdModel, noise: f64, seed: u64) -> Loop {
+        let tc = model.l.max(0.3 * model.tau1).max(0.1);
+        let kc = model.tau1 / (model.k * (tc + model.l));
+        let ti = model.tau1.min(4.0 * (tc + model.l)).max(0.05);
+        let mut sim = ProcessSimulator::new(process);
+        sim.set_rest(0.0);
+        Loop {
+            sim,
+            kc,
+            ti,
+            integral: 0.0,
+            u: 0.0,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            noise,
+        }
+    }
+
+    /// One step: measures y at t, computes u, feeds the estimator, advances the process.
+    pub fn step(&mut self, t: f64, h: f64, r: f64, est: &mut Estimator) {
+        let n: f64 = if self.noise > 0.0 {
+            crate::tests::normal(&mut self.rng) * self.noise
+        } else {
+            0.0
+        };
+        let y = self.sim.output() + n;
+        let e = r - y;
+        self.u = self.kc * (e + self.integral / self.ti);
+        self.integral += e * h;
+        est.sample(t, self.u, y).unwrap();
+        self.sim.advance(t, self.u, h);
+    }
+}
+
+pub(crate) fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+fn soptd_process(m: SoptdModel) -> Process {
+    Plant::soptd(m).unwrap().process()
+}
+
+/// Runs a PI loop at step h for `seconds` with set-point `r(t)`; returns the estimator.
+fn closed_loop(process: &Process, model: &SoptdModel, noise: f64, seconds: f64, r: impl Fn(f64) -> f64) -> Estimator {
+    let mut lp = Loop::new(process, model, noise, 7);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    let h = 0.05;
+    for k in 0..(seconds / h) as usize {
+        let t = k as f64 * h;
+        lp.step(t, h, r(t), &mut est);
+    }
+    est
+}
+
+fn steps(t: f64) -> f64 {
+    if t < 100.0 {
+        1.0
+    } else {
+        1.5
+    }
+}
+
+#[test]
+fn a_true_soptd_is_recovered_in_closed_loop() {
+    let m = SoptdModel {
+        k: 2.0,
+        l: 1.3,
+        tau1: 3.0,
+        tau2: 0.7,
+    };
+    let est = closed_loop(&soptd_process(m), &m, 0.0, 200.0, steps);
+    let e = est.model();
+    assert!(est.valid() && est.identified());
+    assert!((e.k / m.k - 1.0).abs() < 2e-3, "{e:?}");
+    assert!((e.l - m.l).abs() < 0.05, "{e:?}");
+    assert!((e.tau1 + e.tau2 - m.tau1 - m.tau2).abs() < 0.05, "{e:?}");
+}
+
+#[test]
+fn an_open_loop_step_of_a_soptd_is_recovered_to_1e_3_with_a_fine_bank() {
+    // 256 candidates up to 4 s: 16 ms apart at 1.3 s, resolved between them.
+    let m = SoptdModel {
+        k: 2.0,
+        l: 1.3,
+        tau1: 3.0,
+        tau2: 0.7,
+    };
+    let mut sim = ProcessSimulator::new(&soptd_process(m));
+    sim.set_rest(0.0);
+    let mut est = Estimator::new(Settings {
+        delays: 256,
+        max_delay: 4.0,
+        ..Settings::DEFAULT
+    })
+    .unwrap();
+    let h = 0.05;
+    for k in 0..2000 {
+        let t = k as f64 * h;
+        let u = if t < 20.0 {
+            0.0
+        } else if t < 50.0 {
+            1.0
+        } else {
+            0.3
+        };
+        est.sample(t, u, sim.output()).unwrap();
+        sim.advance(t, u, h);
+    }
+    let e = est.estimate().unwrap().model;
+    for (got, want) in [(e.k, m.k), (e.l, m.l), (e.tau1, m.tau1), (e.tau2, m.tau2)] {
+        assert!((got - want).abs() < 1e-3 * want.max(1.0), "{e:?}");
+    }
+}
+
+/// The test bench's members in closed loop, against eq. 1's reduction: K within 5 %, with
+/// and without noise of sd 0.01 on y.
+#[test]
+fn test_bench_members_are_identified_near_their_reduction() {
+    for plant in [
+        Plant::test_bench(Family::P1, 8.0).unwrap(),
+        Plant::test_bench(Family::P2, 0.3).unwrap(),
+        Plant::test_bench(Family::P3, 0.05).unwrap(),
+        Plant::test_bench(Family::P4, 0.7).unwrap(),
+    ] {
+        let process = plant.process();
+        let red = reduce(&process, &ReductionOptions::default()).model;
+        for noise in [0.0, 0.01] {
+            let est = closed_loop(&process, &red, noise, 200.0, steps);
+            let e = est.model();
+            assert!(est.identified(), "{plant} noise {noise}: never valid");
+            assert!(
+                (e.k / red.k - 1.0).abs() < 0.05,
+                "{plant} noise {noise}: {e:?} against {red:?}"
+            );
+            let (tar, want) = (e.residence_time(), red.residence_time());
+            assert!(
+                (tar / want - 1.0).abs() < 0.35,
+                "{plant} noise {noise}: {e:?} against {red:?}"
+            );
+        }
+    }
+}
+
+/// No information, no drift: 10 000 s at a constant set-point after one identified step,
+/// with and without noise: the published model moves by less than 5 % and the covariance
+/// stays bounded (the gain's standard error at most what it was after the step, times 2).
+#[test]
+fn a_constant_set_point_for_10000_s_moves_nothing() {
+    let m = SoptdModel {
+        k: 1.5,
+        l: 0.8,
+        tau1: 2.0,
+        tau2: 0.5,
+    };
+    for noise in [0.0, 0.01] {
+        let mut lp = Loop::new(&soptd_process(m), &m, noise, 3);
+        let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+        let h = 0.05;
+        let mut after_step = None;
+        let mut worst_move: f64 = 0.0;
+        let mut worst_cov: f64 = 0.0;
+        for k in 0..((10_100.0 / h) as usize) {
+            let t = k as f64 * h;
+            lp.step(t, h, if t < 50.0 { 1.0 } else { 2.0 }, &mut est);
+            if t >= 100.0 {
+                let (m0, c0) = *after_step.get_or_insert((est.model(), est.covariance_scale()));
+                let now = est.model();
+                for (a, b) in [
+                    (now.k, m0.k),
+                    (now.residence_time(), m0.residence_time()),
+                    (now.l + 1.0, m0.l + 1.0),
+                ] {
+                    worst_move = worst_move.max((a / b - 1.0).abs());
+                }
+                if k % 200 == 0 {
+                    worst_cov = worst_cov.max(est.covariance_scale() / c0);
+                }
+            }
+        }
+        assert!(est.identified());
+        assert!(worst_move < 0.05, "noise {noise}: the model moved by {worst_move}");
+        assert!(worst_cov <= 2.0, "noise {noise}: the covariance grew {worst_cov}-fold");
+    }
+}
+
+#[test]
+fn non_finite_measurements_are_refused_and_change_nothing() {
+    let m = SoptdModel {
+        k: 1.0,
+        l: 0.5,
+        tau1: 1.0,
+        tau2: 0.3,
+    };
+    let mut lp = Loop::new(&soptd_process(m), &m, 0.0, 1);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    for k in 0..600 {
+        let t = k as f64 * 0.05;
+        lp.step(t, 0.05, 1.0, &mut est);
+    }
+    let before = serde_json::to_string(&est).unwrap();
+    for (u, y) in [(f64::NAN, 1.0), (1.0, f64::INFINITY), (f64::NEG_INFINITY, f64::NAN)] {
+        let err = est.sample(30.0, u, y).unwrap_err();
+        assert!(err.to_string().contains("must be finite"), "{err}");
+    }
+    assert!(est.sample(10.0, 1.0, 1.0).is_err(), "time backwards is refused");
+    assert_eq!(serde_json::to_string(&est).unwrap(), before);
+}
+
+/// Uneven communication steps (0.013 s to 0.31 s) give the estimate of even 0.05 s steps:
+/// the grid and the exact propagation make the identification step-independent.
+#[test]
+fn uneven_steps_identify_the_same_model() {
+    let m = SoptdModel {
+        k: 2.0,
+        l: 1.3,
+        tau1: 3.0,
+        tau2: 0.7,
+    };
+    let run = |uneven: bool| {
+        let mut sim = ProcessSimulator::new(&soptd_process(m));
+        sim.set_rest(0.0);
+        let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+        let mut t = 0.0;
+        let mut k = 0usize;
+        while t < 100.0 {
+            let h = if uneven {
+                [0.013, 0.31, 0.05, 0.127][k % 4]
+            } else {
+                0.05
+            };
+            let u = if t < 20.0 {
+                0.0
+            } else if t < 60.0 {
+                1.0
+            } else {
+                0.4
+            };
+            est.sample(t, u, sim.output()).unwrap();
+            sim.advance(t, u, h);
+            t += h;
+            k += 1;
+        }
+        est.estimate().unwrap().model
+    };
+    let (even, uneven) = (run(false), run(true));
+    for (a, b) in [
+        (even.k, uneven.k),
+        (even.l, uneven.l),
+        (even.residence_time(), uneven.residence_time()),
+    ] {
+        assert!((a - b).abs() < 0.02 * a.abs().max(1.0), "{even:?} against {uneven:?}");
+    }
+}
+
+#[test]
+fn unphysical_fits_are_not_models() {
+    assert!(soptd_of(1.0, -1.0, 1.0, 0.5).is_none());
+    assert!(soptd_of(-1.0, 1.0, 1.0, 0.5).is_none());
+    assert_eq!(soptd_of(-1e-5, 1.0, 1.0, 0.5).unwrap().tau2, 0.0);
+    // Complex poles: the critically damped pair of the same sum.
+    let m = soptd_of(1.0, 1.0, 1.0, 0.5).unwrap();
+    assert_eq!((m.tau1, m.tau2), (0.5, 0.5));
+}
+
+#[test]
+fn bad_settings_are_refused_with_what_to_change() {
+    for (s, what) in [
+        (
+            Settings {
+                sample_period: 0.0,
+                ..Settings::DEFAULT
+            },
+            "samplePeriod",
+        ),
+        (
+            Settings {
+                bandwidth: 50.0,
+                ..Settings::DEFAULT
+            },
+            "bandwidth * samplePeriod",
+        ),
+        (
+            Settings {
+                max_delay: 1e6,
+                ..Settings::DEFAULT
+            },
+            "maxDelay / samplePeriod",
+        ),
+        (
+            Settings {
+                delays: 1,
+                ..Settings::DEFAULT
+            },
+            "delays",
+        ),
+    ] {
+        let err = Estimator::new(s).unwrap_err().to_string();
+        assert!(err.contains(what), "{err}");
+    }
+}

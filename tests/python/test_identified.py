@@ -1,0 +1,31 @@
+"""The paper's scenario scheduled by identification (scenarios/paper-identified.toml: the
+SoptdEstimator between the loop's u and y and the controller's model inputs, the plant's own
+model unconnected). One realization that the 100-seed measurement (identified_runs.py, figures
+in the README) found healthy: both controllers' runs end with exit status 0 (no divergence
+flagged) and at every segment's end the identified K is within 10 % of eq. 1's reduction of
+the process then running. The 100-seed figures themselves do not meet issue 19's targets
+(FOPID median ratio 1.46, 16 of 100 seeds with a diverged run) and are reported, not asserted."""
+
+import csv
+import subprocess
+
+from conftest import DIST, FOPID, ROOT, fmu_path
+
+
+def test_one_identified_realization_runs_and_identifies_k(tmp_path):
+    fmu_path("SoptdEstimator")
+    text = (ROOT / "scenarios" / "paper-identified.toml").read_text().replace('"../dist/', f'"{DIST}/')
+    system = tmp_path / "paper-identified.toml"
+    system.write_text(text)
+    p = subprocess.run([str(FOPID), "simulate", system, "--compare", "pid,fopid", "--seed", "3", "--out",
+                        tmp_path, "-q"], capture_output=True, text=True)
+    assert p.returncode == 0, (p.stdout[-2000:], p.stderr[-2000:])
+    for c in ("pid", "fopid"):
+        with open(tmp_path / f"paper-identified-{c}.csv") as f:
+            rows = list(csv.DictReader(f))
+        ends = [k - 1 for k in range(1, len(rows)) if rows[k]["controller.r"] != rows[k - 1]["controller.r"]]
+        ends.append(len(rows) - 1)
+        assert len(ends) >= 5
+        for k in ends:
+            plant, estimate = float(rows[k]["plant.K"]), float(rows[k]["estimator.K"])
+            assert abs(estimate / plant - 1) < 0.10, (c, rows[k]["time"], plant, estimate)
