@@ -27,7 +27,7 @@
 //! integrator at every switch, with a state that does not carry over.
 
 use nalgebra::Complex;
-use plant_science::numerics::lti::{DiscreteStateSpace, Section, StateSpace};
+use plant_science::numerics::lti::{solve_shifted, DiscreteStateSpace, Section, StateSpace};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
@@ -289,6 +289,56 @@ impl FractionalOperator {
             self.order = order;
         }
         Ok(())
+    }
+
+    /// `set_order` for an operator whose input is `v` now: when the realization's structure
+    /// changes (a fractional part appears or vanishes, the integer part changes: an order
+    /// snapping to or from a whole number), the sections the old state cannot be carried to
+    /// start at rest for `v` instead of at zero. Zero is rest only for an input that was 0:
+    /// a derivative started at zero under e != 0 sees a step of e at its next sample (a
+    /// bumpless change of mu from 0.47 to 1 kicked u by -12 one sample after the match).
+    pub fn set_order_at(&mut self, order: f64, v: f64) -> Result<(), FoError> {
+        let (old, new) = (split_order(self.order), split_order(check_order(order)?));
+        let changed = (old.1 != 0.0) != (new.1 != 0.0) || old.0 != new.0;
+        self.set_order(order)?;
+        if changed {
+            self.settle(v);
+        }
+        Ok(())
+    }
+
+    /// Puts the sections that have a rest for a held input at that rest for `v`: every
+    /// section of a derivative, the fractional sections of an integral (its integrators,
+    /// after them, keep their state: they hold the integral). The Grünwald-Letnikov form
+    /// keeps its input history, which is the rest it has.
+    fn settle(&mut self, v: f64) {
+        let fractional = split_order(self.order).1 != 0.0;
+        let (Approximation::Oustaloup { n, .. }, Kind::Oustaloup { discrete, x }) =
+            (self.approximation, &mut self.kind)
+        else {
+            return;
+        };
+        let k = if self.order >= 0.0 {
+            x.len()
+        } else if fractional {
+            (2 * n + 1).min(x.len())
+        } else {
+            0
+        };
+        if k == 0 {
+            return;
+        }
+        let gamma = discrete.gamma();
+        // (I - Phi) x = Gamma v by forward substitution: the leading sections do not read
+        // the integrators after them, so a singular integrator row leaves them exact.
+        let rest = solve_shifted(x.len(), discrete.phi(), Complex::new(1.0, 0.0), |i| {
+            Complex::new(gamma[i] * v, 0.0)
+        });
+        for (xi, r) in x.iter_mut().zip(&rest).take(k) {
+            if r.re.is_finite() {
+                *xi = r.re;
+            }
+        }
     }
 
     /// The output at the current sample for the input `v` (the state is not changed).

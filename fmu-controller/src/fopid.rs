@@ -104,11 +104,27 @@ impl Fopid {
         Ok(())
     }
 
+    /// `set_params` for a controller whose error is `e` now: an operator whose realization
+    /// changes structure starts its new sections at rest for `e` (`set_order_at`), so a
+    /// bumpless change does not kick u at the next sample.
+    pub fn set_params_at(&mut self, params: FopidParams, e: f64) -> Result<(), FoError> {
+        check_params(&params)?;
+        self.integral.set_order_at(-params.lambda, e)?;
+        self.derivative.set_order_at(params.mu, e)?;
+        self.params = params;
+        Ok(())
+    }
+
     /// The control signal for the error `e` at the current sample, before limits.
     #[inline]
     pub fn unlimited_output(&self, e: f64) -> f64 {
         let p = &self.params;
         p.kp * e + p.ki * self.integral.output(e) + p.kd * self.derivative.output(e)
+    }
+
+    /// The derivative's share of the output for the error `e` now, `Kd D^mu e`.
+    pub fn derivative_term(&self, e: f64) -> f64 {
+        self.params.kd * self.derivative.output(e)
     }
 
     #[inline]
@@ -219,6 +235,59 @@ mod tests {
         assert!(c.unlimited_output(0.0) < 1.2, "{}", c.unlimited_output(0.0));
         // Reversing the error leaves saturation at once.
         assert!(c.step(-1.0) < 1.0);
+    }
+
+    /// The identified scenario's kick (seed 2): mu 0.47 -> 1 under e = 1.3. After the match
+    /// u must stay where it was at the next samples too (e held: only the integral moves,
+    /// by Ki e h a sample); with the derivative's new section started at zero instead of at
+    /// rest, the next sample's u moved by Kd e / h-sized amounts.
+    #[test]
+    fn a_bumpless_order_change_does_not_kick_at_the_next_sample() {
+        let h = 0.05;
+        let old = FopidParams {
+            kp: 0.54,
+            ki: 0.49,
+            kd: 0.3,
+            lambda: 0.9935,
+            mu: 0.4435,
+        };
+        let new = FopidParams {
+            kp: 0.8,
+            ki: 0.53,
+            kd: 0.35,
+            lambda: 1.0,
+            mu: 1.0,
+        };
+        let run = |settled: bool| {
+            let mut c = Fopid::new(old, Approximation::default(), h).unwrap();
+            let e = 1.3;
+            for _ in 0..16 {
+                c.advance(e);
+            }
+            let before = c.unlimited_output(e);
+            if settled {
+                c.set_params_at(new, e).unwrap();
+            } else {
+                c.set_params(new).unwrap();
+            }
+            c.match_output(e, before);
+            assert!((c.unlimited_output(e) - before).abs() < 1e-9);
+            let mut worst: f64 = 0.0;
+            let mut last = before;
+            for _ in 0..5 {
+                c.advance(e);
+                let u = c.unlimited_output(e);
+                worst = worst.max((u - last).abs());
+                last = u;
+            }
+            worst
+        };
+        let (kicked, settled) = (run(false), run(true));
+        assert!(settled < 2.0 * 0.53 * 1.3 * h, "settled: u moved {settled} in a sample");
+        assert!(
+            kicked > 10.0 * settled,
+            "the unsettled change should kick ({kicked} vs {settled})"
+        );
     }
 
     #[test]

@@ -644,11 +644,24 @@ impl FopidController {
         if c.params() != target {
             // The unlimited output: matching the limited one would move the integral by
             // whatever the limit cut off (a set-point step's derivative kick clamped to the
-            // limit became windup of the other sign).
-            let before = hold.unwrap_or_else(|| c.unlimited_output(e));
-            c.set_params(target).map_err(|err| err.to_string())?;
+            // limit became windup of the other sign). Scheduled on the SOPTD inputs, also
+            // without the derivative's share: a new model comes in a jump, often with a
+            // set-point step (a plant switch, an identified model), when the derivative holds
+            // the step's kick, which decays; matching it would leave the kick's negative in
+            // the integral for good (the model switching to P1(20) at a step, Kd 0.11 ->
+            // 0.81, wound u to -7.9 and the loop diverged). The derivative's change then
+            // bumps u and decays. Scheduled on w, the parameters move a little every sample
+            // and the whole u is matched (a step of w moves no u). A hold (the monitor's)
+            // is where the whole u goes.
+            let spare_derivative = hold.is_none() && self.settings.scheduling_source == 0;
+            let derivative_before = if spare_derivative { c.derivative_term(e) } else { 0.0 };
+            let before = hold.unwrap_or_else(|| c.unlimited_output(e)) - derivative_before;
             if bumpless || hold.is_some() {
-                c.match_output(e, before);
+                c.set_params_at(target, e).map_err(|err| err.to_string())?;
+                let derivative_after = if spare_derivative { c.derivative_term(e) } else { 0.0 };
+                c.match_output(e, before + derivative_after);
+            } else {
+                c.set_params(target).map_err(|err| err.to_string())?;
             }
         }
         Ok(c)
@@ -1136,6 +1149,52 @@ mod tests {
                     "{seconds} s, fractional {fractional}: a jump of {worst} kW in one sample"
                 );
             }
+        }
+    }
+
+    /// A new SOPTD model with a set-point step in the same sample (a plant switch of the
+    /// paper's scenario, bumpless on): P4(1)'s model to P1(20)'s, Kd six-fold, r 0.63 ->
+    /// 0.94 with y at rest at 0.63. The error is positive from then on, so u must not fall
+    /// below where it was before the step; matching the derivative's decaying kick into the
+    /// integral sent it to -7.9 within a second (the oracle scenario's seed 35).
+    #[test]
+    fn a_new_model_with_a_set_point_step_winds_nothing_up() {
+        for fractional in [false, true] {
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+            let context = InstantiateContext {
+                instance_name: "c".into(),
+                resources: Some(dir.canonicalize().unwrap()),
+            };
+            let mut c = FopidController::instantiate(&context).unwrap();
+            c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
+            c.set_boolean(vr::BUMPLESS, true).unwrap();
+            let set_model = |c: &mut FopidController, m: [f64; 4]| {
+                for (v, x) in [vr::K, vr::L, vr::TAU1, vr::TAU2].into_iter().zip(m) {
+                    c.set_real(v, x).unwrap();
+                }
+            };
+            set_model(&mut c, [1.03, 1.35, 1.23, 1.23]);
+            c.set_real(vr::R, 0.631).unwrap();
+            c.set_real(vr::Y, 0.631).unwrap();
+            c.exit_initialization(0.0).unwrap();
+            let mut t = 0.0;
+            for _ in 0..2000 {
+                c.do_step(t, 0.05).unwrap();
+                t += 0.05;
+            }
+            let before = c.get_real(vr::U).unwrap();
+            set_model(&mut c, [1.01, 13.3, 3.76, 3.76]);
+            c.set_real(vr::R, 0.942).unwrap();
+            let mut lowest = f64::INFINITY;
+            for _ in 0..40 {
+                lowest = lowest.min(c.get_real(vr::U).unwrap());
+                c.do_step(t, 0.05).unwrap();
+                t += 0.05;
+            }
+            assert!(
+                lowest >= before - 1e-9,
+                "fractional {fractional}: u fell from {before} to {lowest}"
+            );
         }
     }
 
