@@ -48,10 +48,13 @@
 //! **Validity, and the last good model held**: an estimate is published (and `valid`) only
 //! when the fit explains the excited data (residual below `fit_tolerance` of its variance),
 //! K is determined to `gain_tolerance` relative standard error, the model is physical
-//! (a1 > 0, a2 >= 0, real poles or the critically damped model of the same a1) and enough
-//! excited time is in memory. Otherwise the last published model is held and `valid` is
-//! false. After a plant change the old data make a poor fit of the new, so the old model
-//! is held until forgetting has replaced them.
+//! (a1 > 0, a2 >= 0, real poles or the critically damped model of the same a1) and of K0's
+//! sign, enough excited time is in memory, the estimate has settled (a run of agreeing
+//! estimates) and its own simulation follows the filtered y over that run. Otherwise the
+//! last published model is held and `valid` is false. A new excitation after a rest starts
+//! a new experiment: the old data are discounted, and while the response to it does not
+//! come the published delay is raised to the time elapsed (a lower bound: the controller
+//! detunes before the process has shown what it is).
 
 use nalgebra::{SMatrix, SVector};
 use plant_science::SoptdModel;
@@ -465,12 +468,89 @@ pub struct Estimator {
     excited_samples: u64,
     /// Grid samples at rest since the last excited one.
     rest_samples: u64,
+    /// The raw u and y at the last grid sample at rest: where a new experiment starts from.
+    rest_uy: (f64, f64),
+    /// The response awaited since a new experiment began: until y moves, the delay is at
+    /// least the time elapsed (a switch to a process with a longer delay shows first as
+    /// a response that does not come).
+    awaited: Option<Awaited>,
     /// The estimate a run of agreeing estimates started from, and the run's length in
     /// excited samples: a model is published only once the estimate has settled.
     reference: Option<SoptdModel>,
+    /// The reference model simulated from the run's start on the filtered input: a fit
+    /// of the equation error can be good where the model's own response is not (a fast
+    /// process under a sluggish controller fitted with tau1 = 6 s for 1 s), so a model is
+    /// published only when its simulation follows the filtered y too.
+    simulation: Option<Simulation>,
     agreeing: u64,
     #[serde(skip)]
     transitions: Option<(Transition, Transition)>,
+}
+
+/// A model's response to the filtered input, simulated from a start where it agreed with
+/// the filtered y (value and slope), and how far the filtered y went from it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Simulation {
+    model: SoptdModel,
+    offset: f64,
+    /// The two lags' states (the second is the output).
+    x: [f64; 2],
+    y_start: f64,
+    /// Sums over the run of (simulated - y_f)^2 and of (y_f - y_start)^2.
+    error: f64,
+    excursion: f64,
+}
+
+impl Simulation {
+    fn start(model: SoptdModel, offset: f64, yf: f64, yd: f64) -> Simulation {
+        Simulation {
+            model,
+            offset,
+            x: [yf + model.tau2 * yd, yf],
+            y_start: yf,
+            error: 0.0,
+            excursion: 0.0,
+        }
+    }
+
+    /// One grid period with the delayed filtered input `u` held, exactly; then compared
+    /// with `yf`.
+    fn advance(&mut self, u: f64, yf: f64, h: f64) {
+        let m = self.model;
+        let v = m.k * u + self.offset;
+        let [x1, x2] = self.x;
+        let a1 = (-h / m.tau1.max(1e-300)).exp();
+        let next1 = v + (x1 - v) * a1;
+        let next2 = if m.tau2 <= 1e-9 * m.tau1 {
+            next1
+        } else {
+            // Equal lags are the limit of distinct ones; nudged apart, the formula holds to
+            // about 1e-9.
+            let t2 = if (m.tau1 - m.tau2).abs() < 1e-6 * m.tau1 {
+                m.tau2 * (1.0 - 1e-6)
+            } else {
+                m.tau2
+            };
+            let a2 = (-h / t2).exp();
+            a2 * x2 + v * (1.0 - a2) + (x1 - v) * m.tau1 / (m.tau1 - t2) * (a1 - a2)
+        };
+        self.x = [next1, next2];
+        self.error += (next2 - yf) * (next2 - yf);
+        self.excursion += (yf - self.y_start) * (yf - self.y_start);
+    }
+
+    /// Whether the simulation's RMS error is within `tolerance` of y_f's RMS excursion.
+    fn follows(&self, tolerance: f64) -> bool {
+        self.excursion > 0.0 && self.error <= tolerance * tolerance * self.excursion
+    }
+}
+
+/// A new experiment's start: its time, and u and y before it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Awaited {
+    since: f64,
+    u0: f64,
+    y0: f64,
 }
 
 /// What the latest fit says, published or not.
@@ -491,6 +571,9 @@ impl Estimator {
     /// How far (relative) the estimate's K and residence time may wander in a run of
     /// agreeing estimates.
     const AGREEMENT: f64 = 0.05;
+    /// Largest RMS error of the reference model's simulation, as a fraction of the
+    /// filtered y's RMS excursion over the run.
+    const SIMULATION_TOLERANCE: f64 = 0.1;
 
     pub fn new(settings: Settings) -> Result<Estimator, EstimatorError> {
         settings.check()?;
@@ -512,7 +595,10 @@ impl Estimator {
             gain_error: f64::MAX,
             excited_samples: 0,
             rest_samples: 0,
+            rest_uy: (0.0, 0.0),
+            awaited: None,
             reference: None,
+            simulation: None,
             agreeing: 0,
             transitions: None,
         })
@@ -584,6 +670,13 @@ impl Estimator {
             self.history.fill(u);
             self.next_grid = t + self.settings.sample_period;
             self.known_from = t + Self::SETTLE / self.settings.bandwidth;
+            // The start is a new experiment too; the input before it is not known, so the
+            // loop is taken to have rested where the initial model puts y0 (y = K0 u).
+            self.awaited = Some(Awaited {
+                since: t,
+                u0: y / self.settings.initial.k,
+                y0: y,
+            });
             self.last = Some((t, u, y));
             return Ok(());
         };
@@ -636,7 +729,7 @@ impl Estimator {
 
     /// The regression at a grid instant, where the raw input is `u` and the output `y`.
     fn grid_sample(&mut self, u: f64, y: f64) {
-        let s = &self.settings;
+        let s = self.settings;
         let (w, h) = (s.bandwidth, s.sample_period);
         let (uf, ud, _) = derivatives(&self.u_lags, w);
         let (yf, yd, ydd) = derivatives(&self.y_lags, w);
@@ -644,9 +737,16 @@ impl Estimator {
         self.head = (self.head + 1) % n;
         self.history[self.head] = uf;
 
+        let g = self.next_grid;
+        if let Some(sim) = &mut self.simulation {
+            let ul = delayed(&self.history, self.head, sim.model.l / h);
+            sim.advance(ul, yf, h);
+        }
+        self.await_response(g, u, y);
         let activity = yd.abs() + (self.published.k * ud).abs();
         if !self.gate.open(y, u, activity, self.published.k, w, h) {
             self.rest_samples += 1;
+            self.rest_uy = (u, y);
             return;
         }
         // A new excitation after a rest is a new experiment (in the paper's scenario the
@@ -657,12 +757,17 @@ impl Estimator {
                 c.discount(Self::EPISODE_DISCOUNT);
             }
             self.reference = None;
+            self.simulation = None;
             self.agreeing = 0;
+            self.awaited = Some(Awaited {
+                since: g - h,
+                u0: self.rest_uy.0,
+                y0: self.rest_uy.1,
+            });
         }
         self.rest_samples = 0;
         self.excited_samples += 1;
         let lambda = (-h / s.memory).exp();
-        let g = self.next_grid;
         let delays = s.candidate_delays();
         for (c, pair) in self.bank.iter_mut().zip(delays.windows(2)) {
             if g - pair[1] < self.known_from {
@@ -672,7 +777,32 @@ impl Estimator {
             let ub = delayed(&self.history, self.head, pair[1] / h);
             c.add(&[-ydd, -yd, ua, ub, 1.0], yf, lambda);
         }
-        self.judge();
+        self.judge(yf, yd);
+    }
+
+    /// The response watch of a new experiment: while y has not left where it was by more
+    /// than noise (8 sd) and 1 % of what the model expects of the input's change, the delay
+    /// is at least the time since the experiment began (less the model's lags' start,
+    /// a tenth of tau1 + tau2), and the published model's L is raised to that bound (the
+    /// controller then schedules on a longer delay: smaller gains before the process has
+    /// shown what it is). A change too small to be seen in the noise judges nothing.
+    fn await_response(&mut self, g: f64, u: f64, y: f64) {
+        let Some(a) = self.awaited else {
+            return;
+        };
+        let noise = self.gate.level_y / Gate::D2_PER_SD;
+        let expected = (self.published.k * (u - a.u0)).abs();
+        let moved = (y - a.y0).abs() > (Gate::SIGMAS * noise).max(0.01 * expected);
+        if moved || expected <= 3.0 * Gate::SIGMAS * noise || expected == 0.0 {
+            self.awaited = None;
+            return;
+        }
+        let p = self.published;
+        let bound = g - a.since - 0.1 * (p.tau1 + p.tau2);
+        if bound > p.l && bound <= self.settings.max_delay {
+            self.published.l = bound;
+            self.valid = false;
+        }
     }
 
     /// The best candidate's fit and its model (None before any fit, or when the best is
@@ -699,7 +829,9 @@ impl Estimator {
         Some(Estimate { model, fit })
     }
 
-    fn judge(&mut self) {
+    /// Publishes the latest estimate if it passes every check; `yf`, `yd`: the filtered y
+    /// and its slope now (where a new reference's simulation starts).
+    fn judge(&mut self, yf: f64, yd: f64) {
         let s = self.settings;
         let estimate = self.estimate();
         let (fit_error, gain_error) = match &estimate {
@@ -719,13 +851,16 @@ impl Estimator {
             }
             (Some(e), _) => {
                 self.reference = Some(e.model);
+                self.simulation = Some(Simulation::start(e.model, e.fit.offset, yf, yd));
                 self.agreeing = 0;
             }
             (None, _) => {
                 self.reference = None;
+                self.simulation = None;
                 self.agreeing = 0;
             }
         }
+        let simulated = self.simulation.is_some_and(|m| m.follows(Self::SIMULATION_TOLERANCE));
         // Settled: the run of agreeing estimates lasts min_excited_time and half the model's
         // residence time (a slow process's early estimates extrapolate a response that has
         // barely begun).
@@ -737,6 +872,7 @@ impl Estimator {
             && fit_error <= s.fit_tolerance
             && gain_error <= s.gain_tolerance
             && settled
+            && simulated
             && self.excited_time() >= s.min_excited_time;
         if self.valid {
             if let Some(e) = estimate {

@@ -48,6 +48,19 @@ class Process:
             self.x = [c + d * a1, a2 * self.x[1] + c * (1 - a2) + d * TAU1 / (TAU1 - TAU2) * (a1 - a2)]
 
 
+def pi_step(e, p, t, h, r, integral):
+    """One sample of the PI loop: y measured, u computed, both to the estimator, its step,
+    the process advanced under u. Returns the new integral."""
+    y = p.output()
+    err = r - y
+    u = 0.6 * (err + integral / 3.0)
+    e.set("u", u)
+    e.set("y", y)
+    e.fmu.doStep(t, h)  # raises on any status but OK
+    p.advance(t, u, h)
+    return integral + err * h
+
+
 def run_loop(pattern, stop=None):
     """A PI loop on the process under the pattern's steps; set-point 1, then 1.5 at 15 s."""
     e = estimator()
@@ -57,15 +70,7 @@ def run_loop(pattern, stop=None):
         for t, h in steps(pattern):
             if stop is not None and t >= stop:
                 break
-            r = 1.0 if t < 15.0 else 1.5
-            y = p.output()
-            err = r - y
-            u = 0.6 * (err + integral / 3.0)
-            integral += err * h
-            e.set("u", u)
-            e.set("y", y)
-            e.fmu.doStep(t, h)  # raises on any status but OK
-            p.advance(t, u, h)
+            integral = pi_step(e, p, t, h, 1.0 if t < 15.0 else 1.5, integral)
         return {n: e.get(n) for n in ("K", "L", "tau1", "tau2", "fitError")}, e.fmu.getBoolean([e.vr["identified"]])[0]
     finally:
         e.close()
@@ -90,14 +95,7 @@ def test_nan_inputs_are_refused_with_a_message_and_the_estimate_kept():
     try:
         integral = 0.0
         for k in range(400):
-            t = k * 0.05
-            y = p.output()
-            u = 0.6 * ((1.0 - y) + integral / 3.0)
-            integral += (1.0 - y) * 0.05
-            e.set("u", u)
-            e.set("y", y)
-            e.fmu.doStep(t, 0.05)
-            p.advance(t, u, 0.05)
+            integral = pi_step(e, p, k * 0.05, 0.05, 1.0, integral)
         before = e.fmu.serializeFMUstate(e.fmu.getFMUstate())
         for name in ("u", "y"):
             with pytest.raises(Exception):
@@ -131,14 +129,7 @@ def test_state_get_set_and_serialization_continue_bit_for_bit_with_bounded_size(
             t = k * 0.05
             if k == 600:
                 saved = (bytes(e.fmu.serializeFMUstate(e.fmu.getFMUstate())), p.copy_state(), integral)
-            r = 1.0 if t < 20.0 else 1.4
-            y = p.output()
-            u = 0.6 * ((r - y) + integral / 3.0)
-            integral += (r - y) * 0.05
-            e.set("u", u)
-            e.set("y", y)
-            e.fmu.doStep(t, 0.05)
-            p.advance(t, u, 0.05)
+            integral = pi_step(e, p, t, 0.05, 1.0 if t < 20.0 else 1.4, integral)
             if k >= 600:
                 trace[k] = (e.get("K"), e.get("L"), e.get("tau1"))
             if k % 200 == 0:
@@ -149,14 +140,7 @@ def test_state_get_set_and_serialization_continue_bit_for_bit_with_bounded_size(
         e.fmu.setFMUstate(e.fmu.deSerializeFMUstate(state))
         for k in range(600, 1200):
             t = k * 0.05
-            r = 1.0 if t < 20.0 else 1.4
-            y = p.output()
-            u = 0.6 * ((r - y) + integral / 3.0)
-            integral += (r - y) * 0.05
-            e.set("u", u)
-            e.set("y", y)
-            e.fmu.doStep(t, 0.05)
-            p.advance(t, u, 0.05)
+            integral = pi_step(e, p, t, 0.05, 1.0 if t < 20.0 else 1.4, integral)
             assert (e.get("K"), e.get("L"), e.get("tau1")) == trace[k], k
         # A fixed count of numbers whatever the run's length: the delay history (40 s / 0.05 s
         # + 3), the bank (63 candidates of 22) and some 64 scalars, at most 25 characters each.
