@@ -16,7 +16,14 @@
 //!   decays;
 //! - on **sustained oscillation**: `sustained` (10) half-waves above the floor since the last
 //!   set-point change, a loop that is at best barely stable, or in a limit cycle at the
-//!   actuator's limits.
+//!   actuator's limits;
+//! - on **runaway**: |e| beyond `runaway` (30) times the loop's scale (the larger of the last
+//!   set-point step and |r|), and again at 4 times the |e| of the last alarm: a loop
+//!   diverging without oscillating makes no half-waves to compare (aggressive gains on a
+//!   process with an inverse response: |e| from 0.5 to 500 in 1.5 s, the monitor silent).
+//!   Healthy loops of the paper's continuous scenario reach 16 times (its plant switches
+//!   with bumpless off; 40 seeds), and at 10 times the monitor fired in 16 of 729 healthy
+//!   segments.
 //!
 //! Once it has fired, the monitor is in an **episode** (until `end_episode`): the loop was
 //! found unstable, so any half-wave that grows beyond the one before fires again (the
@@ -31,6 +38,9 @@ use serde::{Deserialize, Serialize};
 /// Half-wave peaks kept (the growth test looks at a run of at most this many).
 pub const PEAKS: usize = 16;
 
+/// After an alarm, the factor on |e| at which runaway fires again.
+const RUNAWAY_REPEAT: f64 = 4.0;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MonitorSettings {
     /// The current peak over the growing run's first that fires (factor).
@@ -41,6 +51,8 @@ pub struct MonitorSettings {
     pub sustained: usize,
     /// The floor, as a fraction of max(|last set-point step|, |r|).
     pub floor_fraction: f64,
+    /// |e| over max(|last set-point step|, |r|) that fires whatever the half-waves.
+    pub runaway: f64,
 }
 
 impl Default for MonitorSettings {
@@ -50,6 +62,7 @@ impl Default for MonitorSettings {
             rise: 1.02,
             sustained: 10,
             floor_fraction: 0.25,
+            runaway: 30.0,
         }
     }
 }
@@ -59,6 +72,7 @@ impl Default for MonitorSettings {
 pub enum Alarm {
     Growth,
     Sustained,
+    Runaway,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -80,6 +94,9 @@ pub struct Monitor {
     fired: bool,
     /// It has fired since the last `end_episode`.
     episode: bool,
+    /// The |e| at which runaway fires next (0 before an alarm of this chain: `runaway`
+    /// times the scale).
+    runaway_at: f64,
     /// Zero crossings seen so far (the half-waves' boundaries, for a caller that averages
     /// over them).
     pub crossings: u64,
@@ -99,6 +116,7 @@ impl Monitor {
             started: false,
             fired: false,
             episode: false,
+            runaway_at: 0.0,
             crossings: 0,
         }
     }
@@ -109,6 +127,7 @@ impl Monitor {
         self.count = 0;
         self.above = 0;
         self.fired = false;
+        self.runaway_at = 0.0;
     }
 
     /// The corrective action is over (a new model): the next alarm needs the full evidence.
@@ -165,13 +184,28 @@ impl Monitor {
         }
         self.sign = s;
         self.peak = self.peak.max(e.abs());
-        if self.fired {
-            return None;
-        }
-        let alarm = self.judge(floor);
+        let scale = self.step.max(self.r.abs());
+        // Before any alarm of this chain at `runaway` times the scale; after one at
+        // RUNAWAY_REPEAT times the |e| it fired at.
+        let runaway_at = if self.runaway_at > 0.0 {
+            self.runaway_at
+        } else {
+            self.settings.runaway * scale
+        };
+        let alarm = if scale > 0.0 && e.abs() > runaway_at {
+            Some(Alarm::Runaway)
+        } else if self.fired {
+            None
+        } else {
+            self.judge(floor)
+        };
         if let Some(a) = alarm {
             self.fired = true;
             self.episode = true;
+            // Runaway again only at RUNAWAY_REPEAT times this |e| (or the largest alarm's):
+            // a corrective action that is not enough acts again, an oscillation's
+            // half-waves stay the growth test's.
+            self.runaway_at = self.runaway_at.max(RUNAWAY_REPEAT * e.abs());
             if a == Alarm::Sustained {
                 self.above = 0;
             }
@@ -275,6 +309,28 @@ mod tests {
         assert!(!m.in_episode());
     }
 
+    /// The identified scenario's seed 95: aggressive gains on a process with an inverse
+    /// response, |e| growing from 0.5 without a zero crossing. Runaway fires at 30 times the
+    /// scale (the unit step), then at each fourfold growth; the healthy transients of the
+    /// other tests never reach it.
+    #[test]
+    fn a_monotonic_divergence_fires_as_runaway_and_again_as_it_grows() {
+        let mut m = Monitor::new(MonitorSettings::default());
+        let mut alarms = Vec::new();
+        for k in 0..100 {
+            let e = -0.5 * (0.1 * k as f64).exp();
+            if let Some(a) = m.observe(e, 1.0) {
+                alarms.push((e.abs(), a));
+            }
+        }
+        assert!(alarms.iter().all(|a| a.1 == Alarm::Runaway), "{alarms:?}");
+        assert!(alarms[0].0 > 30.0 && alarms[0].0 < 33.2, "{alarms:?}");
+        for w in alarms.windows(2) {
+            assert!(w[1].0 > 4.0 * w[0].0 && w[1].0 < 4.5 * w[0].0, "{alarms:?}");
+        }
+        assert!(alarms.len() >= 3, "{alarms:?}");
+    }
+
     #[test]
     fn a_sustained_oscillation_fires() {
         let (alarm, _) = run(0.0, 1.0, 600.0, 0.0);
@@ -284,14 +340,17 @@ mod tests {
     #[test]
     fn a_set_point_change_starts_a_new_chain() {
         // Each set-point change brings a decaying transient 1.6 times the one before: the
-        // half-waves grow across the changes, not within a chain, so no alarm.
+        // half-waves grow across the changes, not within a chain, so no alarm. (Four times:
+        // an error many times the set-point's scale is a runaway whatever the chain.)
         let mut m = Monitor::new(MonitorSettings::default());
         let (mut r, mut a) = (1.0, 1.0);
         for k in 0..4000 {
             let t = k as f64 * 0.05;
             if k % 400 == 0 && k > 0 {
                 r += 0.5;
-                a *= 1.6;
+                if k <= 1600 {
+                    a *= 1.6;
+                }
             }
             let tau = t % 20.0;
             let e = a * (-0.3 * tau).exp() * tau.cos();

@@ -4,7 +4,7 @@ model unconnected). One realization that the 100-seed measurement (identified_ru
 in the README) found healthy: both controllers' runs end with exit status 0 (no divergence
 flagged) and at every segment's end the identified K is within 10 % of eq. 1's reduction of
 the process then running. The 100-seed figures themselves do not meet issue 19's targets
-(ITAE over the paper oracle's, grid: median 1.18 PID, 1.49 FOPID, 3 of 100 seeds with a
+(ITAE over the paper oracle's, grid: median 1.18 PID, 1.48 FOPID, 2 of 100 seeds with a
 diverged run) and are reported in the README, not asserted."""
 
 import csv

@@ -719,6 +719,7 @@ impl FopidController {
         let why = match alarm {
             Alarm::Growth => "a growing oscillation of the control error",
             Alarm::Sustained => "a sustained oscillation of the control error",
+            Alarm::Runaway => "a control error 30 times the set-point's scale and growing",
         };
         let text = format!(
             "monitor: {why} at t = {:.3} s; the gains in force are the schedule's times {} (were {}){}",
