@@ -169,12 +169,11 @@ impl Settings {
         }
     }
 
-    /// The candidate delays, 0 to `max_delay`, quadratically spaced.
-    pub fn candidate_delays(&self) -> Vec<f64> {
+    /// The j-th of the `delays` candidate delays, 0 to `max_delay`, quadratically spaced
+    /// (computed where used: the grid's hot path allocates no list of them).
+    pub fn candidate_delay(&self, j: usize) -> f64 {
         let m = (self.delays - 1) as f64;
-        (0..self.delays)
-            .map(|j| self.max_delay * (j as f64 / m).powi(2))
-            .collect()
+        self.max_delay * (j as f64 / m).powi(2)
     }
 }
 
@@ -768,13 +767,13 @@ impl Estimator {
         self.rest_samples = 0;
         self.excited_samples += 1;
         let lambda = (-h / s.memory).exp();
-        let delays = s.candidate_delays();
-        for (c, pair) in self.bank.iter_mut().zip(delays.windows(2)) {
-            if g - pair[1] < self.known_from {
+        for (j, c) in self.bank.iter_mut().enumerate() {
+            let (la, lb) = (s.candidate_delay(j), s.candidate_delay(j + 1));
+            if g - lb < self.known_from {
                 continue;
             }
-            let ua = delayed(&self.history, self.head, pair[0] / h);
-            let ub = delayed(&self.history, self.head, pair[1] / h);
+            let ua = delayed(&self.history, self.head, la / h);
+            let ub = delayed(&self.history, self.head, lb / h);
             c.add(&[-ydd, -yd, ua, ub, 1.0], yf, lambda);
         }
         self.judge(yf, yd);
@@ -808,7 +807,7 @@ impl Estimator {
     /// The best candidate's fit and its model (None before any fit, or when the best is
     /// not a physical SOPTD).
     pub fn estimate(&self) -> Option<Estimate> {
-        let delays = self.settings.candidate_delays();
+        let s = &self.settings;
         let fits: Vec<Option<Fit>> = self.bank.iter().map(Candidate::fit).collect();
         // Candidates that have seen (nearly) as much excited data as the most: one still
         // waiting for its delayed inputs to be known is not compared on less data.
@@ -816,13 +815,14 @@ impl Estimator {
         // The best physical model among them, of the process's action (K0's sign): an
         // estimate of the other sign is a transient (an inverse response's start, a mixture
         // of two processes), not the process.
-        let sign = self.settings.initial.k.signum();
+        let sign = s.initial.k.signum();
         let (model, fit) = fits
             .iter()
-            .zip(delays.windows(2))
-            .filter_map(|(f, pair)| {
+            .enumerate()
+            .filter_map(|(j, f)| {
                 let f = f.filter(|f| f.count >= 0.9 * most && f.k * sign > 0.0)?;
-                let l = pair[0] + (pair[1] - pair[0]) * f.between.clamp(0.0, 1.0);
+                let (la, lb) = (s.candidate_delay(j), s.candidate_delay(j + 1));
+                let l = la + (lb - la) * f.between.clamp(0.0, 1.0);
                 soptd_of(f.a2, f.a1, f.k, l).map(|m| (m, f))
             })
             .min_by(|a, b| a.1.mean_square.total_cmp(&b.1.mean_square))?;
