@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SoptdEstimator" guid="{42d22334-9627-9fee-dee4-1f8d87069358}" description="Online closed-loop identification of the SOPTD model of eq. 2 from u and y: state-variable-filter least squares with a bank of delays, excitation-gated forgetting, the last good model held" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SoptdEstimator" guid="{0b6ba7c5-dadd-426c-6c2f-a8be2e17b075}" description="Online closed-loop identification of the SOPTD model of eq. 2 from u and y: state-variable-filter least squares with a bank of delays, excitation-gated forgetting, the last good model held" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SoptdEstimator" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -106,6 +106,10 @@
     <!-- index 23 -->
     <ScalarVariable name="excitedTime" valueReference="22" causality="output" variability="continuous" initial="calculated" description="Excited data in memory, s (the measure of excitation; at most about memory)">
       <Real unit="s"/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="r" valueReference="23" causality="input" variability="continuous" description="The loop's set-point (optional): a change starts a new experiment, the data before it keep 2 % of their weight; unconnected, only 5 s of rest starts one">
+      <Real start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -18,9 +18,12 @@
 //!
 //! linear in `(a2, a1, K, c)` for a given L. The offset c is the operating point (a real
 //! process is not at y = 0 for u = 0). A bank of candidate delays (`delays`, quadratic
-//! spacing up to `max_delay`: fine where a small delay matters most) each has its own least
-//! squares; the delay is the candidate with the smallest residual, refined between its
-//! neighbours by a parabola through the three residuals (sub-sample resolution).
+//! spacing up to `max_delay`: fine where a small delay matters most) gives intervals, each
+//! with its own least squares with the delayed input at both ends (an over-sized
+//! numerator: the delay between them at sub-sample resolution). The interval with the
+//! smallest residual wins, and among near-ties (within 10 % of it) the longest delay: where
+//! the data cannot tell a delay from a lag, the longer delay schedules the more cautious
+//! controller.
 //!
 //! **The hold is accounted for exactly**: the filter is propagated over each communication
 //! interval by the matrix exponential with u held (the zero-order hold the plant sees) and y
@@ -51,10 +54,11 @@
 //! (a1 > 0, a2 >= 0, real poles or the critically damped model of the same a1) and of K0's
 //! sign, enough excited time is in memory, the estimate has settled (a run of agreeing
 //! estimates) and its own simulation follows the filtered y over that run. Otherwise the
-//! last published model is held and `valid` is false. A new excitation after a rest starts
-//! a new experiment: the old data are discounted, and while the response to it does not
-//! come the published delay is raised to the time elapsed (a lower bound: the controller
-//! detunes before the process has shown what it is).
+//! last published model is held and `valid` is false. A new excitation after a rest, or a
+//! change of the set-point when it is given (`sample_with_setpoint`), starts a new
+//! experiment: the old data are discounted, and while the response to it does not come the
+//! published delay is raised to the time elapsed since the input moved (a lower bound: the
+//! controller detunes before the process has shown what it is).
 
 use nalgebra::{SMatrix, SVector};
 use plant_science::SoptdModel;
@@ -467,8 +471,18 @@ pub struct Estimator {
     excited_samples: u64,
     /// Grid samples at rest since the last excited one.
     rest_samples: u64,
-    /// The raw u and y at the last grid sample at rest: where a new experiment starts from.
-    rest_uy: (f64, f64),
+    /// The raw u and y at the last REST_RING grid samples (a ring, the oldest at
+    /// `rest_head`): a new experiment starts from the oldest. The gate opens a few samples
+    /// after the change that excites it (the filtered activity takes that long to rise), so
+    /// the last sample at rest may already hold a set-point's kick in u.
+    rest_ring: [(f64, f64); REST_RING],
+    rest_head: usize,
+    /// The set-point at the last sample (None: not given), and whether it has changed since
+    /// the last excited grid sample: a set-point change starts a new experiment.
+    #[serde(default)]
+    setpoint: Option<f64>,
+    #[serde(default)]
+    setpoint_moved: bool,
     /// The response awaited since a new experiment began: until y moves, the delay is at
     /// least the time elapsed (a switch to a process with a longer delay shows first as
     /// a response that does not come).
@@ -550,7 +564,13 @@ struct Awaited {
     since: f64,
     u0: f64,
     y0: f64,
+    /// The largest change of y the model expects of the input's change so far (u may come
+    /// back through u0 while the response is awaited: a PI's kick, then its integral).
+    expected: f64,
 }
+
+/// Rest samples kept for where a new experiment starts (1 s at the default grid).
+const REST_RING: usize = 20;
 
 /// What the latest fit says, published or not.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -573,6 +593,11 @@ impl Estimator {
     /// Largest RMS error of the reference model's simulation, as a fraction of the
     /// filtered y's RMS excursion over the run.
     const SIMULATION_TOLERANCE: f64 = 0.1;
+    /// Candidates whose residual is within this fraction of the best's are ties, and the
+    /// longest delay among them wins (100 seeds of the identified grid scenario, before the
+    /// set-point input: ITAE ratio medians PID 1.077, FOPID 1.363, 1 seed with a diverged
+    /// run; the smallest residual alone: 1.100, 1.408, 2 seeds).
+    const DELAY_TIE: f64 = 0.1;
 
     pub fn new(settings: Settings) -> Result<Estimator, EstimatorError> {
         settings.check()?;
@@ -594,7 +619,10 @@ impl Estimator {
             gain_error: f64::MAX,
             excited_samples: 0,
             rest_samples: 0,
-            rest_uy: (0.0, 0.0),
+            rest_ring: [(0.0, 0.0); REST_RING],
+            rest_head: 0,
+            setpoint: None,
+            setpoint_moved: false,
             awaited: None,
             reference: None,
             simulation: None,
@@ -653,6 +681,21 @@ impl Estimator {
         worst
     }
 
+    /// `sample` with the loop's set-point r at t (from t on): a change of r starts a new
+    /// experiment at the next excited grid instant (without r, only a rest of REST_TIME
+    /// does). A refused sample changes nothing.
+    pub fn sample_with_setpoint(&mut self, t: f64, u: f64, y: f64, r: f64) -> Result<(), EstimatorError> {
+        if !r.is_finite() {
+            return Err(EstimatorError::NotFinite { name: "r", value: r });
+        }
+        self.sample(t, u, y)?;
+        if self.setpoint.is_some_and(|before| before != r) {
+            self.setpoint_moved = true;
+        }
+        self.setpoint = Some(r);
+        Ok(())
+    }
+
     /// The measurement at `t`: the input u applied from t on (held until the next sample),
     /// the output y measured at t. Samples must come at non-decreasing times; the
     /// estimator's grid instants between two samples are processed when the second comes.
@@ -675,6 +718,7 @@ impl Estimator {
                 since: t,
                 u0: y / self.settings.initial.k,
                 y0: y,
+                expected: 0.0,
             });
             self.last = Some((t, u, y));
             return Ok(());
@@ -743,25 +787,40 @@ impl Estimator {
         }
         self.await_response(g, u, y);
         let activity = yd.abs() + (self.published.k * ud).abs();
+        let start = self.rest_ring[self.rest_head];
+        self.rest_ring[self.rest_head] = (u, y);
+        self.rest_head = (self.rest_head + 1) % REST_RING;
         if !self.gate.open(y, u, activity, self.published.k, w, h) {
             self.rest_samples += 1;
-            self.rest_uy = (u, y);
             return;
         }
-        // A new excitation after a rest is a new experiment (in the paper's scenario the
-        // plant switches with the set-point): what the loop did before it is discounted,
-        // so a changed process is not fitted together with the old one for long.
-        if self.rest_samples as f64 * h >= Self::REST_TIME {
+        // A new excitation after a rest, or after a set-point change, is a new experiment
+        // (in the paper's scenario the plant switches with the set-point): what the loop did
+        // before it is discounted, so a changed process is not fitted together with the old
+        // one for long. The set-point tells what rest cannot: a loop still settling slowly
+        // never rests, and a model kept valid through a switch from P3(5) to P4(1) was
+        // re-fitted 0.2 s after it on the old data with L = 0.04 s (the schedule's gains
+        // ran away on P4's inverse response).
+        if self.rest_samples as f64 * h >= Self::REST_TIME || self.setpoint_moved {
+            self.setpoint_moved = false;
             for c in &mut self.bank {
                 c.discount(Self::EPISODE_DISCOUNT);
             }
             self.reference = None;
             self.simulation = None;
             self.agreeing = 0;
+            // What the input did since `start` counts (a kick that has decayed by now).
+            let (u0, y0) = start;
+            let k = self.published.k;
+            let expected = self
+                .rest_ring
+                .iter()
+                .fold(0.0, |m: f64, &(ui, _)| m.max((k * (ui - u0)).abs()));
             self.awaited = Some(Awaited {
                 since: g - h,
-                u0: self.rest_uy.0,
-                y0: self.rest_uy.1,
+                u0,
+                y0,
+                expected,
             });
         }
         self.rest_samples = 0;
@@ -786,11 +845,13 @@ impl Estimator {
     /// controller then schedules on a longer delay: smaller gains before the process has
     /// shown what it is). A change too small to be seen in the noise judges nothing.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
-        let Some(a) = self.awaited else {
+        let Some(a) = &mut self.awaited else {
             return;
         };
         let noise = self.gate.level_y / Gate::D2_PER_SD;
-        let expected = (self.published.k * (u - a.u0)).abs();
+        a.expected = a.expected.max((self.published.k * (u - a.u0)).abs());
+        let a = *a;
+        let expected = a.expected;
         let moved = (y - a.y0).abs() > (Gate::SIGMAS * noise).max(0.01 * expected);
         if moved || expected <= 3.0 * Gate::SIGMAS * noise || expected == 0.0 {
             self.awaited = None;
@@ -816,16 +877,22 @@ impl Estimator {
         // estimate of the other sign is a transient (an inverse response's start, a mixture
         // of two processes), not the process.
         let sign = s.initial.k.signum();
-        let (model, fit) = fits
-            .iter()
-            .enumerate()
-            .filter_map(|(j, f)| {
+        let physical = || {
+            fits.iter().enumerate().filter_map(|(j, f)| {
                 let f = f.filter(|f| f.count >= 0.9 * most && f.k * sign > 0.0)?;
                 let (la, lb) = (s.candidate_delay(j), s.candidate_delay(j + 1));
                 let l = la + (lb - la) * f.between.clamp(0.0, 1.0);
                 soptd_of(f.a2, f.a1, f.k, l).map(|m| (m, f))
             })
-            .min_by(|a, b| a.1.mean_square.total_cmp(&b.1.mean_square))?;
+        };
+        // Among the near-ties of the best (within DELAY_TIE of its residual) the longest
+        // delay: where the data cannot tell a delay from a lag (a slow process seen for less
+        // than its residence time, an inverse response's start), the longer delay schedules
+        // the more cautious controller.
+        let best = physical().map(|(_, f)| f.mean_square).min_by(f64::total_cmp)?;
+        let (model, fit) = physical()
+            .filter(|(_, f)| f.mean_square <= (1.0 + Self::DELAY_TIE) * best)
+            .max_by(|a, b| a.0.l.total_cmp(&b.0.l))?;
         Some(Estimate { model, fit })
     }
 

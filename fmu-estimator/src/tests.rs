@@ -320,3 +320,159 @@ fn bad_settings_are_refused_with_what_to_change() {
         assert!(err.contains(what), "{err}");
     }
 }
+
+/// The loop of `Loop` whose process switches at `switch` to `after` (at rest under the u
+/// then, y continuous for equal gains), with set-point `r(t)` and noise of sd `noise` on
+/// the measured y; the estimator gets the set-point when `with_setpoint`. Calls
+/// `each(t, estimator)` after every sample.
+#[allow(clippy::too_many_arguments)]
+fn switching_loop(
+    before: SoptdModel,
+    after: SoptdModel,
+    switch: f64,
+    seconds: f64,
+    r: impl Fn(f64) -> f64,
+    noise: f64,
+    with_setpoint: bool,
+    mut each: impl FnMut(f64, &Estimator),
+) {
+    let mut lp = Loop::new(&soptd_process(before), &before, noise, 5);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    let h = 0.05;
+    let mut switched = false;
+    // A filtered derivative on the error (time 0.3 s, filter a tenth of it): a set-point
+    // step kicks u for a few samples, as the bench's PID and FOPID do.
+    let (td, tf) = (0.3, 0.03);
+    let (mut derivative, mut e_before) = (0.0, r(0.0));
+    for k in 0..(seconds / h) as usize {
+        let t = k as f64 * h;
+        if t >= switch && !switched {
+            switched = true;
+            lp.sim = ProcessSimulator::new(&soptd_process(after));
+            lp.sim.set_rest(lp.u - lp.kc * derivative);
+        }
+        let n = if noise > 0.0 { normal(&mut lp.rng) * noise } else { 0.0 };
+        let (rt, y) = (r(t), lp.sim.output() + n);
+        let e = rt - y;
+        derivative = (tf * derivative + td * (e - e_before)) / (tf + h);
+        e_before = e;
+        lp.u = lp.kc * (e + lp.integral / lp.ti + derivative);
+        lp.integral += e * h;
+        if with_setpoint {
+            est.sample_with_setpoint(t, lp.u, y, rt).unwrap();
+        } else {
+            est.sample(t, lp.u, y).unwrap();
+        }
+        lp.sim.advance(t, lp.u, h);
+        each(t, &est);
+    }
+}
+
+/// A switch to a process with a 20 times longer delay at a set-point step, noise of sd
+/// 0.001 on y: until its response comes (10 s later), the published delay grows with the
+/// time elapsed. The input is what a PID makes of the step (seed 86 of the identified
+/// scenario): a kick that decays in two samples, then the integral's ramp, which carries u
+/// back through where it was when the gate opened; the experiment must start from u before
+/// the step (from after the kick it judged the change too small to wait for, and the
+/// delay stayed at the old 0.5 s for all 10 s).
+#[test]
+fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
+    let fast = SoptdModel {
+        k: 1.0,
+        l: 0.5,
+        tau1: 1.2,
+        tau2: 0.4,
+    };
+    let mut sim = ProcessSimulator::new(&soptd_process(fast));
+    sim.set_rest(1.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    let h = 0.05;
+    let mut at_9 = None;
+    for k in 0..(110.0 / h) as usize {
+        let t = k as f64 * h;
+        // Open-loop steps identify the fast process; from 100 s on the process is one with
+        // a 10 s delay: y stays where it was.
+        let u = match t {
+            t if t < 20.0 => 1.0,
+            t if t < 50.0 => 2.0,
+            t if t < 100.0 - 1e-9 => 1.0,
+            t if t < 100.05 - 1e-9 => 1.1,
+            t if t < 100.1 - 1e-9 => 1.03,
+            t => 1.02 + 0.01 * (t - 100.1),
+        };
+        let y = if t < 100.0 { sim.output() } else { 1.0 } + normal(&mut rng) * 0.001;
+        est.sample(t, u, y).unwrap();
+        if t < 100.0 {
+            sim.advance(t, u, h);
+        }
+        if (t - 99.0).abs() < 0.025 {
+            assert!(
+                est.identified() && (est.model().l - 0.5).abs() < 0.1,
+                "{:?}",
+                est.model()
+            );
+        }
+        if (t - 109.0).abs() < 0.025 {
+            at_9 = Some(est.model());
+        }
+    }
+    let m = at_9.unwrap();
+    assert!(
+        m.l > 7.0,
+        "9 s after the switch, no response yet, the published delay is {}",
+        m.l
+    );
+}
+
+/// A loop that never rests (set-point steps every 4 s) switches process with a step: given
+/// the set-point, the estimator starts a new experiment there (the model is not re-judged
+/// on the old process's data) and identifies the new one; without it, the old data stay.
+#[test]
+fn a_set_point_change_starts_a_new_experiment_in_a_loop_that_never_rests() {
+    let a = SoptdModel {
+        k: 1.0,
+        l: 0.3,
+        tau1: 1.0,
+        tau2: 0.3,
+    };
+    let b = SoptdModel {
+        k: 1.0,
+        l: 1.2,
+        tau1: 2.5,
+        tau2: 0.6,
+    };
+    let r = |t: f64| {
+        if t < 20.0 {
+            0.0
+        } else {
+            1.0 + 0.3 * ((t / 4.0).floor() % 2.0)
+        }
+    };
+    for with_setpoint in [true, false] {
+        let mut valid_after = false;
+        let mut last = None;
+        switching_loop(a, b, 100.0, 160.0, r, 0.0, with_setpoint, |t, est| {
+            if t > 100.0 && t < 100.5 {
+                valid_after |= est.valid();
+            }
+            last = Some(est.model());
+        });
+        let m = last.unwrap();
+        if with_setpoint {
+            assert!(
+                !valid_after,
+                "a model was judged valid in the first 0.5 s after the switch"
+            );
+            assert!(
+                (m.k - 1.0).abs() < 0.05 && (m.residence_time() / b.residence_time() - 1.0).abs() < 0.1,
+                "{m:?}"
+            );
+        } else {
+            assert!(
+                valid_after,
+                "without the set-point the switch cannot be seen: the test shows nothing"
+            );
+        }
+    }
+}

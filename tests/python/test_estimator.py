@@ -97,7 +97,7 @@ def test_nan_inputs_are_refused_with_a_message_and_the_estimate_kept():
         for k in range(400):
             integral = pi_step(e, p, k * 0.05, 0.05, 1.0, integral)
         before = e.fmu.serializeFMUstate(e.fmu.getFMUstate())
-        for name in ("u", "y"):
+        for name in ("u", "y", "r"):
             with pytest.raises(Exception):
                 e.set(name, float("nan"))
             assert "NaN" in e.messages.text() or "finite" in e.messages.text(), e.messages.text()

@@ -3,7 +3,8 @@
 //! Rust; `lib.rs` exports it as the C ABI.
 //!
 //! Inputs: the controller's output `u` and the measured process output `y`, connected
-//! beside any controller. Outputs: the identified SOPTD model `K`, `L`, `tau1`, `tau2` (to
+//! beside any controller, and optionally the loop's set-point `r` (a change of it starts a
+//! new experiment). Outputs: the identified SOPTD model `K`, `L`, `tau1`, `tau2` (to
 //! connect to a scheduled controller's model inputs, the FopidController's of the same
 //! names), `valid`, `identified` and the fit's measures. The outputs change only at
 //! fmi2DoStep (no direct feedthrough): a step from t uses the samples up to t.
@@ -104,6 +105,9 @@ fmi2_slave::variables! {
             .depends_on(&[])
             .unit("s")
             .describe("Excited data in memory, s (the measure of excitation; at most about memory)"),
+        R = 23 => Variable::named("r", Real, Input, Continuous)
+            .start(0.0)
+            .describe("The loop's set-point (optional): a change starts a new experiment, the data before it keep 2 % of their weight; unconnected, only 5 s of rest starts one"),
     }
 }
 
@@ -137,6 +141,7 @@ pub struct SoptdEstimator {
     settings: Settings,
     u: f64,
     y: f64,
+    r: f64,
     /// The identifier from the end of initialization on.
     estimator: Option<Estimator>,
 }
@@ -147,6 +152,8 @@ pub struct EstimatorState {
     settings: Settings,
     u: f64,
     y: f64,
+    #[serde(default)]
+    r: f64,
     estimator: Option<Estimator>,
 }
 
@@ -171,6 +178,7 @@ impl SoptdEstimator {
             },
             u: start(vr::U),
             y: start(vr::Y),
+            r: start(vr::R),
             estimator: None,
         }
     }
@@ -216,6 +224,7 @@ impl CoSimulation for SoptdEstimator {
         Ok(match vr {
             vr::U => self.u,
             vr::Y => self.y,
+            vr::R => self.r,
             vr::SAMPLE_PERIOD => s.sample_period,
             vr::BANDWIDTH => s.bandwidth,
             vr::MAX_DELAY => s.max_delay,
@@ -245,6 +254,7 @@ impl CoSimulation for SoptdEstimator {
         match vr {
             vr::U => self.u = value,
             vr::Y => self.y = value,
+            vr::R => self.r = value,
             vr::SAMPLE_PERIOD => {
                 check_alone("samplePeriod", value, false)?;
                 s.sample_period = value;
@@ -333,7 +343,8 @@ impl CoSimulation for SoptdEstimator {
     fn do_step(&mut self, t: f64, _h: f64) -> ModelResult<()> {
         let e = self.estimator.as_mut().ok_or("the estimator was not initialized")?;
         // The samples at t (the inputs set for this step); a refused sample changes nothing.
-        e.sample(t, self.u, self.y).map_err(|e| e.to_string())?;
+        e.sample_with_setpoint(t, self.u, self.y, self.r)
+            .map_err(|e| e.to_string())?;
         Ok(())
     }
 
@@ -347,6 +358,7 @@ impl CoSimulation for SoptdEstimator {
             settings: self.settings,
             u: self.u,
             y: self.y,
+            r: self.r,
             estimator: self.estimator.clone(),
         }
     }
@@ -358,6 +370,7 @@ impl CoSimulation for SoptdEstimator {
         self.settings = s.settings;
         self.u = s.u;
         self.y = s.y;
+        self.r = s.r;
         self.estimator = s.estimator.clone();
         Ok(())
     }

@@ -52,6 +52,10 @@ pub enum Distribution {
 pub struct ScenarioConfig {
     /// The set-point input, e.g. "controller.r".
     pub setpoint: String,
+    /// Further inputs that get the same set-point, e.g. ["estimator.r"] (an identifier that
+    /// takes a set-point change as a new experiment).
+    #[serde(default)]
+    pub setpoint_also: Vec<String>,
     /// The plant's family input, e.g. "plant.family".
     pub family: String,
     /// The plant's parameter input, e.g. "plant.plantParameter".

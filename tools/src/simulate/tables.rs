@@ -201,7 +201,7 @@ impl PaperTables {
             .scenario
             .as_ref()
             .ok_or_else(|| MasterError::Config("the system has no [scenario]".into()))?;
-        Ok(vec![
+        let mut out = vec![
             EventSignal {
                 target: system.resolve_name(&s.setpoint)?,
                 events: realization.setpoint.clone(),
@@ -214,7 +214,14 @@ impl PaperTables {
                 target: system.resolve_name(&s.parameter)?,
                 events: realization.plant.iter().map(|&(k, _, p)| (k, p)).collect(),
             },
-        ])
+        ];
+        for name in &s.setpoint_also {
+            out.push(EventSignal {
+                target: system.resolve_name(name)?,
+                events: realization.setpoint.clone(),
+            });
+        }
+        Ok(out)
     }
 }
 
