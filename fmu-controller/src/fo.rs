@@ -307,6 +307,24 @@ impl FractionalOperator {
         Ok(())
     }
 
+    /// `set_order` for an operator whose input is `v` now, after a jump of the order (a new
+    /// model): every section that has a rest for a held input starts at that rest for `v`.
+    /// The states `set_order` keeps belong to the old poles and zeros; under the new ones
+    /// they are no rest at all but a transient that decays as slowly as the lowest section
+    /// (mu from 0.44 to 0.87 under e = 12: the derivative read -312 and took minutes to
+    /// decay, the bumpless match carried it into the integral). The derivative's memory of
+    /// how e moved is lost, which is what a jump of its order means. Not for an order that
+    /// moves a little every sample (scheduled on w): that would keep the derivative at rest.
+    pub fn set_order_at_rest(&mut self, order: f64, v: f64) -> Result<(), FoError> {
+        let order = check_order(order)?;
+        if order == self.order {
+            return Ok(());
+        }
+        self.set_order(order)?;
+        self.settle(v);
+        Ok(())
+    }
+
     /// Puts the sections that have a rest for a held input at that rest for `v`: every
     /// section of a derivative, the fractional sections of an integral (its integrators,
     /// after them, keep their state: they hold the integral). The Grünwald-Letnikov form

@@ -115,6 +115,17 @@ impl Fopid {
         Ok(())
     }
 
+    /// `set_params` after a jump of the parameters (a new model) for a controller whose
+    /// error is `e` now: an operator whose order changes starts at rest for `e`
+    /// (`set_order_at_rest`).
+    pub fn set_params_at_rest(&mut self, params: FopidParams, e: f64) -> Result<(), FoError> {
+        check_params(&params)?;
+        self.integral.set_order_at_rest(-params.lambda, e)?;
+        self.derivative.set_order_at_rest(params.mu, e)?;
+        self.params = params;
+        Ok(())
+    }
+
     /// The control signal for the error `e` at the current sample, before limits.
     #[inline]
     pub fn unlimited_output(&self, e: f64) -> f64 {
@@ -287,6 +298,58 @@ mod tests {
         assert!(
             kicked > 10.0 * settled,
             "the unsettled change should kick ({kicked} vs {settled})"
+        );
+    }
+
+    /// A jump of the orders within the same structure (mu 0.44 -> 0.87, lambda 0.9935 ->
+    /// 0.9988: the identified scenario's seed 2 with noise) under e = 12 held: matched, u then
+    /// moves only by the integral's ramp. The states of the old realization carried to the
+    /// new one are no rest: the derivative read -312 and the matched integral held its
+    /// negative as it decayed.
+    #[test]
+    fn a_jump_of_the_orders_starts_them_at_rest() {
+        let h = 0.05;
+        let old = FopidParams {
+            kp: 0.54,
+            ki: 0.49,
+            kd: 0.1,
+            lambda: 0.9935,
+            mu: 0.4435,
+        };
+        let new = FopidParams {
+            kp: 0.55,
+            ki: 0.057,
+            kd: 1.13,
+            lambda: 0.9988,
+            mu: 0.87,
+        };
+        let e = 12.0;
+        let run = |at_rest: bool| {
+            let mut c = Fopid::new(old, Approximation::default(), h).unwrap();
+            for _ in 0..600 {
+                c.advance(e);
+            }
+            let before = c.unlimited_output(e);
+            if at_rest {
+                c.set_params_at_rest(new, e).unwrap();
+            } else {
+                c.set_params_at(new, e).unwrap();
+            }
+            c.match_output(e, before);
+            for _ in 0..100 {
+                c.advance(e);
+            }
+            // What the new integral adds over 5 s of e held, about Ki e t.
+            c.unlimited_output(e) - before - new.ki * e * 5.0
+        };
+        let (carried, at_rest) = (run(false), run(true));
+        assert!(
+            at_rest.abs() < 0.5,
+            "at rest: u moved {at_rest} beyond the integral's ramp in 5 s"
+        );
+        assert!(
+            carried.abs() > 10.0,
+            "carried states should drift ({carried} vs {at_rest})"
         );
     }
 

@@ -657,7 +657,14 @@ impl FopidController {
             let derivative_before = if spare_derivative { c.derivative_term(e) } else { 0.0 };
             let before = hold.unwrap_or_else(|| c.unlimited_output(e)) - derivative_before;
             if bumpless || hold.is_some() {
-                c.set_params_at(target, e).map_err(|err| err.to_string())?;
+                // A new SOPTD model is a jump: the operators whose order changes start at
+                // rest (the old realization's states are no rest under the new one). On w
+                // the orders move a little every sample and keep their states.
+                if self.settings.scheduling_source == 0 {
+                    c.set_params_at_rest(target, e).map_err(|err| err.to_string())?;
+                } else {
+                    c.set_params_at(target, e).map_err(|err| err.to_string())?;
+                }
                 let derivative_after = if spare_derivative { c.derivative_term(e) } else { 0.0 };
                 c.match_output(e, before + derivative_after);
             } else {
@@ -1158,6 +1165,56 @@ mod tests {
     /// 0.94 with y at rest at 0.63. The error is positive from then on, so u must not fall
     /// below where it was before the step; matching the derivative's decaying kick into the
     /// integral sent it to -7.9 within a second (the oracle scenario's seed 35).
+    /// A new model that moves the FOPID's orders within the same structure (the initial
+    /// model's mu 0.44 to P1(20)'s 0.87) under a large error held, bumpless: u continues
+    /// where it was. The derivative's states of the old realization, carried to the new
+    /// one, read -312 and the match put their negative into the integral: u went from 1.6
+    /// to -20 and, once the monitor's back-off ended, to 330 (identified scenario, seed 2,
+    /// noise 0.01).
+    #[test]
+    fn a_new_model_that_moves_the_orders_keeps_u_where_it_was() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+        let context = InstantiateContext {
+            instance_name: "c".into(),
+            resources: Some(dir.canonicalize().unwrap()),
+        };
+        let mut c = FopidController::instantiate(&context).unwrap();
+        c.set_integer(vr::CONTROLLER_TYPE, 1).unwrap();
+        c.set_boolean(vr::BUMPLESS, true).unwrap();
+        let set_model = |c: &mut FopidController, m: [f64; 4]| {
+            for (v, x) in [vr::K, vr::L, vr::TAU1, vr::TAU2].into_iter().zip(m) {
+                c.set_real(v, x).unwrap();
+            }
+        };
+        set_model(&mut c, [1.0, 0.5, 1.0, 0.5]);
+        c.set_real(vr::R, 1.3).unwrap();
+        c.set_real(vr::Y, -10.7).unwrap();
+        c.exit_initialization(0.0).unwrap();
+        let (h, mut t) = (0.05, 0.0);
+        for _ in 0..600 {
+            c.do_step(t, h).unwrap();
+            t += h;
+        }
+        let mu_before = c.get_real(vr::MU).unwrap();
+        let before = c.get_real(vr::U).unwrap();
+        set_model(&mut c, [0.87, 13.3, 3.17, 3.17]);
+        let after = c.get_real(vr::U).unwrap();
+        let mu_after = c.get_real(vr::MU).unwrap();
+        assert!(
+            mu_before < 0.6 && mu_after > 0.8,
+            "the orders must move: mu {mu_before} -> {mu_after}"
+        );
+        assert!((after - before).abs() < 0.5, "u jumped from {before} to {after}");
+        // Then only the new integral's ramp, Ki e (e = 12), moves u.
+        let ki = c.get_real(vr::KI).unwrap();
+        for _ in 0..100 {
+            c.do_step(t, h).unwrap();
+            t += h;
+        }
+        let drift = c.get_real(vr::U).unwrap() - after - ki * 12.0 * 5.0;
+        assert!(drift.abs() < 1.0, "u drifted {drift} beyond the integral's ramp in 5 s");
+    }
+
     #[test]
     fn a_new_model_with_a_set_point_step_winds_nothing_up() {
         for fractional in [false, true] {
