@@ -15,7 +15,7 @@ fopid=target/release/fopid
 step() { echo "bless: $*" >&2; }
 
 step "modelDescription/ (from the FMU crates' variable tables)"
-WRITE_MODEL_DESCRIPTIONS=1 cargo test --release -q -p fopid-controller-fmu -p test-bench-plant-fmu generated_files_are_current
+WRITE_MODEL_DESCRIPTIONS=1 cargo test --release -q -p fopid-controller-fmu -p test-bench-plant-fmu -p water-heater-fmu -p soptd-estimator-fmu generated_files_are_current
 
 step "data/: reduce, tune, the paper's network; the training set and the map"
 "$fopid" reduce -q

@@ -39,8 +39,10 @@ def designed_water_heater():
     folder = ROOT / "examples" / "water-heater"
     controller = folder / "FopidController.fmu"
     if not controller.exists() or controller.stat().st_mtime < FOPID.stat().st_mtime:
-        p = subprocess.run([str(FOPID), "design", ROOT / "examples" / "water-heater.toml", "--out", folder, "-q"],
-                           capture_output=True, text=True)
+        # From the repository's root with relative paths, as tools/bless.sh runs it: the
+        # report records the paths it was given, and the shipped one has these.
+        p = subprocess.run([str(FOPID), "design", "examples/water-heater.toml", "--out", "examples/water-heater",
+                            "-q"], capture_output=True, text=True, cwd=ROOT)
         assert p.returncode == 0, p.stderr
     return folder
 

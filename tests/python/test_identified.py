@@ -3,14 +3,14 @@ SoptdEstimator between the loop's u and y and the controller's model inputs, the
 model unconnected). One realization that the 100-seed measurement (identified_runs.py, figures
 in the README) found healthy: both controllers' runs end with exit status 0 (no divergence
 flagged) and at every segment's end the identified K is within 10 % of eq. 1's reduction of
-the process then running. The 100-seed figures themselves do not meet issue 19's targets
-(ITAE over the paper oracle's, grid: median 1.18 PID, 1.48 FOPID, 2 of 100 seeds with a
-diverged run) and are reported in the README, not asserted."""
+the process then running. The 100-seed figures are reported in the README, not asserted
+(ITAE over the paper oracle's, grid: medians 1.061 PID, 1.088 FOPID, no seed diverging; with
+noise or in the continuous scenario issue 19's targets are not met)."""
 
 import csv
 import subprocess
 
-from conftest import DIST, FOPID, ROOT, fmu_path
+from conftest import DIST, FOPID, ROOT, designed_water_heater, fmu_path
 
 
 def test_one_identified_realization_runs_and_identifies_k(tmp_path):
@@ -30,3 +30,25 @@ def test_one_identified_realization_runs_and_identifies_k(tmp_path):
         for k in ends:
             plant, estimate = float(rows[k]["plant.K"]), float(rows[k]["estimator.K"])
             assert abs(estimate / plant - 1) < 0.10, (c, rows[k]["time"], plant, estimate)
+
+
+def test_the_nonlinear_heater_scheduled_by_identification_runs_within_its_limits(tmp_path):
+    """examples/water-heater-nonlinear/identified.toml: the heater's controller scheduled on
+    the SoptdEstimator's model instead of the measured flow. What holds (the README reports
+    the rest: no fit is ever valid on this profile, the flow's moves being disturbances the
+    estimator cannot see): both runs end with exit status 0, u stays in the element's
+    0-36 kW, and the model handed to the controller stays physical."""
+    fmu_path("SoptdEstimator")
+    fmu_path("WaterHeater")
+    designed_water_heater()
+    system = ROOT / "examples" / "water-heater-nonlinear" / "identified.toml"
+    p = subprocess.run([str(FOPID), "simulate", system, "--compare", "pid,fopid", "--out", tmp_path, "-q"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, (p.stdout[-2000:], p.stderr[-2000:])
+    for c in ("pid", "fopid"):
+        with open(tmp_path / f"identified-{c}.csv") as f:
+            rows = list(csv.DictReader(f))
+        assert len(rows) > 15_000
+        for r in rows:
+            assert -1e-9 <= float(r["controller.u"]) <= 36.0 + 1e-9, r
+            assert float(r["estimator.K"]) > 0 and float(r["estimator.L"]) >= 0, r
