@@ -471,12 +471,12 @@ pub struct Estimator {
     excited_samples: u64,
     /// Grid samples at rest since the last excited one.
     rest_samples: u64,
-    /// The raw u and y at the last REST_RING grid samples (a ring, the oldest at
-    /// `rest_head`): a new experiment starts from the oldest. The gate opens a few samples
+    /// The raw u and y at the last RECENT grid samples (a ring, the oldest at
+    /// `recent_head`): a new experiment starts from the oldest. The gate opens a few samples
     /// after the change that excites it (the filtered activity takes that long to rise), so
     /// the last sample at rest may already hold a set-point's kick in u.
-    rest_ring: [(f64, f64); REST_RING],
-    rest_head: usize,
+    recent_uy: [(f64, f64); RECENT],
+    recent_head: usize,
     /// The set-point at the last sample (None: not given), and whether it has changed since
     /// the last excited grid sample: a set-point change starts a new experiment.
     #[serde(default)]
@@ -569,8 +569,8 @@ struct Awaited {
     expected: f64,
 }
 
-/// Rest samples kept for where a new experiment starts (1 s at the default grid).
-const REST_RING: usize = 20;
+/// Grid samples of u and y kept for where a new experiment starts (1 s at the default grid).
+const RECENT: usize = 20;
 
 /// What the latest fit says, published or not.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -619,8 +619,8 @@ impl Estimator {
             gain_error: f64::MAX,
             excited_samples: 0,
             rest_samples: 0,
-            rest_ring: [(0.0, 0.0); REST_RING],
-            rest_head: 0,
+            recent_uy: [(0.0, 0.0); RECENT],
+            recent_head: 0,
             setpoint: None,
             setpoint_moved: false,
             awaited: None,
@@ -787,9 +787,9 @@ impl Estimator {
         }
         self.await_response(g, u, y);
         let activity = yd.abs() + (self.published.k * ud).abs();
-        let start = self.rest_ring[self.rest_head];
-        self.rest_ring[self.rest_head] = (u, y);
-        self.rest_head = (self.rest_head + 1) % REST_RING;
+        let start = self.recent_uy[self.recent_head];
+        self.recent_uy[self.recent_head] = (u, y);
+        self.recent_head = (self.recent_head + 1) % RECENT;
         if !self.gate.open(y, u, activity, self.published.k, w, h) {
             self.rest_samples += 1;
             return;
@@ -813,7 +813,7 @@ impl Estimator {
             let (u0, y0) = start;
             let k = self.published.k;
             let expected = self
-                .rest_ring
+                .recent_uy
                 .iter()
                 .fold(0.0, |m: f64, &(ui, _)| m.max((k * (ui - u0)).abs()));
             self.awaited = Some(Awaited {

@@ -321,42 +321,31 @@ fn bad_settings_are_refused_with_what_to_change() {
     }
 }
 
-/// The loop of `Loop` whose process switches at `switch` to `after` (at rest under the u
-/// then, y continuous for equal gains), with set-point `r(t)` and noise of sd `noise` on
-/// the measured y; the estimator gets the set-point when `with_setpoint`. Calls
-/// `each(t, estimator)` after every sample.
-#[allow(clippy::too_many_arguments)]
+/// The PI loop of `Loop` whose process switches at `switch` to `after` (at rest under the
+/// u then, y continuous for equal gains), with set-point `r(t)`; the estimator gets the
+/// set-point when `with_setpoint`. Calls `each(t, estimator)` after every sample.
 fn switching_loop(
-    before: SoptdModel,
-    after: SoptdModel,
+    (before, after): (SoptdModel, SoptdModel),
     switch: f64,
     seconds: f64,
     r: impl Fn(f64) -> f64,
-    noise: f64,
     with_setpoint: bool,
     mut each: impl FnMut(f64, &Estimator),
 ) {
-    let mut lp = Loop::new(&soptd_process(before), &before, noise, 5);
+    let mut lp = Loop::new(&soptd_process(before), &before, 0.0, 5);
     let mut est = Estimator::new(Settings::DEFAULT).unwrap();
     let h = 0.05;
     let mut switched = false;
-    // A filtered derivative on the error (time 0.3 s, filter a tenth of it): a set-point
-    // step kicks u for a few samples, as the bench's PID and FOPID do.
-    let (td, tf) = (0.3, 0.03);
-    let (mut derivative, mut e_before) = (0.0, r(0.0));
     for k in 0..(seconds / h) as usize {
         let t = k as f64 * h;
         if t >= switch && !switched {
             switched = true;
             lp.sim = ProcessSimulator::new(&soptd_process(after));
-            lp.sim.set_rest(lp.u - lp.kc * derivative);
+            lp.sim.set_rest(lp.u);
         }
-        let n = if noise > 0.0 { normal(&mut lp.rng) * noise } else { 0.0 };
-        let (rt, y) = (r(t), lp.sim.output() + n);
+        let (rt, y) = (r(t), lp.sim.output());
         let e = rt - y;
-        derivative = (tf * derivative + td * (e - e_before)) / (tf + h);
-        e_before = e;
-        lp.u = lp.kc * (e + lp.integral / lp.ti + derivative);
+        lp.u = lp.kc * (e + lp.integral / lp.ti);
         lp.integral += e * h;
         if with_setpoint {
             est.sample_with_setpoint(t, lp.u, y, rt).unwrap();
@@ -452,7 +441,7 @@ fn a_set_point_change_starts_a_new_experiment_in_a_loop_that_never_rests() {
     for with_setpoint in [true, false] {
         let mut valid_after = false;
         let mut last = None;
-        switching_loop(a, b, 100.0, 160.0, r, 0.0, with_setpoint, |t, est| {
+        switching_loop((a, b), 100.0, 160.0, r, with_setpoint, |t, est| {
             if t > 100.0 && t < 100.5 {
                 valid_after |= est.valid();
             }

@@ -1160,11 +1160,6 @@ mod tests {
         }
     }
 
-    /// A new SOPTD model with a set-point step in the same sample (a plant switch of the
-    /// paper's scenario, bumpless on): P4(1)'s model to P1(20)'s, Kd six-fold, r 0.63 ->
-    /// 0.94 with y at rest at 0.63. The error is positive from then on, so u must not fall
-    /// below where it was before the step; matching the derivative's decaying kick into the
-    /// integral sent it to -7.9 within a second (the oracle scenario's seed 35).
     /// A new model that moves the FOPID's orders within the same structure (the initial
     /// model's mu 0.44 to P1(20)'s 0.87) under a large error held, bumpless: u continues
     /// where it was. The derivative's states of the old realization, carried to the new
@@ -1215,6 +1210,11 @@ mod tests {
         assert!(drift.abs() < 1.0, "u drifted {drift} beyond the integral's ramp in 5 s");
     }
 
+    /// A new SOPTD model with a set-point step in the same sample (a plant switch of the
+    /// paper's scenario, bumpless on): P4(1)'s model to P1(20)'s, Kd six-fold, r 0.63 ->
+    /// 0.94 with y at rest at 0.63. The error is positive from then on, so u must not fall
+    /// below where it was before the step; matching the derivative's decaying kick into the
+    /// integral sent it to -7.9 within a second (the oracle scenario's seed 35).
     #[test]
     fn a_new_model_with_a_set_point_step_winds_nothing_up() {
         for fractional in [false, true] {
