@@ -24,6 +24,8 @@ def test_one_identified_realization_runs_and_identifies_k(tmp_path):
     for c in ("pid", "fopid"):
         with open(tmp_path / f"paper-identified-{c}.csv") as f:
             rows = list(csv.DictReader(f))
+        # The master hands the set-point to the estimator too ([scenario] setpoint_also).
+        assert all(r["estimator.r"] == r["controller.r"] for r in rows)
         ends = [k - 1 for k in range(1, len(rows)) if rows[k]["controller.r"] != rows[k - 1]["controller.r"]]
         ends.append(len(rows) - 1)
         assert len(ends) >= 5
