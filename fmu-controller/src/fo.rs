@@ -168,6 +168,27 @@ pub fn split_order(r: f64) -> (i32, f64) {
     }
 }
 
+/// Which sections a change of order at run time (`set_order_at`) starts at rest for the
+/// input now; the others keep their states as `set_order` documents.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Settle {
+    /// Only when the realization's structure changes (a fractional part appears or
+    /// vanishes, the integer part changes: an order snapping to or from a whole number):
+    /// the sections the old state cannot be carried to. Zero is rest only for an input that
+    /// was 0: a derivative started at zero under e != 0 sees a step of e at its next sample
+    /// (a bumpless change of mu from 0.47 to 1 kicked u by -12 one sample after the match).
+    /// For an order that moves a little every sample (scheduled on w), which keeps its
+    /// memory.
+    StructureChange,
+    /// At every change: after a jump of the order (a new model). The states `set_order`
+    /// keeps belong to the old poles and zeros; under the new ones they are no rest at all
+    /// but a transient that decays as slowly as the lowest section (mu from 0.44 to 0.87
+    /// under e = 12: the derivative read -312 and took minutes to decay, the bumpless match
+    /// carried it into the integral). The derivative's memory of how e moved is lost, which
+    /// is what a jump of its order means.
+    AnyChange,
+}
+
 /// `s^r` for one sample step, ready to be stepped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FractionalOperator {
@@ -291,37 +312,19 @@ impl FractionalOperator {
         Ok(())
     }
 
-    /// `set_order` for an operator whose input is `v` now: when the realization's structure
-    /// changes (a fractional part appears or vanishes, the integer part changes: an order
-    /// snapping to or from a whole number), the sections the old state cannot be carried to
-    /// start at rest for `v` instead of at zero. Zero is rest only for an input that was 0:
-    /// a derivative started at zero under e != 0 sees a step of e at its next sample (a
-    /// bumpless change of mu from 0.47 to 1 kicked u by -12 one sample after the match).
-    pub fn set_order_at(&mut self, order: f64, v: f64) -> Result<(), FoError> {
-        let (old, new) = (split_order(self.order), split_order(check_order(order)?));
-        let changed = (old.1 != 0.0) != (new.1 != 0.0) || old.0 != new.0;
-        self.set_order(order)?;
-        if changed {
-            self.settle(v);
-        }
-        Ok(())
-    }
-
-    /// `set_order` for an operator whose input is `v` now, after a jump of the order (a new
-    /// model): every section that has a rest for a held input starts at that rest for `v`.
-    /// The states `set_order` keeps belong to the old poles and zeros; under the new ones
-    /// they are no rest at all but a transient that decays as slowly as the lowest section
-    /// (mu from 0.44 to 0.87 under e = 12: the derivative read -312 and took minutes to
-    /// decay, the bumpless match carried it into the integral). The derivative's memory of
-    /// how e moved is lost, which is what a jump of its order means. Not for an order that
-    /// moves a little every sample (scheduled on w): that would keep the derivative at rest.
-    pub fn set_order_at_rest(&mut self, order: f64, v: f64) -> Result<(), FoError> {
+    /// `set_order` for an operator whose input is `v` now, with the sections put at rest for
+    /// `v` as `settle` says (see `Settle`).
+    pub fn set_order_at(&mut self, order: f64, v: f64, settle: Settle) -> Result<(), FoError> {
         let order = check_order(order)?;
         if order == self.order {
             return Ok(());
         }
+        let (old, new) = (split_order(self.order), split_order(order));
+        let structure_changed = (old.1 != 0.0) != (new.1 != 0.0) || old.0 != new.0;
         self.set_order(order)?;
-        self.settle(v);
+        if structure_changed || settle == Settle::AnyChange {
+            self.settle(v);
+        }
         Ok(())
     }
 

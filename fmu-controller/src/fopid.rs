@@ -1,7 +1,7 @@
 //! The parallel FOPID of eq. 7, `C(s) = Kp + Ki s^-lambda + Kd s^mu`, sampled at `h`.
 //! The PID is the same code with lambda = mu = 1.
 
-use crate::fo::{Approximation, FoError, FractionalOperator};
+use crate::fo::{Approximation, FoError, FractionalOperator, Settle};
 use serde::{Deserialize, Serialize};
 
 /// Gains and orders of eq. 7.
@@ -104,24 +104,13 @@ impl Fopid {
         Ok(())
     }
 
-    /// `set_params` for a controller whose error is `e` now: an operator whose realization
-    /// changes structure starts its new sections at rest for `e` (`set_order_at`), so a
-    /// bumpless change does not kick u at the next sample.
-    pub fn set_params_at(&mut self, params: FopidParams, e: f64) -> Result<(), FoError> {
+    /// `set_params` for a controller whose error is `e` now: the operators whose order
+    /// changes start sections at rest for `e` as `settle` says, so a bumpless change does
+    /// not kick u at the next samples.
+    pub fn set_params_at(&mut self, params: FopidParams, e: f64, settle: Settle) -> Result<(), FoError> {
         check_params(&params)?;
-        self.integral.set_order_at(-params.lambda, e)?;
-        self.derivative.set_order_at(params.mu, e)?;
-        self.params = params;
-        Ok(())
-    }
-
-    /// `set_params` after a jump of the parameters (a new model) for a controller whose
-    /// error is `e` now: an operator whose order changes starts at rest for `e`
-    /// (`set_order_at_rest`).
-    pub fn set_params_at_rest(&mut self, params: FopidParams, e: f64) -> Result<(), FoError> {
-        check_params(&params)?;
-        self.integral.set_order_at_rest(-params.lambda, e)?;
-        self.derivative.set_order_at_rest(params.mu, e)?;
+        self.integral.set_order_at(-params.lambda, e, settle)?;
+        self.derivative.set_order_at(params.mu, e, settle)?;
         self.params = params;
         Ok(())
     }
@@ -277,7 +266,7 @@ mod tests {
             }
             let before = c.unlimited_output(e);
             if settled {
-                c.set_params_at(new, e).unwrap();
+                c.set_params_at(new, e, Settle::StructureChange).unwrap();
             } else {
                 c.set_params(new).unwrap();
             }
@@ -331,9 +320,9 @@ mod tests {
             }
             let before = c.unlimited_output(e);
             if at_rest {
-                c.set_params_at_rest(new, e).unwrap();
+                c.set_params_at(new, e, Settle::AnyChange).unwrap();
             } else {
-                c.set_params_at(new, e).unwrap();
+                c.set_params_at(new, e, Settle::StructureChange).unwrap();
             }
             c.match_output(e, before);
             for _ in 0..100 {

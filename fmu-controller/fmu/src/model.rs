@@ -32,7 +32,7 @@
 //! step. With `bumpless` on, a change of the parameters moves the integral so that u does
 //! not jump; off (default), the switching transients of the paper's Figs. 11-12 appear.
 
-use controller_science::fo::{Approximation, MAX_ORDER};
+use controller_science::fo::{Approximation, Settle, MAX_ORDER};
 use controller_science::fopid::{Fopid, FopidParams, Limits};
 use controller_science::measured::{MeasuredSchedule, NODES};
 use controller_science::monitor::{Alarm, Monitor, MonitorSettings};
@@ -660,11 +660,12 @@ impl FopidController {
                 // A new SOPTD model is a jump: the operators whose order changes start at
                 // rest (the old realization's states are no rest under the new one). On w
                 // the orders move a little every sample and keep their states.
-                if self.settings.scheduling_source == 0 {
-                    c.set_params_at_rest(target, e).map_err(|err| err.to_string())?;
+                let settle = if self.settings.scheduling_source == 0 {
+                    Settle::AnyChange
                 } else {
-                    c.set_params_at(target, e).map_err(|err| err.to_string())?;
-                }
+                    Settle::StructureChange
+                };
+                c.set_params_at(target, e, settle).map_err(|err| err.to_string())?;
                 let derivative_after = if spare_derivative { c.derivative_term(e) } else { 0.0 };
                 c.match_output(e, before + derivative_after);
             } else {
