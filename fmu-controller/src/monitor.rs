@@ -140,8 +140,13 @@ impl Monitor {
         self.episode
     }
 
+    /// The loop's scale: the larger of the last set-point step and |r|.
+    fn scale(&self) -> f64 {
+        self.step.max(self.r.abs())
+    }
+
     fn floor(&self) -> f64 {
-        self.settings.floor_fraction * self.step.max(self.r.abs())
+        self.settings.floor_fraction * self.scale()
     }
 
     /// One sample of the loop: the acting error and the set-point. Returns the alarm, if the
@@ -184,7 +189,7 @@ impl Monitor {
         }
         self.sign = s;
         self.peak = self.peak.max(e.abs());
-        let scale = self.step.max(self.r.abs());
+        let scale = self.scale();
         // Before any alarm of this chain at `runaway` times the scale; after one at
         // RUNAWAY_REPEAT times the |e| it fired at.
         let runaway_at = if self.runaway_at > 0.0 {

@@ -877,20 +877,23 @@ impl Estimator {
         // estimate of the other sign is a transient (an inverse response's start, a mixture
         // of two processes), not the process.
         let sign = s.initial.k.signum();
-        let physical = || {
-            fits.iter().enumerate().filter_map(|(j, f)| {
+        let physical: Vec<(SoptdModel, Fit)> = fits
+            .iter()
+            .enumerate()
+            .filter_map(|(j, f)| {
                 let f = f.filter(|f| f.count >= 0.9 * most && f.k * sign > 0.0)?;
                 let (la, lb) = (s.candidate_delay(j), s.candidate_delay(j + 1));
                 let l = la + (lb - la) * f.between.clamp(0.0, 1.0);
                 soptd_of(f.a2, f.a1, f.k, l).map(|m| (m, f))
             })
-        };
+            .collect();
         // Among the near-ties of the best (within DELAY_TIE of its residual) the longest
         // delay: where the data cannot tell a delay from a lag (a slow process seen for less
         // than its residence time, an inverse response's start), the longer delay schedules
         // the more cautious controller.
-        let best = physical().map(|(_, f)| f.mean_square).min_by(f64::total_cmp)?;
-        let (model, fit) = physical()
+        let best = physical.iter().map(|(_, f)| f.mean_square).min_by(f64::total_cmp)?;
+        let (model, fit) = physical
+            .into_iter()
             .filter(|(_, f)| f.mean_square <= (1.0 + Self::DELAY_TIE) * best)
             .max_by(|a, b| a.0.l.total_cmp(&b.0.l))?;
         Some(Estimate { model, fit })

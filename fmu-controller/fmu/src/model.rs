@@ -1084,6 +1084,24 @@ mod tests {
         c
     }
 
+    /// The test bench's controller (the shipped map, `data/`) before the end of
+    /// initialization.
+    fn bench_controller_instantiated() -> FopidController {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+        let context = InstantiateContext {
+            instance_name: "c".into(),
+            resources: Some(dir.canonicalize().unwrap()),
+        };
+        FopidController::instantiate(&context).unwrap()
+    }
+
+    /// Hands the controller the SOPTD model `m` = [K, L, tau1, tau2].
+    fn set_model(c: &mut FopidController, m: [f64; 4]) {
+        for (v, x) in [vr::K, vr::L, vr::TAU1, vr::TAU2].into_iter().zip(m) {
+            c.set_real(v, x).unwrap();
+        }
+    }
+
     /// `heater_controller` before the end of initialization (parameters still settable).
     fn heater_controller_instantiated(fractional: bool) -> FopidController {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/water-heater");
@@ -1169,19 +1187,9 @@ mod tests {
     /// noise 0.01).
     #[test]
     fn a_new_model_that_moves_the_orders_keeps_u_where_it_was() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
-        let context = InstantiateContext {
-            instance_name: "c".into(),
-            resources: Some(dir.canonicalize().unwrap()),
-        };
-        let mut c = FopidController::instantiate(&context).unwrap();
+        let mut c = bench_controller_instantiated();
         c.set_integer(vr::CONTROLLER_TYPE, 1).unwrap();
         c.set_boolean(vr::BUMPLESS, true).unwrap();
-        let set_model = |c: &mut FopidController, m: [f64; 4]| {
-            for (v, x) in [vr::K, vr::L, vr::TAU1, vr::TAU2].into_iter().zip(m) {
-                c.set_real(v, x).unwrap();
-            }
-        };
         set_model(&mut c, [1.0, 0.5, 1.0, 0.5]);
         c.set_real(vr::R, 1.3).unwrap();
         c.set_real(vr::Y, -10.7).unwrap();
@@ -1219,19 +1227,9 @@ mod tests {
     #[test]
     fn a_new_model_with_a_set_point_step_winds_nothing_up() {
         for fractional in [false, true] {
-            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
-            let context = InstantiateContext {
-                instance_name: "c".into(),
-                resources: Some(dir.canonicalize().unwrap()),
-            };
-            let mut c = FopidController::instantiate(&context).unwrap();
+            let mut c = bench_controller_instantiated();
             c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
             c.set_boolean(vr::BUMPLESS, true).unwrap();
-            let set_model = |c: &mut FopidController, m: [f64; 4]| {
-                for (v, x) in [vr::K, vr::L, vr::TAU1, vr::TAU2].into_iter().zip(m) {
-                    c.set_real(v, x).unwrap();
-                }
-            };
             set_model(&mut c, [1.03, 1.35, 1.23, 1.23]);
             c.set_real(vr::R, 0.631).unwrap();
             c.set_real(vr::Y, 0.631).unwrap();
@@ -1328,18 +1326,11 @@ mod tests {
             .iter()
             .find(|p| p["family"] == 1 && p["parameter"] == 12.0)
             .expect("P1(12) in data/training-reduced.json");
-        let context = InstantiateContext {
-            instance_name: "c".into(),
-            resources: Some(dir.canonicalize().unwrap()),
-        };
-        let mut c = FopidController::instantiate(&context).unwrap();
+        let mut c = bench_controller_instantiated();
         c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
         c.set_boolean(vr::MONITOR, monitor).unwrap();
         let [k, l, tau1, tau2] = ["K", "L", "tau1", "tau2"].map(|n| m[n].as_f64().unwrap());
-        let model = [k * k_factor, l, tau1, tau2];
-        for (v, x) in [vr::K, vr::L, vr::TAU1, vr::TAU2].into_iter().zip(model) {
-            c.set_real(v, x).unwrap();
-        }
+        set_model(&mut c, [k * k_factor, l, tau1, tau2]);
         c.exit_initialization(0.0).unwrap();
         c.take_messages();
         let process = if delay_factor == 1.0 {
@@ -1496,12 +1487,7 @@ mod tests {
 
     #[test]
     fn without_points_against_w_the_source_is_refused() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
-        let context = InstantiateContext {
-            instance_name: "c".into(),
-            resources: Some(dir.canonicalize().unwrap()),
-        };
-        let mut c = FopidController::instantiate(&context).unwrap();
+        let mut c = bench_controller_instantiated();
         let e = c.set_integer(vr::SCHEDULING_SOURCE, 1).unwrap_err();
         assert!(e.message().contains("resources/scheduling.json"), "{e}");
     }

@@ -201,11 +201,17 @@ impl PaperTables {
             .scenario
             .as_ref()
             .ok_or_else(|| MasterError::Config("the system has no [scenario]".into()))?;
-        let mut out = vec![
-            EventSignal {
-                target: system.resolve_name(&s.setpoint)?,
-                events: realization.setpoint.clone(),
-            },
+        // The set-point to `setpoint` and to every input of `setpoint_also`.
+        let mut out = std::iter::once(&s.setpoint)
+            .chain(&s.setpoint_also)
+            .map(|name| {
+                Ok(EventSignal {
+                    target: system.resolve_name(name)?,
+                    events: realization.setpoint.clone(),
+                })
+            })
+            .collect::<Result<Vec<_>, MasterError>>()?;
+        out.extend([
             EventSignal {
                 target: system.resolve_name(&s.family)?,
                 events: realization.plant.iter().map(|&(k, f, _)| (k, f as f64)).collect(),
@@ -214,13 +220,7 @@ impl PaperTables {
                 target: system.resolve_name(&s.parameter)?,
                 events: realization.plant.iter().map(|&(k, _, p)| (k, p)).collect(),
             },
-        ];
-        for name in &s.setpoint_also {
-            out.push(EventSignal {
-                target: system.resolve_name(name)?,
-                events: realization.setpoint.clone(),
-            });
-        }
+        ]);
         Ok(out)
     }
 }
