@@ -13,9 +13,11 @@
 //!   one: an unstable loop, caught while |e| is some 2.3 times the step, not 1e3. One rise is
 //!   not enough: the paper's plant switches (bumpless off, the new process at rest under the
 //!   old u) give healthy loops an overshoot of 2.8 times the set-point step, which then
-//!   decays;
+//!   decays. Nor does a half-wave more than 3 times the one before count as growth: a switch
+//!   kicks a loop by that much at once, an unstable loop grows less per half-wave;
 //! - on **sustained oscillation**: `sustained` (10) half-waves above the floor since the last
-//!   set-point change, a loop that is at best barely stable, or in a limit cycle at the
+//!   set-point change, regular (the longest at most 3 times the shortest) and the last still at
+//!   least half the first of them: a loop that is at best barely stable, or in a limit cycle at the
 //!   actuator's limits;
 //! - on **runaway**: |e| beyond `runaway` (30) times the loop's scale (the larger of the last
 //!   set-point step and |r|), and again at 4 times the |e| of the last alarm: a loop
@@ -25,13 +27,22 @@
 //!   with bumpless off; 40 seeds), and at 10 times the monitor fired in 16 of 729 healthy
 //!   segments.
 //!
-//! Once it has fired, the monitor is in an **episode** (until `end_episode`): the loop was
-//! found unstable, so any half-wave that grows beyond the one before fires again (the
-//! corrective action was not enough). It fires at most once per half-wave. A set-point change
-//! starts a new chain (its step is a new transient, not a growth). The floor is 25 % of the
-//! larger of the last set-point step and |r|: what counts as a real excursion in the loop's own
-//! scale (at 10 % a plant switch's small output jump followed by an inverse response, P4's,
-//! looked like a growth in the paper's scenario). Memory is a fixed array of the last `PEAKS` half-wave peaks.
+//! Once it has fired, the monitor is in an **episode** (until `end_episode`, a new model):
+//! the loop was found unstable, so any half-wave that grows beyond the one before fires
+//! again (the corrective action was not enough). A new model ends the episode, not the chain
+//! of half-waves. It fires at most once per half-wave. A set-point change
+//! starts a new chain (its step is a new transient, not a growth).
+//!
+//! **The floor** is what counts as a real excursion: the larger of 25 % of the last set-point
+//! step and `noise_factor` (5) times the noise on e, the sd estimated from the median of |e's
+//! second difference| over the last `NOISE_WINDOW` samples (a loop's own motion between
+//! samples is smooth, white measurement noise is not; the median ignores the few samples a
+//! switch or a kick moves). It is the loop's own scale, in e's unit, whatever the unit or the
+//! operating point: it was 25 % of the larger of the step and |r|, and a heater at 45 °C got an
+//! 11 °C floor, a bench loop at r = 1.56 after a step of 0.26 one of 0.39, so an oscillation
+//! that started at 0.02 and grew by 15 % a half-wave was first seen at 0.67 (the identified
+//! continuous scenario, seed 11). Memory is a fixed array of the last `PEAKS` half-wave
+//! peaks and one of the last `NOISE_WINDOW` second differences.
 
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +52,26 @@ pub const PEAKS: usize = 16;
 /// After an alarm, the factor on |e| at which runaway fires again.
 const RUNAWAY_REPEAT: f64 = 4.0;
 
+/// A half-wave more than this times the one before is forced, not grown: a growing run
+/// starts there. The paper's plant switches (bumpless off) kick u from 1.7 to 11 on P4, whose
+/// inverse response takes e from the step's -0.3 to +1.3 and -7.4 before it settles; an
+/// unstable loop's half-waves grow by less (1.9 times each at a growth of 3.5 per period).
+const FORCED: f64 = 3.0;
+
+/// A run of `sustained` half-waves is sustained while its last peak is at least this
+/// fraction of its first.
+const SUSTAINED_DECAY: f64 = 0.5;
+
+/// The half-waves of a sustained oscillation: the longest at most this times the shortest.
+const REGULAR: f64 = 3.0;
+
+/// Samples of e's second difference the noise estimate takes its median over.
+pub const NOISE_WINDOW: usize = 32;
+
+/// Median |second difference| of white noise over its sd: sqrt(6) (the sd of
+/// n_k - 2 n_(k-1) + n_(k-2)) times 0.6745 (a normal's median |x| over its sd).
+const MEDIAN_D2_PER_SD: f64 = 2.449_489_742_783_178 * 0.674_489_750_196_081_7;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MonitorSettings {
     /// The current peak over the growing run's first that fires (factor).
@@ -49,8 +80,10 @@ pub struct MonitorSettings {
     pub rise: f64,
     /// Half-waves above the floor since the last set-point change that fire.
     pub sustained: usize,
-    /// The floor, as a fraction of max(|last set-point step|, |r|).
+    /// The floor's part from the set-point, as a fraction of |last set-point step|.
     pub floor_fraction: f64,
+    /// The floor's part from the noise on e, as a multiple of its estimated sd.
+    pub noise_factor: f64,
     /// |e| over max(|last set-point step|, |r|) that fires whatever the half-waves.
     pub runaway: f64,
 }
@@ -62,6 +95,7 @@ impl Default for MonitorSettings {
             rise: 1.02,
             sustained: 10,
             floor_fraction: 0.25,
+            noise_factor: 5.0,
             runaway: 30.0,
         }
     }
@@ -86,6 +120,10 @@ pub struct Monitor {
     peak: f64,
     /// Completed half-wave peaks of this chain, oldest first (`count` of them, at most PEAKS).
     peaks: [f64; PEAKS],
+    /// Their lengths in samples, in the same order.
+    lengths: [u32; PEAKS],
+    /// Samples in the current half-wave so far.
+    length: u32,
     count: usize,
     /// Completed half-waves above the floor in this chain.
     above: usize,
@@ -97,6 +135,15 @@ pub struct Monitor {
     /// The |e| at which runaway fires next (0 before an alarm of this chain: `runaway`
     /// times the scale).
     runaway_at: f64,
+    /// The last two samples of e since the set-point changed (`recent` of them, at most 2),
+    /// newest first: their second difference is noise, a set-point step is not.
+    last_e: [f64; 2],
+    recent: usize,
+    /// |second difference of e| over the last NOISE_WINDOW samples (a ring; `noise_count`
+    /// filled, the next at `noise_next`).
+    noise: [f64; NOISE_WINDOW],
+    noise_count: usize,
+    noise_next: usize,
     /// Zero crossings seen so far (the half-waves' boundaries, for a caller that averages
     /// over them).
     pub crossings: u64,
@@ -111,12 +158,19 @@ impl Monitor {
             sign: 0,
             peak: 0.0,
             peaks: [0.0; PEAKS],
+            lengths: [0; PEAKS],
+            length: 0,
             count: 0,
             above: 0,
             started: false,
             fired: false,
             episode: false,
             runaway_at: 0.0,
+            last_e: [0.0; 2],
+            recent: 0,
+            noise: [0.0; NOISE_WINDOW],
+            noise_count: 0,
+            noise_next: 0,
             crossings: 0,
         }
     }
@@ -124,29 +178,58 @@ impl Monitor {
     fn restart(&mut self) {
         self.sign = 0;
         self.peak = 0.0;
+        self.length = 0;
         self.count = 0;
         self.above = 0;
         self.fired = false;
         self.runaway_at = 0.0;
     }
 
-    /// The corrective action is over (a new model): the next alarm needs the full evidence.
+    /// The corrective action is over (a new model): the next alarm needs the full evidence
+    /// of a growing run again. The half-waves seen so far stay in the chain: a new model
+    /// that leaves the oscillation growing has corrected nothing. (Restarting the chain at
+    /// each new model lost all evidence in a loop whose identified delay was raised at
+    /// every sample: the continuous identified scenario's seed 33 grew from 0.65 to 1.9
+    /// with the monitor silent.)
     pub fn end_episode(&mut self) {
         self.episode = false;
-        self.restart();
+        self.runaway_at = 0.0;
     }
 
     pub fn in_episode(&self) -> bool {
         self.episode
     }
 
-    /// The loop's scale: the larger of the last set-point step and |r|.
+    /// The loop's scale for the runaway test: the larger of the last set-point step and |r|.
     fn scale(&self) -> f64 {
         self.step.max(self.r.abs())
     }
 
+    /// The estimated sd of the noise on e (0 before three samples).
+    pub fn noise_sd(&self) -> f64 {
+        if self.noise_count == 0 {
+            return 0.0;
+        }
+        let mut d = self.noise;
+        let d = &mut d[..self.noise_count];
+        let (_, median, _) = d.select_nth_unstable_by(self.noise_count / 2, f64::total_cmp);
+        *median / MEDIAN_D2_PER_SD
+    }
+
     fn floor(&self) -> f64 {
-        self.settings.floor_fraction * self.scale()
+        (self.settings.floor_fraction * self.step).max(self.settings.noise_factor * self.noise_sd())
+    }
+
+    /// Takes e's second difference into the noise estimate (none across a set-point change).
+    fn note_noise(&mut self, e: f64) {
+        if self.recent == 2 {
+            let d2 = (e - 2.0 * self.last_e[0] + self.last_e[1]).abs();
+            self.noise[self.noise_next] = d2;
+            self.noise_next = (self.noise_next + 1) % NOISE_WINDOW;
+            self.noise_count = (self.noise_count + 1).min(NOISE_WINDOW);
+        }
+        self.last_e = [e, self.last_e[0]];
+        self.recent = (self.recent + 1).min(2);
     }
 
     /// One sample of the loop: the acting error and the set-point. Returns the alarm, if the
@@ -159,8 +242,10 @@ impl Monitor {
             self.step = if self.started { (r - self.r).abs() } else { r.abs() };
             self.r = r;
             self.started = true;
+            self.recent = 0;
             self.restart();
         }
+        self.note_noise(e);
         let floor = self.floor();
         // A zero crossing with hysteresis: the sign changes only where |e| leaves the floor's
         // band, so noise about a settled loop or a slow crossing makes no half-waves.
@@ -179,16 +264,20 @@ impl Monitor {
             }
             if self.count == PEAKS {
                 self.peaks.copy_within(1.., 0);
+                self.lengths.copy_within(1.., 0);
                 self.count -= 1;
             }
             self.peaks[self.count] = p;
+            self.lengths[self.count] = self.length;
             self.count += 1;
             self.peak = 0.0;
+            self.length = 0;
             self.fired = false;
             self.crossings += 1;
         }
         self.sign = s;
         self.peak = self.peak.max(e.abs());
+        self.length = self.length.saturating_add(1);
         let scale = self.scale();
         // Before any alarm of this chain at `runaway` times the scale; after one at
         // RUNAWAY_REPEAT times the |e| it fired at.
@@ -219,8 +308,22 @@ impl Monitor {
     }
 
     fn judge(&self, floor: f64) -> Option<Alarm> {
-        if self.above >= self.settings.sustained {
-            return Some(Alarm::Sustained);
+        // (Half-waves above the floor are completed ones of this chain: with `sustained`
+        // >= 1 there is at least one peak here.)
+        if self.above >= self.settings.sustained && self.count > 0 {
+            // Sustained: the last of those half-waves is still half the size of the one
+            // `sustained` before it (or larger), and they are regular (the longest at most
+            // REGULAR times the shortest). A healthy loop's ringing decays faster than that
+            // (damping 0.1: to 6 %), whatever the floor lets it count; noise past the floor
+            // now and then over an hour at one set-point makes half-waves of any length.
+            let n = self.settings.sustained.clamp(1, self.count);
+            let run = self.count - n..self.count;
+            let (peaks, lengths) = (&self.peaks[run.clone()], &self.lengths[run]);
+            let (shortest, longest) = lengths.iter().fold((u32::MAX, 0), |(a, b), &l| (a.min(l), b.max(l)));
+            let regular = longest as f64 <= REGULAR * shortest as f64;
+            if regular && peaks[n - 1] >= SUSTAINED_DECAY * peaks[0] {
+                return Some(Alarm::Sustained);
+            }
         }
         let current = self.peak;
         if current <= floor || self.count == 0 {
@@ -235,8 +338,13 @@ impl Monitor {
         if self.episode {
             return Some(Alarm::Growth);
         }
+        // A half-wave more than FORCED times the one before is forced (a plant switch's
+        // kick, an inverse response to it), not grown: the run starts there.
+        if current > FORCED * done[done.len() - 1] {
+            return None;
+        }
         let mut first = done.len() - 1;
-        while first > 0 && done[first] > rise * done[first - 1] {
+        while first > 0 && done[first] > rise * done[first - 1] && done[first] <= FORCED * done[first - 1] {
             first -= 1;
         }
         let rises = done.len() - first; // the current half-wave's rise included
@@ -361,5 +469,117 @@ mod tests {
             let e = a * (-0.3 * tau).exp() * tau.cos();
             assert_eq!(m.observe(e, r), None, "{t}");
         }
+    }
+
+    /// Deterministic normal noise for the tests (an LCG and Box-Muller).
+    struct Normal(u64);
+
+    impl Normal {
+        fn uniform(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+
+        fn sample(&mut self, sd: f64) -> f64 {
+            let (a, b) = (self.uniform(), self.uniform());
+            sd * (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+        }
+    }
+
+    #[test]
+    fn the_noise_estimate_finds_white_noise_under_a_moving_loop() {
+        // A slow transient (a decaying oscillation of a unit step) with normal noise: the
+        // estimate is the noise's sd within 25 %, and 0 without noise.
+        for sd in [0.0, 0.003, 0.01, 0.05] {
+            let mut m = Monitor::new(MonitorSettings::default());
+            let mut n = Normal(7);
+            for k in 0..2000 {
+                let t = k as f64 * 0.05;
+                m.observe((-0.1 * t).exp() * (0.5 * t).cos() + n.sample(sd), 1.0);
+            }
+            let got = m.noise_sd();
+            assert!((got - sd).abs() <= 0.25 * sd + 1e-4, "sd {sd}: estimated {got}");
+        }
+    }
+
+    #[test]
+    fn a_small_step_under_noise_makes_no_alarm() {
+        // A settled loop at r = 1.5 after a step of 0.005, normal noise of sd 0.01 on e for
+        // an hour: the floor is the noise's (5 sd), not the step's, and nothing fires.
+        let mut m = Monitor::new(MonitorSettings::default());
+        let mut n = Normal(11);
+        m.observe(0.0, 1.495);
+        for k in 0..72_000 {
+            assert_eq!(m.observe(n.sample(0.01), 1.5), None, "sample {k}");
+        }
+    }
+
+    /// The identified continuous scenario's seed 11: settled at r = 1.56 after a step of
+    /// 0.26, a wrong model makes the loop oscillate from |e| = 0.02, growing 15 % a half-wave.
+    /// With a floor of a quarter of |r| (0.39) the monitor first saw it at 0.67; with the
+    /// step's (0.064) it fires before |e| is 0.2.
+    #[test]
+    fn a_slow_oscillation_after_a_small_step_fires_while_it_is_small() {
+        let mut m = Monitor::new(MonitorSettings::default());
+        m.observe(0.0, 1.3);
+        let omega = std::f64::consts::PI / 2.5; // half-waves of 2.5 s
+        let sigma = 1.15f64.ln() / 2.5;
+        let mut fired = None;
+        for k in 0..4000 {
+            let t = k as f64 * 0.05;
+            // The step's transient first (0.26, decaying), then the growing oscillation.
+            let e = 0.26 * (-0.5 * t).exp() + 0.02 * (sigma * t).exp() * (omega * t).sin();
+            if let Some(a) = m.observe(e, 1.56) {
+                fired = Some((a, e.abs()));
+                break;
+            }
+        }
+        let (a, e) = fired.expect("no alarm");
+        assert_eq!(a, Alarm::Growth);
+        assert!(e < 0.2, "fired at |e| = {e}");
+    }
+
+    /// The paper's scenario, seed 3 (continuous, bumpless off): the switch to P4 kicks u from
+    /// 1.7 to 11, and P4's inverse response takes e from the step's -0.30 to +1.30 and -7.4,
+    /// then the loop settles. The second half-wave is forced (more than 3 times the first),
+    /// so the growth that follows is one rise, not two: no alarm.
+    #[test]
+    fn a_switch_kick_through_an_inverse_response_is_not_growth() {
+        let mut m = Monitor::new(MonitorSettings::default());
+        m.observe(0.0, 1.708);
+        let peaks = [-0.30, 1.30, -7.4, 3.0, -1.2, 0.5, -0.2];
+        for (i, p) in peaks.iter().enumerate() {
+            // Each half-wave a half-sine of 2 s to its peak.
+            for k in 0..40 {
+                let e = p * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
+                assert_eq!(m.observe(e, 1.402), None, "half-wave {i}, sample {k}");
+            }
+        }
+    }
+
+    /// A new model at every sample (the estimator raising its delay while the response is
+    /// awaited) ends no chain: the oscillation that keeps growing through the changes fires
+    /// as it would without them.
+    #[test]
+    fn new_models_do_not_hide_a_growing_oscillation() {
+        let mut plain = Monitor::new(MonitorSettings::default());
+        let mut renewed = Monitor::new(MonitorSettings::default());
+        let (mut first_plain, mut first_renewed) = (None, None);
+        for k in 0..4000 {
+            let t = k as f64 * 0.05;
+            let e = (0.05 * t).exp() * t.cos();
+            renewed.end_episode();
+            if plain.observe(e, 1.0).is_some() && first_plain.is_none() {
+                first_plain = Some(t);
+            }
+            if renewed.observe(e, 1.0).is_some() && first_renewed.is_none() {
+                first_renewed = Some(t);
+            }
+        }
+        assert!(first_plain.is_some());
+        assert_eq!(first_plain, first_renewed);
     }
 }
