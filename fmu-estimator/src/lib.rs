@@ -376,7 +376,31 @@ struct Gate {
     /// Grid samples seen (the levels are primed over the first ones).
     samples: u64,
     peak: f64,
+    /// |K u_f'| while the gate is closed (u's noise at rest): the current block of
+    /// REST_BLOCK closed samples (`rest_fill` of them), and the medians of the last
+    /// REST_BLOCKS full blocks (`rest_blocks` of them, the next at `rest_next`).
+    #[serde(default)]
+    rest_block: [f64; REST_BLOCK],
+    #[serde(default)]
+    rest_fill: usize,
+    #[serde(default)]
+    rest_medians: [f64; REST_BLOCKS],
+    #[serde(default)]
+    rest_blocks: usize,
+    #[serde(default)]
+    rest_next: usize,
 }
+
+/// The median of `v` (the upper one of an even count), reordering it.
+fn median(v: &mut [f64]) -> f64 {
+    let n = v.len() / 2;
+    *v.select_nth_unstable_by(n, f64::total_cmp).1
+}
+
+/// Closed samples in a block of the rest activity's median.
+const REST_BLOCK: usize = 32;
+/// Blocks whose medians' median is the rest level.
+const REST_BLOCKS: usize = 16;
 
 impl Gate {
     /// Time constant of the noise levels' average, s.
@@ -395,6 +419,8 @@ impl Gate {
     const PEAK_FRACTION: f64 = 1e-3;
     /// Time constant of the peak's decay, s.
     const PEAK_TIME: f64 = 1000.0;
+    /// A normal variable's sd over its median |x|.
+    const SD_PER_MEDIAN_ABS: f64 = 1.482_602_218_505_602;
 
     fn new() -> Gate {
         Gate {
@@ -404,6 +430,11 @@ impl Gate {
             u_prev: [0.0; 2],
             samples: 0,
             peak: 0.0,
+            rest_block: [0.0; REST_BLOCK],
+            rest_fill: 0,
+            rest_medians: [0.0; REST_BLOCKS],
+            rest_blocks: 0,
+            rest_next: 0,
         }
     }
 
@@ -417,9 +448,11 @@ impl Gate {
     }
 
     /// Whether the loop is excited at this grid sample; updates the trackers. `y`, `u`:
-    /// the raw samples; `activity` from the filters; `gain` the model's K; `w`, `h` the
-    /// filter bandwidth and grid period.
-    fn open(&mut self, y: f64, u: f64, activity: f64, gain: f64, w: f64, h: f64) -> bool {
+    /// the raw samples; `activity_y`, `activity_u` from the filters (|y_f'|, |K u_f'|);
+    /// `gain` the model's K; `w`, `h` the filter bandwidth and grid period.
+    #[allow(clippy::too_many_arguments)]
+    fn open(&mut self, y: f64, u: f64, activity_y: f64, activity_u: f64, gain: f64, w: f64, h: f64) -> bool {
+        let activity = activity_y + activity_u;
         self.samples += 1;
         if self.samples >= 3 {
             let a = (-h / Self::LEVEL_TIME).exp();
@@ -435,8 +468,36 @@ impl Gate {
         }
         // The filtered derivative of white noise of sd s sampled at h: sd s (h w^3 / 16)^0.5.
         let derivative_noise = (h * w * w * w / 16.0).sqrt();
-        let noise = (self.level_y + gain.abs() * self.level_u) / Self::D2_PER_SD * derivative_noise;
-        activity > (Self::SIGMAS * noise).max(Self::PEAK_FRACTION * self.peak)
+        let white_y = self.level_y / Self::D2_PER_SD * derivative_noise;
+        let white_u = gain.abs() * self.level_u / Self::D2_PER_SD * derivative_noise;
+        // u's part, from its own level at rest when that is lower: in closed loop u's noise
+        // is the controller's answer to y's, high-passed by the derivative, so its second
+        // differences (white noise assumed) overstate what reaches the filtered derivative
+        // (Kd 0.23, y noise of sd 0.01: the threshold 0.082, |K u_f'| at rest about 0.0005,
+        // a set-point step of 0.14 at most 0.065, and the gate stayed shut while a switch to
+        // P1(20) waited out its 13 s delay). The median of the recent blocks' medians of
+        // |K u_f'| while the gate is closed. y's part stays as it is: lowered too, noise
+        // opened the gate at rest and the model drifted (10 000 s at one set-point).
+        let noise_u = if self.rest_blocks > 0 {
+            let mut m = self.rest_medians;
+            white_u.min(Self::SD_PER_MEDIAN_ABS * median(&mut m[..self.rest_blocks]))
+        } else {
+            white_u
+        };
+        let noise = white_y + noise_u;
+        let open = activity > (Self::SIGMAS * noise).max(Self::PEAK_FRACTION * self.peak);
+        if !open {
+            self.rest_block[self.rest_fill] = activity_u;
+            self.rest_fill += 1;
+            if self.rest_fill == REST_BLOCK {
+                let mut b = self.rest_block;
+                self.rest_medians[self.rest_next] = median(&mut b);
+                self.rest_next = (self.rest_next + 1) % REST_BLOCKS;
+                self.rest_blocks = (self.rest_blocks + 1).min(REST_BLOCKS);
+                self.rest_fill = 0;
+            }
+        }
+        open
     }
 }
 
@@ -477,12 +538,14 @@ pub struct Estimator {
     /// the last sample at rest may already hold a set-point's kick in u.
     recent_uy: [(f64, f64); RECENT],
     recent_head: usize,
-    /// The set-point at the last sample (None: not given), and whether it has changed since
-    /// the last excited grid sample: a set-point change starts a new experiment.
+    /// The set-point at the last sample (None: not given).
     #[serde(default)]
     setpoint: Option<f64>,
+    /// y measured at the last set-point change, while no excited grid sample has taken it
+    /// yet: a set-point change starts a new experiment, whose response is judged from this
+    /// y (y at the change itself is no response to it).
     #[serde(default)]
-    setpoint_moved: bool,
+    setpoint_y: Option<f64>,
     /// The response awaited since a new experiment began: until y moves, the delay is at
     /// least the time elapsed (a switch to a process with a longer delay shows first as
     /// a response that does not come).
@@ -622,7 +685,7 @@ impl Estimator {
             recent_uy: [(0.0, 0.0); RECENT],
             recent_head: 0,
             setpoint: None,
-            setpoint_moved: false,
+            setpoint_y: None,
             awaited: None,
             reference: None,
             simulation: None,
@@ -690,7 +753,7 @@ impl Estimator {
         }
         self.sample(t, u, y)?;
         if self.setpoint.is_some_and(|before| before != r) {
-            self.setpoint_moved = true;
+            self.setpoint_y = Some(y);
         }
         self.setpoint = Some(r);
         Ok(())
@@ -786,11 +849,11 @@ impl Estimator {
             sim.advance(ul, yf, h);
         }
         self.await_response(g, u, y);
-        let activity = yd.abs() + (self.published.k * ud).abs();
+        let (activity_y, activity_u) = (yd.abs(), (self.published.k * ud).abs());
         let start = self.recent_uy[self.recent_head];
         self.recent_uy[self.recent_head] = (u, y);
         self.recent_head = (self.recent_head + 1) % RECENT;
-        if !self.gate.open(y, u, activity, self.published.k, w, h) {
+        if !self.gate.open(y, u, activity_y, activity_u, self.published.k, w, h) {
             self.rest_samples += 1;
             return;
         }
@@ -801,16 +864,21 @@ impl Estimator {
         // never rests, and a model kept valid through a switch from P3(5) to P4(1) was
         // re-fitted 0.2 s after it on the old data with L = 0.04 s (the schedule's gains
         // ran away on P4's inverse response).
-        if self.rest_samples as f64 * h >= Self::REST_TIME || self.setpoint_moved {
-            self.setpoint_moved = false;
+        if self.rest_samples as f64 * h >= Self::REST_TIME || self.setpoint_y.is_some() {
             for c in &mut self.bank {
                 c.discount(Self::EPISODE_DISCOUNT);
             }
             self.reference = None;
             self.simulation = None;
             self.agreeing = 0;
-            // What the input did since `start` counts (a kick that has decayed by now).
-            let (u0, y0) = start;
+            // What the input did since `start` counts (a kick that has decayed by now). The
+            // output is judged from where it was at the set-point change, when one started
+            // the experiment: a plant switched with it may jump there (the bench's new process
+            // at rest under a noisy u: +0.24 at a switch to P1(18)), and judged from before,
+            // that jump ended the watch at once and the old 1.2 s delay stayed in force for
+            // a delay of 12 s (the continuous scenario with noise, seed 53).
+            let (u0, y_before) = start;
+            let y0 = self.setpoint_y.take().unwrap_or(y_before);
             let k = self.published.k;
             let expected = self
                 .recent_uy
@@ -843,7 +911,9 @@ impl Estimator {
     /// is at least the time since the experiment began (less the model's lags' start,
     /// a tenth of tau1 + tau2), and the published model's L is raised to that bound (the
     /// controller then schedules on a longer delay: smaller gains before the process has
-    /// shown what it is). A change too small to be seen in the noise judges nothing.
+    /// shown what it is). A change too small to be seen in the noise (3 times the 8 sd)
+    /// judges nothing until it grows; the watch ends when y moves or the bound passes
+    /// `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
         let Some(a) = &mut self.awaited else {
             return;
@@ -853,13 +923,21 @@ impl Estimator {
         let a = *a;
         let expected = a.expected;
         let moved = (y - a.y0).abs() > (Gate::SIGMAS * noise).max(0.01 * expected);
-        if moved || expected <= 3.0 * Gate::SIGMAS * noise || expected == 0.0 {
+        let p = self.published;
+        let bound = g - a.since - 0.1 * (p.tau1 + p.tau2);
+        if moved || expected == 0.0 || bound > self.settings.max_delay {
             self.awaited = None;
             return;
         }
-        let p = self.published;
-        let bound = g - a.since - 0.1 * (p.tau1 + p.tau2);
-        if bound > p.l && bound <= self.settings.max_delay {
+        // A change still too small to be seen in the noise judges nothing yet, but the
+        // watch stays: in a loop the integral keeps moving u while y waits out a long delay
+        // (a set-point step of 0.012 into P1(35), L = 26 s: the change expected of u grew
+        // from 0.006 to 0.15 before y moved; dropped at its first sample, the watch left the
+        // old 0.5 s delay in force and the loop diverged, the continuous scenario's seed 93).
+        if expected <= 3.0 * Gate::SIGMAS * noise {
+            return;
+        }
+        if bound > p.l {
             self.published.l = bound;
             self.valid = false;
         }

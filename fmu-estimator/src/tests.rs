@@ -364,8 +364,17 @@ fn switching_loop(
 /// back through where it was when the gate opened; the experiment must start from u before
 /// the step (from after the kick it judged the change too small to wait for, and the
 /// delay stayed at the old 0.5 s for all 10 s).
-#[test]
-fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
+/// The published model 9 s after a fast process (identified from open-loop steps in the
+/// first 100 s, checked by `identified` at 99 s) gives way at 100 s to one whose response
+/// does not come: y stays at `held`. From 100 s on `after(t)` gives u and the set-point (None:
+/// the estimator is given none, before 100 s either); `noise` is the sd on y.
+fn model_9_s_into_a_long_delay(
+    after: impl Fn(f64) -> (f64, Option<f64>),
+    held: f64,
+    noise: f64,
+    seed: u64,
+    identified: impl Fn(&SoptdModel) -> bool,
+) -> SoptdModel {
     let fast = SoptdModel {
         k: 1.0,
         l: 0.5,
@@ -374,42 +383,157 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
     };
     let mut sim = ProcessSimulator::new(&soptd_process(fast));
     sim.set_rest(1.0);
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut est = Estimator::new(Settings::DEFAULT).unwrap();
     let h = 0.05;
     let mut at_9 = None;
     for k in 0..(110.0 / h) as usize {
         let t = k as f64 * h;
-        // Open-loop steps identify the fast process; from 100 s on the process is one with
-        // a 10 s delay: y stays where it was.
-        let u = match t {
-            t if t < 20.0 => 1.0,
-            t if t < 50.0 => 2.0,
-            t if t < 100.0 - 1e-9 => 1.0,
-            t if t < 100.05 - 1e-9 => 1.1,
-            t if t < 100.1 - 1e-9 => 1.03,
-            t => 1.02 + 0.01 * (t - 100.1),
+        // Before 100 s the set-point (the input's level) is given when it is given after.
+        let before = |u: f64| (u, after(100.0).1.map(|_| u));
+        let (u, r) = match t {
+            t if t < 20.0 => before(1.0),
+            t if t < 50.0 => before(2.0),
+            t if t < 100.0 - 1e-9 => before(1.0),
+            t => after(t),
         };
-        let y = if t < 100.0 { sim.output() } else { 1.0 } + normal(&mut rng) * 0.001;
-        est.sample(t, u, y).unwrap();
+        let y = if t < 100.0 { sim.output() } else { held } + normal(&mut rng) * noise;
+        match r {
+            Some(r) => est.sample_with_setpoint(t, u, y, r).unwrap(),
+            None => est.sample(t, u, y).unwrap(),
+        }
         if t < 100.0 {
             sim.advance(t, u, h);
         }
         if (t - 99.0).abs() < 0.025 {
-            assert!(
-                est.identified() && (est.model().l - 0.5).abs() < 0.1,
-                "{:?}",
-                est.model()
-            );
+            assert!(est.identified() && identified(&est.model()), "{:?}", est.model());
         }
         if (t - 109.0).abs() < 0.025 {
             at_9 = Some(est.model());
         }
     }
-    let m = at_9.unwrap();
+    at_9.unwrap()
+}
+
+#[test]
+fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
+    // From 100 s on the process is one with a 10 s delay: y stays where it was. No set-point
+    // is given (the experiment starts at the gate).
+    let after = |t: f64| {
+        let u = match t {
+            t if t < 100.05 - 1e-9 => 1.1,
+            t if t < 100.1 - 1e-9 => 1.03,
+            t => 1.02 + 0.01 * (t - 100.1),
+        };
+        (u, None)
+    };
+    let m = model_9_s_into_a_long_delay(after, 1.0, 0.001, 11, |m| (m.l - 0.5).abs() < 0.1);
     assert!(
         m.l > 7.0,
         "9 s after the switch, no response yet, the published delay is {}",
+        m.l
+    );
+}
+
+/// As above, but the process switched with a set-point change starts at rest under the
+/// input of that moment, so y jumps there (+0.25) and then waits out a 10 s delay, under
+/// noise of sd 0.01. The response is judged from y at the set-point change: judged from
+/// before it, the jump (25 noise sd) ended the watch at once and the old 0.5 s delay stayed.
+#[test]
+fn an_output_jump_at_the_set_point_change_is_no_response() {
+    let after = |t: f64| (1.25 + 0.05 * (t - 100.0), Some(1.1));
+    let m = model_9_s_into_a_long_delay(after, 1.25, 0.01, 5, |m| m.l < 2.0);
+    assert!(
+        m.l > 7.0,
+        "9 s after the switch, no response yet, the published delay is {}",
+        m.l
+    );
+}
+
+/// The continuous scenario's seed 93: after a set-point step of -0.012 into P1(35) (a delay
+/// of 26 s) the change of u starts at 0.006, below what the noise level (still raised by the
+/// first step's transient) lets the watch judge, and the integral ramps it to 0.15 while y
+/// waits. The watch stays armed until the change is large enough and then raises the delay;
+/// dropped at its first sample, it left the old delay in force.
+#[test]
+fn a_change_too_small_to_judge_at_first_is_judged_when_it_has_grown() {
+    let fast = SoptdModel {
+        k: 1.0,
+        l: 0.1,
+        tau1: 0.9,
+        tau2: 0.2,
+    };
+    let mut sim = ProcessSimulator::new(&soptd_process(fast));
+    sim.set_rest(0.0);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    let h = 0.05;
+    let mut at_90 = None;
+    for k in 0..(95.0 / h) as usize {
+        let t = k as f64 * h;
+        let (u, r) = match t {
+            t if t < 67.35 - 1e-9 => (1.238, 1.238),
+            t => (1.223 - 0.0057 * (t - 67.35), 1.226),
+        };
+        let y = if t < 67.35 - 1e-9 { sim.output() } else { 1.238 };
+        est.sample_with_setpoint(t, u, y, r).unwrap();
+        sim.advance(t, u, h);
+        if (t - 90.0).abs() < 0.025 {
+            at_90 = Some(est.model());
+        }
+    }
+    let m = at_90.unwrap();
+    assert!(
+        m.l > 10.0,
+        "23 s after the step, no response yet, the published delay is {}",
+        m.l
+    );
+}
+
+/// The continuous scenario with noise, seed 60: a PID with a derivative (Kd 0.23) on y
+/// noise of sd 0.01 makes u's second differences large, though little of that noise reaches
+/// the filtered derivative; a set-point step of -0.14 into a process with a 13 s delay then
+/// stayed below the gate's threshold, no experiment started and the old delay stayed. Judged
+/// by u's own level at rest, the step opens the gate and the watch raises the delay.
+#[test]
+fn a_small_step_under_a_derivative_on_noise_opens_the_gate() {
+    let fast = SoptdModel {
+        k: 1.0,
+        l: 0.7,
+        tau1: 1.15,
+        tau2: 0.3,
+    };
+    let mut sim = ProcessSimulator::new(&soptd_process(fast));
+    sim.set_rest(0.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(60);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    let (kp, ki, kd, h) = (0.698, 0.465, 0.233, 0.05);
+    let (mut integral, mut e_before) = (0.0, 0.0);
+    let mut held = None;
+    let mut at_12 = None;
+    for k in 0..(90.0 / h) as usize {
+        let t = k as f64 * h;
+        let r = if t < 72.0 - 1e-9 { 1.24 } else { 1.104 };
+        // From the step on, the process is one with a 13 s delay: y stays where it was.
+        let clean = if t < 72.0 - 1e-9 {
+            sim.output()
+        } else {
+            *held.get_or_insert(sim.output())
+        };
+        let y = clean + normal(&mut rng) * 0.01;
+        let e = r - y;
+        integral += e * h;
+        let u = kp * e + ki * integral + kd * (e - e_before) / h;
+        e_before = e;
+        est.sample_with_setpoint(t, u, y, r).unwrap();
+        sim.advance(t, u, h);
+        if (t - 84.0).abs() < 0.025 {
+            at_12 = Some(est.model());
+        }
+    }
+    let m = at_12.unwrap();
+    assert!(
+        m.l > 6.0,
+        "12 s after the step, no response yet, the published delay is {}",
         m.l
     );
 }
