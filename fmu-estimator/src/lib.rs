@@ -630,6 +630,10 @@ struct Awaited {
     /// The largest change of y the model expects of the input's change so far (u may come
     /// back through u0 while the response is awaited: a PI's kick, then its integral).
     expected: f64,
+    /// Half the smaller lag, folded into the delay and the larger lag at the watch's first
+    /// raise (0 before it).
+    #[serde(default)]
+    folded: f64,
 }
 
 /// Grid samples of u and y kept for where a new experiment starts (1 s at the default grid).
@@ -782,6 +786,7 @@ impl Estimator {
                 u0: y / self.settings.initial.k,
                 y0: y,
                 expected: 0.0,
+                folded: 0.0,
             });
             self.last = Some((t, u, y));
             return Ok(());
@@ -889,6 +894,7 @@ impl Estimator {
                 u0,
                 y0,
                 expected,
+                folded: 0.0,
             });
         }
         self.rest_samples = 0;
@@ -924,7 +930,9 @@ impl Estimator {
         let expected = a.expected;
         let moved = (y - a.y0).abs() > (Gate::SIGMAS * noise).max(0.01 * expected);
         let p = self.published;
-        let bound = g - a.since - 0.1 * (p.tau1 + p.tau2);
+        // The lags' start from the model before the fold (the fold moves half the smaller
+        // lag into the delay, which the bound already includes).
+        let bound = g - a.since - 0.1 * (p.tau1 + p.tau2 + a.folded);
         if moved || expected == 0.0 || bound > self.settings.max_delay {
             self.awaited = None;
             return;
@@ -937,8 +945,28 @@ impl Estimator {
         if expected <= 3.0 * Gate::SIGMAS * noise {
             return;
         }
-        if bound > p.l {
-            self.published.l = bound;
+        if bound + a.folded > p.l {
+            // The response is later than the model's: the process is not the one the lags
+            // were identified on, and its lags are unknown. The smaller lag is folded into the
+            // delay and the larger one by Skogestad's half rule (L + tau2/2, tau1 + tau2/2,
+            // tau2 = 0): a first-order model with the delay raised, on which the schedule's
+            // fallback is a PI, no derivative. Kept as it was, a long lag with the raised delay
+            // scheduled SIMC's derivative time tau2 (a switch from P3(16.8), tau 16.8, to
+            // P1(24), tau 4.1 and L 16.7: Kd 7.0, and the loop oscillated with a period of 45 s
+            // to 3.6 times the step, the continuous scenario's seeds 8 and 47).
+            if a.folded == 0.0 {
+                let small = p.tau1.min(p.tau2);
+                let fold = 0.5 * small;
+                if let Some(w) = &mut self.awaited {
+                    w.folded = fold;
+                }
+                let large = p.tau1.max(p.tau2) + fold;
+                self.published.tau1 = large;
+                self.published.tau2 = 0.0;
+                self.published.l = bound + fold;
+            } else {
+                self.published.l = bound + a.folded;
+            }
             self.valid = false;
         }
     }

@@ -435,6 +435,28 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
     );
 }
 
+/// As above, with a set-point change: the lags the late response leaves unknown are folded
+/// by the half rule (tau2 = 0, tau1 + tau2 / 2, the delay from the bound plus tau2 / 2), so the
+/// schedule's fallback is a PI. Kept, the old lags with the raised delay scheduled SIMC's
+/// derivative time tau2: after a switch from P3(16.8) to P1(24), Kd 7.0 and a loop that
+/// oscillated to 3.6 times the step (the continuous scenario's seeds 8 and 47).
+#[test]
+fn a_late_response_folds_the_smaller_lag_into_the_delay() {
+    let after = |t: f64| (1.0 + 0.05 * (t - 100.0), Some(1.1));
+    let m = model_9_s_into_a_long_delay(after, 1.0, 0.001, 13, |m| (m.l - 0.5).abs() < 0.1);
+    assert_eq!(m.tau2, 0.0, "the smaller lag is not folded: {m:?}");
+    // The identified lags were 1.2 and 0.4 (within the fit's accuracy).
+    assert!(
+        (m.tau1 - 1.4).abs() < 0.1,
+        "tau1 is not the larger lag plus half the smaller: {m:?}"
+    );
+    assert!(
+        m.l > 7.0,
+        "9 s after the switch, no response yet, the published delay is {}",
+        m.l
+    );
+}
+
 /// As above, but the process switched with a set-point change starts at rest under the
 /// input of that moment, so y jumps there (+0.25) and then waits out a 10 s delay, under
 /// noise of sd 0.01. The response is judged from y at the set-point change: judged from
