@@ -630,10 +630,10 @@ struct Awaited {
     /// The largest change of y the model expects of the input's change so far (u may come
     /// back through u0 while the response is awaited: a PI's kick, then its integral).
     expected: f64,
-    /// Half the smaller lag, folded into the delay and the larger lag at the watch's first
-    /// raise (0 before it).
+    /// The published model's lags (smaller, larger) when the watch first raised its delay
+    /// (None before): what the raised model's lags are made from.
     #[serde(default)]
-    folded: f64,
+    lags: Option<(f64, f64)>,
 }
 
 /// Grid samples of u and y kept for where a new experiment starts (1 s at the default grid).
@@ -652,6 +652,10 @@ impl Estimator {
     const SETTLE: f64 = 12.0;
     /// Rest before an excitation that starts a new experiment, s.
     const REST_TIME: f64 = 5.0;
+    /// The largest smaller lag of a model whose delay the response watch has raised, as a
+    /// fraction of that delay (see `await_response`): P1(24), the bench's process of the
+    /// seeds that needed it, has lags of 0.25 times its delay.
+    const LATE_LAG_SHARE: f64 = 0.25;
     /// Weight left to the data before a new experiment.
     const EPISODE_DISCOUNT: f64 = 0.02;
     /// How far (relative) the estimate's K and residence time may wander in a run of
@@ -786,7 +790,7 @@ impl Estimator {
                 u0: y / self.settings.initial.k,
                 y0: y,
                 expected: 0.0,
-                folded: 0.0,
+                lags: None,
             });
             self.last = Some((t, u, y));
             return Ok(());
@@ -894,7 +898,7 @@ impl Estimator {
                 u0,
                 y0,
                 expected,
-                folded: 0.0,
+                lags: None,
             });
         }
         self.rest_samples = 0;
@@ -930,9 +934,9 @@ impl Estimator {
         let expected = a.expected;
         let moved = (y - a.y0).abs() > (Gate::SIGMAS * noise).max(0.01 * expected);
         let p = self.published;
-        // The lags' start from the model before the fold (the fold moves half the smaller
-        // lag into the delay, which the bound already includes).
-        let bound = g - a.since - 0.1 * (p.tau1 + p.tau2 + a.folded);
+        let (small, large) = a.lags.unwrap_or((p.tau1.min(p.tau2), p.tau1.max(p.tau2)));
+        // The lags' start, of the lags before the watch changed them.
+        let bound = g - a.since - 0.1 * (small + large);
         if moved || expected == 0.0 || bound > self.settings.max_delay {
             self.awaited = None;
             return;
@@ -945,28 +949,25 @@ impl Estimator {
         if expected <= 3.0 * Gate::SIGMAS * noise {
             return;
         }
-        if bound + a.folded > p.l {
-            // The response is later than the model's: the process is not the one the lags
-            // were identified on, and its lags are unknown. The smaller lag is folded into the
-            // delay and the larger one by Skogestad's half rule (L + tau2/2, tau1 + tau2/2,
-            // tau2 = 0): a first-order model with the delay raised, on which the schedule's
-            // fallback is a PI, no derivative. Kept as it was, a long lag with the raised delay
-            // scheduled SIMC's derivative time tau2 (a switch from P3(16.8), tau 16.8, to
-            // P1(24), tau 4.1 and L 16.7: Kd 7.0, and the loop oscillated with a period of 45 s
-            // to 3.6 times the step, the continuous scenario's seeds 8 and 47).
-            if a.folded == 0.0 {
-                let small = p.tau1.min(p.tau2);
-                let fold = 0.5 * small;
-                if let Some(w) = &mut self.awaited {
-                    w.folded = fold;
-                }
-                let large = p.tau1.max(p.tau2) + fold;
-                self.published.tau1 = large;
-                self.published.tau2 = 0.0;
-                self.published.l = bound + fold;
-            } else {
-                self.published.l = bound + a.folded;
+        // The response is later than the model's: the process is not the one the lags were
+        // identified on, and its lags are unknown. SIMC's derivative time is the smaller lag:
+        // kept as it was, a long lag with the raised delay scheduled a large derivative (a
+        // switch from P3(16.8), tau 16.8, to P1(24), tau 4.1 and L 16.7: Kd 7.0, and the loop
+        // oscillated with a period of 45 s to 3.6 times the step, the continuous scenario's
+        // seeds 8 and 47). So the smaller lag is capped at LATE_LAG_SHARE of the raised delay,
+        // and the excess is folded into the delay and the larger lag by Skogestad's half rule
+        // (half of it to each). The whole lag folded (tau2 = 0) took every such model out of
+        // the schedule's domain to a sluggish PI, small lags too: the grid scenario's P1
+        // segments went from a median of 1.01 to 1.35 times the oracle's ITAE.
+        let kept = small.min(Self::LATE_LAG_SHARE * bound);
+        let fold = 0.5 * (small - kept);
+        if bound + fold > p.l {
+            if let Some(w) = &mut self.awaited {
+                w.lags = Some((small, large));
             }
+            self.published.l = bound + fold;
+            self.published.tau1 = large + fold;
+            self.published.tau2 = kept;
             self.valid = false;
         }
     }

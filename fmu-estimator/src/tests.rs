@@ -381,7 +381,19 @@ fn model_9_s_into_a_long_delay(
         tau1: 1.2,
         tau2: 0.4,
     };
-    let mut sim = ProcessSimulator::new(&soptd_process(fast));
+    model_9_s_after(fast, after, held, noise, seed, identified)
+}
+
+/// As `model_9_s_into_a_long_delay`, from the process `before` (with K = 1).
+fn model_9_s_after(
+    before_switch: SoptdModel,
+    after: impl Fn(f64) -> (f64, Option<f64>),
+    held: f64,
+    noise: f64,
+    seed: u64,
+    identified: impl Fn(&SoptdModel) -> bool,
+) -> SoptdModel {
+    let mut sim = ProcessSimulator::new(&soptd_process(before_switch));
     sim.set_rest(1.0);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut est = Estimator::new(Settings::DEFAULT).unwrap();
@@ -433,27 +445,46 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
         "9 s after the switch, no response yet, the published delay is {}",
         m.l
     );
+    // Lags below a quarter of the raised delay are kept (1.2 and 0.4 identified).
+    assert!((m.tau2 - 0.4).abs() < 0.05 && (m.tau1 - 1.2).abs() < 0.05, "{m:?}");
 }
 
-/// As above, with a set-point change: the lags the late response leaves unknown are folded
-/// by the half rule (tau2 = 0, tau1 + tau2 / 2, the delay from the bound plus tau2 / 2), so the
-/// schedule's fallback is a PI. Kept, the old lags with the raised delay scheduled SIMC's
+/// A late response from a process with long lags (4 s and 3 s, identified first): the watch
+/// caps the smaller lag at a quarter of the raised delay and folds the excess by the half
+/// rule (half into the delay, half into the larger lag), so the schedule's derivative time
+/// is no longer the old process's. Kept, the old lags with the raised delay scheduled SIMC's
 /// derivative time tau2: after a switch from P3(16.8) to P1(24), Kd 7.0 and a loop that
-/// oscillated to 3.6 times the step (the continuous scenario's seeds 8 and 47).
+/// oscillated to 3.6 times the step (the continuous scenario's seeds 8 and 47). Small lags
+/// stay as they are (`a_response_that_does_not_come_...`, lags 1.2 and 0.4).
 #[test]
-fn a_late_response_folds_the_smaller_lag_into_the_delay() {
+fn a_late_response_caps_a_long_smaller_lag_at_a_quarter_of_the_delay() {
+    let lagged = SoptdModel {
+        k: 1.0,
+        l: 0.5,
+        tau1: 4.0,
+        tau2: 3.0,
+    };
     let after = |t: f64| (1.0 + 0.05 * (t - 100.0), Some(1.1));
-    let m = model_9_s_into_a_long_delay(after, 1.0, 0.001, 13, |m| (m.l - 0.5).abs() < 0.1);
-    assert_eq!(m.tau2, 0.0, "the smaller lag is not folded: {m:?}");
-    // The identified lags were 1.2 and 0.4 (within the fit's accuracy).
+    // (The model before the switch: L is identified to 0.15 s here, the lags to 2 %.)
+    let m = model_9_s_after(lagged, after, 1.0, 0.001, 13, |m| {
+        (m.l - 0.5).abs() < 0.2 && (m.tau2 - 3.0).abs() < 0.1 && (m.tau1 - 4.0).abs() < 0.1
+    });
     assert!(
-        (m.tau1 - 1.4).abs() < 0.1,
-        "tau1 is not the larger lag plus half the smaller: {m:?}"
-    );
-    assert!(
-        m.l > 7.0,
+        m.l > 6.0,
         "9 s after the switch, no response yet, the published delay is {}",
         m.l
+    );
+    // The smaller lag capped: tau2 = a quarter of the bound, the bound being the delay
+    // less the half of the excess folded into it.
+    let bound = m.l - 0.5 * (3.0 - m.tau2);
+    assert!(
+        m.tau2 < 2.5 && (m.tau2 - 0.25 * bound).abs() < 0.1,
+        "the smaller lag is not capped: {m:?}"
+    );
+    // The half rule keeps tau1 + tau2 / 2 (4 + 3 / 2).
+    assert!(
+        (m.tau1 + 0.5 * m.tau2 - 5.5).abs() < 0.15,
+        "the excess is not folded by the half rule: {m:?}"
     );
 }
 
