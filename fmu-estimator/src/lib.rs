@@ -630,10 +630,10 @@ struct Awaited {
     /// The largest change of y the model expects of the input's change so far (u may come
     /// back through u0 while the response is awaited: a PI's kick, then its integral).
     expected: f64,
-    /// The published model's lags (smaller, larger) when the watch first raised its delay
-    /// (None before): what the raised model's lags are made from.
+    /// The published model's delay and lags (smaller, larger) when the watch first raised
+    /// its delay (None before): what the raised model is judged against and made from.
     #[serde(default)]
-    lags: Option<(f64, f64)>,
+    before: Option<(f64, f64, f64)>,
 }
 
 /// Grid samples of u and y kept for where a new experiment starts (1 s at the default grid).
@@ -790,7 +790,7 @@ impl Estimator {
                 u0: y / self.settings.initial.k,
                 y0: y,
                 expected: 0.0,
-                lags: None,
+                before: None,
             });
             self.last = Some((t, u, y));
             return Ok(());
@@ -898,7 +898,7 @@ impl Estimator {
                 u0,
                 y0,
                 expected,
-                lags: None,
+                before: None,
             });
         }
         self.rest_samples = 0;
@@ -934,7 +934,7 @@ impl Estimator {
         let expected = a.expected;
         let moved = (y - a.y0).abs() > (Gate::SIGMAS * noise).max(0.01 * expected);
         let p = self.published;
-        let (small, large) = a.lags.unwrap_or((p.tau1.min(p.tau2), p.tau1.max(p.tau2)));
+        let (l0, small, large) = a.before.unwrap_or((p.l, p.tau1.min(p.tau2), p.tau1.max(p.tau2)));
         // The lags' start, of the lags before the watch changed them.
         let bound = g - a.since - 0.1 * (small + large);
         if moved || expected == 0.0 || bound > self.settings.max_delay {
@@ -959,11 +959,15 @@ impl Estimator {
         // (half of it to each). The whole lag folded (tau2 = 0) took every such model out of
         // the schedule's domain to a sluggish PI, small lags too: the grid scenario's P1
         // segments went from a median of 1.01 to 1.35 times the oracle's ITAE.
-        let kept = small.min(Self::LATE_LAG_SHARE * bound);
-        let fold = 0.5 * (small - kept);
-        if bound + fold > p.l {
+        // Late means the bound beyond the delay before the watch raised it (the model
+        // raised has the fold's half in its delay too, an approximation of the same lags, no
+        // evidence: compared with that, a large fold raised the model before the response was
+        // late, at every set-point change from a model with lags about its delay).
+        if bound > l0 {
+            let kept = small.min(Self::LATE_LAG_SHARE * bound);
+            let fold = 0.5 * (small - kept);
             if let Some(w) = &mut self.awaited {
-                w.lags = Some((small, large));
+                w.before = Some((l0, small, large));
             }
             self.published.l = bound + fold;
             self.published.tau1 = large + fold;

@@ -488,6 +488,53 @@ fn a_late_response_caps_a_long_smaller_lag_at_a_quarter_of_the_delay() {
     );
 }
 
+/// A process with lags about its delay (P4-like: L = 1 s, tau 1.2 s), identified, then a
+/// set-point step and its own response, which comes on time: the watch never changes the
+/// published model (new fits of the same process move it by less than 0.1 s). Compared with the old delay, the raised model's delay (the bound plus
+/// the fold's half) passed it 0.5 s before the response could be late, and the model was
+/// capped at every set-point change (the grid scenario's P4 medians 1.30 to 1.46).
+#[test]
+fn a_response_on_time_leaves_a_model_with_lags_about_its_delay_as_it_was() {
+    let process = SoptdModel {
+        k: 1.0,
+        l: 1.0,
+        tau1: 1.2,
+        tau2: 1.2,
+    };
+    let mut sim = ProcessSimulator::new(&soptd_process(process));
+    sim.set_rest(1.0);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    let h = 0.05;
+    let mut identified = None;
+    for k in 0..(110.0 / h) as usize {
+        let t = k as f64 * h;
+        let u = match t {
+            t if t < 20.0 => 1.0,
+            t if t < 50.0 => 2.0,
+            t if t < 100.0 - 1e-9 => 1.0,
+            _ => 1.5,
+        };
+        est.sample_with_setpoint(t, u, sim.output(), u).unwrap();
+        sim.advance(t, u, h);
+        if (t - 99.0).abs() < 0.025 {
+            assert!(
+                est.identified() && (est.model().l - 1.0).abs() < 0.2,
+                "{:?}",
+                est.model()
+            );
+            identified = Some(est.model());
+        }
+        if t > 100.0 {
+            let (m, before) = (est.model(), identified.unwrap());
+            // (A new fit of the same process may move it a little.)
+            assert!(
+                m.l <= before.l + 0.1 && (m.tau2 - before.tau2).abs() <= 0.1,
+                "t = {t:.2}: the published model moved from {before:?} to {m:?}"
+            );
+        }
+    }
+}
+
 /// As above, but the process switched with a set-point change starts at rest under the
 /// input of that moment, so y jumps there (+0.25) and then waits out a 10 s delay, under
 /// noise of sd 0.01. The response is judged from y at the set-point change: judged from
