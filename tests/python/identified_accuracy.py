@@ -5,13 +5,18 @@ its gain K and its residence time L + tau1 + tau2 are within 10 % of eq. 1's red
 the new process (the plant's own model outputs, recorded beside) and stay there to the
 segment's end. The test bench's gains are all about 1, so K within 10 % is nearly given; the
 residence time is the telling figure. Segments whose estimate never gets there count as not reached.
+And the accuracy that matters: eq. 8's J on the full process of the controller the estimate
+held at the segment's end schedules (the map's PID and FOPID, supervisor on, `fopid evaluate`)
+over that of the controller eq. 1's reduction schedules.
 
     python tests/python/identified_accuracy.py SEEDS [grid|continuous] [noise-sd]
 
-prints a Markdown table (median and 90th percentile over the segments, and how many
-reached)."""
+prints two Markdown tables (median and 90th percentile over the segments, and how many
+reached; the J ratio's median and 90th percentile, and how many are within 10 %)."""
 
 import csv
+import json
+import math
 import pathlib
 import subprocess
 import sys
@@ -55,8 +60,32 @@ def segments(path):
 
         k_time = settled(lambda r: abs(float(r["estimator.K"]) / float(r["plant.K"]) - 1) <= 0.1)
         t_time = settled(lambda r: abs(tar(r, "estimator") / tar(r, "plant") - 1) <= 0.1)
-        out.append((int(float(rows[a]["plant.family"])), t0, valid, k_time, t_time))
+        end = rows[b - 1]
+        plant = f"P{int(float(end['plant.family']))}:{float(end['plant.plantParameter']):.12g}"
+        estimate = ",".join(f"{float(x):.12g}" for x in model(end))
+        out.append((int(float(rows[a]["plant.family"])), t0, valid, k_time, t_time, plant, estimate))
     return out
+
+
+def evaluate(*args):
+    p = subprocess.run([str(FOPID), "evaluate", "--json", *args], capture_output=True, text=True)
+    if p.returncode not in (0, 3):
+        raise RuntimeError(f"fopid evaluate {' '.join(args)}: {p.stderr}")
+    return json.loads(p.stdout)
+
+
+def j_full(report):
+    return math.inf if report["diverged_full"] or not math.isfinite(report["J_full"]) else report["J_full"]
+
+
+def j_ratio(plant, estimate, controller):
+    """J on the full process `plant` of `controller` (rbf-pid, rbf-fopid) scheduled on the
+    SOPTD `estimate`, over J of it scheduled on eq. 1's reduction of the plant."""
+    p = evaluate("--soptd", estimate, "--controller", controller)["params"]
+    explicit = ",".join(f"{p[n]:.17g}" for n in ("Kp", "Ki", "Kd", "lambda", "mu"))
+    scheduled = j_full(evaluate("--plant", plant, "--controller", explicit))
+    oracle = j_full(evaluate("--plant", plant, "--controller", controller))
+    return scheduled / oracle
 
 
 def one(seed, plants, noise, folder):
@@ -88,6 +117,20 @@ def main():
     for family in (1, 2, 3, 4):
         seg = [s for s in results if s[0] == family]
         print(f"| {NAMES[family]} | {cell([s[2] for s in seg])} | {cell([s[3] for s in seg])} | {cell([s[4] for s in seg])} |")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        ratios = {c: list(pool.map(lambda s: j_ratio(s[5], s[6], c), results)) for c in ("rbf-pid", "rbf-fopid")}
+    print("\nJ (eq. 8, full process) of the controller scheduled on the estimate at the segment's end over")
+    print("J of the one scheduled on eq. 1's reduction: median / p90 (segments within 10 %):\n")
+    print("| switched to | PID | FOPID |")
+    print("|---|---|---|")
+
+    def j_cell(values):
+        return f"{quantile(values, 0.5):.3f} / {quantile(values, 0.9):.3g} ({sum(v <= 1.1 for v in values)}/{len(values)})"
+
+    for family in (1, 2, 3, 4):
+        index = [i for i, s in enumerate(results) if s[0] == family]
+        print(f"| {NAMES[family]} | {j_cell([ratios['rbf-pid'][i] for i in index])} | "
+              f"{j_cell([ratios['rbf-fopid'][i] for i in index])} |")
 
 
 if __name__ == "__main__":
