@@ -58,7 +58,8 @@
 //! change of the set-point when it is given (`sample_with_setpoint`), starts a new
 //! experiment: the old data are discounted, and while the response to it does not come the
 //! published delay is raised to the time elapsed since the input moved (a lower bound: the
-//! controller detunes before the process has shown what it is).
+//! controller detunes before the process has shown what it is), the old process's smaller
+//! lag capped at a quarter of it (the excess folded by Skogestad's half rule).
 
 use nalgebra::{SMatrix, SVector};
 use plant_science::SoptdModel;
@@ -921,7 +922,8 @@ impl Estimator {
     /// is at least the time since the experiment began (less the model's lags' start,
     /// a tenth of tau1 + tau2), and the published model's L is raised to that bound (the
     /// controller then schedules on a longer delay: smaller gains before the process has
-    /// shown what it is). A change too small to be seen in the noise (3 times the 8 sd)
+    /// shown what it is), with the smaller lag capped at a quarter of the bound and the
+    /// excess folded by the half rule. A change too small to be seen in the noise (3 times the 8 sd)
     /// judges nothing until it grows; the watch ends when y moves or the bound passes
     /// `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
@@ -959,10 +961,12 @@ impl Estimator {
         // (half of it to each). The whole lag folded (tau2 = 0) took every such model out of
         // the schedule's domain to a sluggish PI, small lags too: the grid scenario's P1
         // segments went from a median of 1.01 to 1.35 times the oracle's ITAE.
-        // Late means the bound beyond the delay before the watch raised it (the model
-        // raised has the fold's half in its delay too, an approximation of the same lags, no
-        // evidence: compared with that, a large fold raised the model before the response was
-        // late, at every set-point change from a model with lags about its delay).
+        //
+        // Late means the bound beyond the delay before the watch raised it. The raised
+        // model's delay has the fold's half in it too, an approximation of the same lags and
+        // no evidence of lateness: compared with that, a large fold raised the model before
+        // its response could be late, at every set-point change from a model with lags about
+        // its delay (P4's).
         if bound > l0 {
             let kept = small.min(Self::LATE_LAG_SHARE * bound);
             let fold = 0.5 * (small - kept);
