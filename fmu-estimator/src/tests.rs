@@ -357,34 +357,19 @@ fn switching_loop(
     }
 }
 
-/// A switch to a process with a 20 times longer delay at a set-point step, noise of sd
-/// 0.001 on y: until its response comes (10 s later), the published delay grows with the
-/// time elapsed. The input is what a PID makes of the step (seed 86 of the identified
-/// scenario): a kick that decays in two samples, then the integral's ramp, which carries u
-/// back through where it was when the gate opened; the experiment must start from u before
-/// the step (from after the kick it judged the change too small to wait for, and the
-/// delay stayed at the old 0.5 s for all 10 s).
-/// The published model 9 s after a fast process (identified from open-loop steps in the
-/// first 100 s, checked by `identified` at 99 s) gives way at 100 s to one whose response
-/// does not come: y stays at `held`. From 100 s on `after(t)` gives u and the set-point (None:
-/// the estimator is given none, before 100 s either); `noise` is the sd on y.
-fn model_9_s_into_a_long_delay(
-    after: impl Fn(f64) -> (f64, Option<f64>),
-    held: f64,
-    noise: f64,
-    seed: u64,
-    identified: impl Fn(&SoptdModel) -> bool,
-) -> SoptdModel {
-    let fast = SoptdModel {
-        k: 1.0,
-        l: 0.5,
-        tau1: 1.2,
-        tau2: 0.4,
-    };
-    model_9_s_after(fast, after, held, noise, seed, identified)
-}
+/// The fast process the switches below leave (L 0.5 s, lags 1.2 and 0.4 s).
+const FAST: SoptdModel = SoptdModel {
+    k: 1.0,
+    l: 0.5,
+    tau1: 1.2,
+    tau2: 0.4,
+};
 
-/// As `model_9_s_into_a_long_delay`, from the process `before` (with K = 1).
+/// The published model 9 s after the process `before_switch` (K = 1, identified from
+/// open-loop steps in the first 100 s, checked by `identified` at 99 s) gives way at 100 s
+/// to one whose response does not come: y stays at `held`. From 100 s on `after(t)` gives u
+/// and the set-point (None: the estimator is given none, before 100 s either); `noise` is
+/// the sd on y.
 fn model_9_s_after(
     before_switch: SoptdModel,
     after: impl Fn(f64) -> (f64, Option<f64>),
@@ -427,6 +412,13 @@ fn model_9_s_after(
     at_9.unwrap()
 }
 
+/// A switch to a process with a 20 times longer delay at a set-point step, noise of sd
+/// 0.001 on y: until its response comes (10 s later), the published delay grows with the
+/// time elapsed. The input is what a PID makes of the step (seed 86 of the identified
+/// scenario): a kick that decays in two samples, then the integral's ramp, which carries u
+/// back through where it was when the gate opened; the experiment must start from u before
+/// the step (from after the kick it judged the change too small to wait for, and the
+/// delay stayed at the old 0.5 s for all 10 s).
 #[test]
 fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
     // From 100 s on the process is one with a 10 s delay: y stays where it was. No set-point
@@ -439,7 +431,7 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
         };
         (u, None)
     };
-    let m = model_9_s_into_a_long_delay(after, 1.0, 0.001, 11, |m| (m.l - 0.5).abs() < 0.1);
+    let m = model_9_s_after(FAST, after, 1.0, 0.001, 11, |m| (m.l - 0.5).abs() < 0.1);
     assert!(
         m.l > 7.0,
         "9 s after the switch, no response yet, the published delay is {}",
@@ -490,9 +482,10 @@ fn a_late_response_caps_a_long_smaller_lag_at_a_quarter_of_the_delay() {
 
 /// A process with lags about its delay (P4-like: L = 1 s, tau 1.2 s), identified, then a
 /// set-point step and its own response, which comes on time: the watch never changes the
-/// published model (new fits of the same process move it by less than 0.1 s). Compared with the old delay, the raised model's delay (the bound plus
-/// the fold's half) passed it 0.5 s before the response could be late, and the model was
-/// capped at every set-point change (the grid scenario's P4 medians 1.30 to 1.46).
+/// published model (new fits of the same process move it by less than 0.1 s). Compared
+/// with the old delay, the raised model's delay (the bound plus the fold's half) passed it
+/// 0.5 s before the response could be late, and the model was capped at every set-point
+/// change (the grid scenario's P4 medians 1.30 to 1.46).
 #[test]
 fn a_response_on_time_leaves_a_model_with_lags_about_its_delay_as_it_was() {
     let process = SoptdModel {
@@ -542,7 +535,7 @@ fn a_response_on_time_leaves_a_model_with_lags_about_its_delay_as_it_was() {
 #[test]
 fn an_output_jump_at_the_set_point_change_is_no_response() {
     let after = |t: f64| (1.25 + 0.05 * (t - 100.0), Some(1.1));
-    let m = model_9_s_into_a_long_delay(after, 1.25, 0.01, 5, |m| m.l < 2.0);
+    let m = model_9_s_after(FAST, after, 1.25, 0.01, 5, |m| m.l < 2.0);
     assert!(
         m.l > 7.0,
         "9 s after the switch, no response yet, the published delay is {}",
