@@ -15,6 +15,7 @@ prints two Markdown tables (median and 90th percentile over the segments, and ho
 reached; the J ratio's median and 90th percentile, and how many are within 10 %)."""
 
 import csv
+import functools
 import json
 import math
 import pathlib
@@ -78,14 +79,20 @@ def j_full(report):
     return math.inf if report["diverged_full"] or not math.isfinite(report["J_full"]) else report["J_full"]
 
 
+@functools.lru_cache(maxsize=None)
+def oracle_j(plant, controller):
+    """J on the full process `plant` of `controller` scheduled on eq. 1's reduction of it
+    (the grid repeats its 38 plants: evaluated once each)."""
+    return j_full(evaluate("--plant", plant, "--controller", controller))
+
+
 def j_ratio(plant, estimate, controller):
     """J on the full process `plant` of `controller` (rbf-pid, rbf-fopid) scheduled on the
     SOPTD `estimate`, over J of it scheduled on eq. 1's reduction of the plant."""
     p = evaluate("--soptd", estimate, "--controller", controller)["params"]
     explicit = ",".join(f"{p[n]:.17g}" for n in ("Kp", "Ki", "Kd", "lambda", "mu"))
     scheduled = j_full(evaluate("--plant", plant, "--controller", explicit))
-    oracle = j_full(evaluate("--plant", plant, "--controller", controller))
-    return scheduled / oracle
+    return scheduled / oracle_j(plant, controller)
 
 
 def one(seed, plants, noise, folder):
