@@ -57,9 +57,11 @@
 //! last published model is held and `valid` is false. A new excitation after a rest, or a
 //! change of the set-point when it is given (`sample_with_setpoint`), starts a new
 //! experiment: the old data are discounted, and while the response to it does not come the
-//! published delay is raised to the time elapsed since the input moved (a lower bound: the
-//! controller detunes before the process has shown what it is), the old process's smaller
-//! lag capped at a quarter of it (the excess folded by Skogestad's half rule).
+//! published delay is raised to the time elapsed since the input's change became large
+//! enough to be seen in y's noise (a lower bound: the controller detunes before the process
+//! has shown what it is), the old process's smaller lag capped at a quarter of it (the excess
+//! folded by Skogestad's half rule). Given the set-point, that watch starts at its change,
+//! however late the change excites the loop.
 
 use nalgebra::{SMatrix, SVector};
 use plant_science::SoptdModel;
@@ -635,6 +637,25 @@ struct Awaited {
     /// its delay (None before): what the raised model is judged against and made from.
     #[serde(default)]
     before: Option<(f64, f64, f64)>,
+    /// When the expected change first passed each of `Estimator::JUDGED`'s multiples of
+    /// what the noise lets be seen of y (None before): the response is awaited from then.
+    #[serde(default)]
+    visible_since: [Option<f64>; 2],
+}
+
+impl Awaited {
+    /// A watch from `since`, the input's change from `u0` expected to change y by `expected`
+    /// so far, y judged from `y0`.
+    fn new(since: f64, u0: f64, y0: f64, expected: f64) -> Awaited {
+        Awaited {
+            since,
+            u0,
+            y0,
+            expected,
+            before: None,
+            visible_since: [None; 2],
+        }
+    }
 }
 
 /// Grid samples of u and y kept for where a new experiment starts (1 s at the default grid).
@@ -657,6 +678,10 @@ impl Estimator {
     /// fraction of that delay (see `await_response`): P1(24), the bench's process of the
     /// seeds that needed it, has lags of 0.25 times its delay.
     const LATE_LAG_SHARE: f64 = 0.25;
+    /// How the response watch judges a change of input (see `await_response`): from when it
+    /// first passed this many times what the noise lets be seen of y, less this share of the
+    /// model's tau1 + tau2 (the lags' start).
+    const JUDGED: [(f64, f64); 2] = [(3.0, 0.1), (2.0, 0.84)];
     /// Weight left to the data before a new experiment.
     const EPISODE_DISCOUNT: f64 = 0.02;
     /// How far (relative) the estimate's K and residence time may wander in a run of
@@ -760,9 +785,15 @@ impl Estimator {
         if !r.is_finite() {
             return Err(EstimatorError::NotFinite { name: "r", value: r });
         }
+        let u_before = self.last.map(|(_, u, _)| u);
         self.sample(t, u, y)?;
         if self.setpoint.is_some_and(|before| before != r) {
             self.setpoint_y = Some(y);
+            // The response watch starts at the change itself, from u before it: on a small
+            // change the gate may open much later (see `grid_sample`).
+            if let Some(u0) = u_before {
+                self.awaited = Some(Awaited::new(t, u0, y, 0.0));
+            }
         }
         self.setpoint = Some(r);
         Ok(())
@@ -786,13 +817,7 @@ impl Estimator {
             self.known_from = t + Self::SETTLE / self.settings.bandwidth;
             // The start is a new experiment too; the input before it is not known, so the
             // loop is taken to have rested where the initial model puts y0 (y = K0 u).
-            self.awaited = Some(Awaited {
-                since: t,
-                u0: y / self.settings.initial.k,
-                y0: y,
-                expected: 0.0,
-                before: None,
-            });
+            self.awaited = Some(Awaited::new(t, y / self.settings.initial.k, y, 0.0));
             self.last = Some((t, u, y));
             return Ok(());
         };
@@ -887,20 +912,24 @@ impl Estimator {
             // at rest under a noisy u: +0.24 at a switch to P1(18)), and judged from before,
             // that jump ended the watch at once and the old 1.2 s delay stayed in force for
             // a delay of 12 s (the continuous scenario with noise, seed 53).
+            //
+            // Given the set-point, a watch begun longer ago than the recent samples reach (at
+            // the set-point change itself) and still waiting is kept: the gate opens late on a
+            // small change, or opens and shuts with the noise, while the response is still
+            // to come (a step of 0.012 into P1(35) under noise of sd 0.01: opened 38 s after
+            // the change, when y had begun to move, a watch from then saw y move at once).
             let (u0, y_before) = start;
-            let y0 = self.setpoint_y.take().unwrap_or(y_before);
-            let k = self.published.k;
-            let expected = self
-                .recent_uy
-                .iter()
-                .fold(0.0, |m: f64, &(ui, _)| m.max((k * (ui - u0)).abs()));
-            self.awaited = Some(Awaited {
-                since: g - h,
-                u0,
-                y0,
-                expected,
-                before: None,
-            });
+            let setpoint_y = self.setpoint_y.take();
+            let waiting = self.setpoint.is_some() && self.awaited.is_some_and(|a| a.since < g - h - RECENT as f64 * h);
+            if !waiting {
+                let y0 = setpoint_y.unwrap_or(y_before);
+                let k = self.published.k;
+                let expected = self
+                    .recent_uy
+                    .iter()
+                    .fold(0.0, |m: f64, &(ui, _)| m.max((k * (ui - u0)).abs()));
+                self.awaited = Some(Awaited::new(g - h, u0, y0, expected));
+            }
         }
         self.rest_samples = 0;
         self.excited_samples += 1;
@@ -923,23 +952,36 @@ impl Estimator {
     /// a tenth of tau1 + tau2), and the published model's L is raised to that bound (the
     /// controller then schedules on a longer delay: smaller gains before the process has
     /// shown what it is), with the smaller lag capped at a quarter of the bound and the
-    /// excess folded by the half rule. A change too small to be seen in the noise (3 times the 8 sd)
-    /// judges nothing until it grows; the watch ends when y moves or the bound passes
-    /// `max_delay`.
+    /// excess folded by the half rule. A change too small to be seen in the noise (twice
+    /// the 8 sd) judges nothing until it grows, and then from when it was large enough. The
+    /// watch ends when y moves or the time since it began passes `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
         let Some(a) = &mut self.awaited else {
             return;
         };
         let noise = self.gate.level_y / Gate::D2_PER_SD;
+        let seen = Gate::SIGMAS * noise;
+        let so_far = a.expected;
         a.expected = a.expected.max((self.published.k * (u - a.u0)).abs());
+        for (since, (multiple, _)) in a.visible_since.iter_mut().zip(Self::JUDGED) {
+            if since.is_none() {
+                // A change this large before this sample (the kick the watch began with)
+                // counts from the watch's start.
+                if so_far > multiple * seen {
+                    *since = Some(a.since);
+                } else if a.expected > multiple * seen {
+                    *since = Some(g);
+                }
+            }
+        }
         let a = *a;
         let expected = a.expected;
-        let moved = (y - a.y0).abs() > (Gate::SIGMAS * noise).max(0.01 * expected);
+        let moved = (y - a.y0).abs() > seen.max(0.01 * expected);
         let p = self.published;
         let (l0, small, large) = a.before.unwrap_or((p.l, p.tau1.min(p.tau2), p.tau1.max(p.tau2)));
         // The lags' start, of the lags before the watch changed them.
-        let bound = g - a.since - 0.1 * (small + large);
-        if moved || expected == 0.0 || bound > self.settings.max_delay {
+        let from_start = g - a.since - 0.1 * (small + large);
+        if moved || expected == 0.0 || from_start > self.settings.max_delay {
             self.awaited = None;
             return;
         }
@@ -948,9 +990,24 @@ impl Estimator {
         // (a set-point step of 0.012 into P1(35), L = 26 s: the change expected of u grew
         // from 0.006 to 0.15 before y moved; dropped at its first sample, the watch left the
         // old 0.5 s delay in force and the loop diverged, the continuous scenario's seed 93).
-        if expected <= 3.0 * Gate::SIGMAS * noise {
+        // A change is judged from when it first passed a multiple of what can be seen, less
+        // the time the model's lags take to pass the fraction of their step that makes it
+        // visible (JUDGED, the larger bound of the two): 3 times, less a tenth of the lags
+        // (the rule the bench was tuned with, from the watch's start for a set-point's
+        // kick), and 2 times, less 0.84 (tau1 + tau2), when two equal lags pass half their
+        // step (0.69 tau1 for one). With noise of sd 0.01 the integral's ramp of seed 93
+        // peaked at 0.21, below the 0.24 of 3 times, and the 0.5 s delay stayed in force
+        // for the 45 s y waited; judged from the watch's start once it passed, the bound ran
+        // to max_delay before y could move so much (the change at the start was 0.04).
+        let Some(bound) = a
+            .visible_since
+            .iter()
+            .zip(Self::JUDGED)
+            .filter_map(|(since, (_, lags))| since.map(|v| g - v - lags * (small + large)))
+            .reduce(f64::max)
+        else {
             return;
-        }
+        };
         // The response is later than the model's: the process is not the one the lags were
         // identified on, and its lags are unknown. SIMC's derivative time is the smaller lag:
         // kept as it was, a long lag with the raised delay scheduled a large derivative (a

@@ -582,6 +582,54 @@ fn a_change_too_small_to_judge_at_first_is_judged_when_it_has_grown() {
     );
 }
 
+/// The same step under noise of sd 0.01 on y, which the loop's proportional gain (0.655)
+/// passes to u: the step's kick (0.008) does not open the gate, which then opens and shuts
+/// with the noise (each opening after a rest would start a new watch), so the watch runs
+/// from the set-point change itself; and the integral's ramp passes twice what the noise lets
+/// be seen (0.155) about 30 s after the step, three times about 40 s after it. So 45 s after
+/// the step, y still waiting, the delay is raised, judged from when the change could be seen
+/// (14 s), not from the step (40 s, max_delay: in the scenario's seed 93 the schedule stayed
+/// there for 300 s). The watch armed only where the gate opens: 6.5 s; kept only while no
+/// rest restarts it: 0.5 s.
+#[test]
+fn a_small_change_under_noise_is_judged_from_when_it_could_be_seen() {
+    let fast = SoptdModel {
+        k: 1.0,
+        l: 0.1,
+        tau1: 0.9,
+        tau2: 0.2,
+    };
+    let mut sim = ProcessSimulator::new(&soptd_process(fast));
+    sim.set_rest(0.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(93);
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    let h = 0.05;
+    let (step, kp) = (67.35, 0.655);
+    let mut at_45 = None;
+    for k in 0..((step + 46.0) / h) as usize {
+        let t = k as f64 * h;
+        let n = 0.01 * normal(&mut rng);
+        let (u, r) = match t {
+            t if t < step - 1e-9 => (1.238 - kp * n, 1.238),
+            // The step's kick, Kp times the step, then the integral's ramp.
+            t => (1.238 - kp * 0.012 - 0.0057 * (t - step) - kp * n, 1.226),
+        };
+        let y = if t < step - 1e-9 { sim.output() } else { 1.238 } + n;
+        est.sample_with_setpoint(t, u, y, r).unwrap();
+        sim.advance(t, u, h);
+        if (t - (step + 45.0)).abs() < 0.025 {
+            at_45 = Some(est.model());
+        }
+    }
+    let m = at_45.unwrap();
+    assert!(
+        m.l > 8.0 && m.l < 25.0,
+        "45 s after the step, no response yet, the published delay is {} (judged from when \
+         the change could be seen: about 14 s)",
+        m.l
+    );
+}
+
 /// The continuous scenario with noise, seed 60: a PID with a derivative (Kd 0.23) on y
 /// noise of sd 0.01 makes u's second differences large, though little of that noise reaches
 /// the filtered derivative; a set-point step of -0.14 into a process with a 13 s delay then
