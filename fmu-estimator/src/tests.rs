@@ -550,31 +550,7 @@ fn an_output_jump_at_the_set_point_change_is_no_response() {
 /// dropped at its first sample, it left the old delay in force.
 #[test]
 fn a_change_too_small_to_judge_at_first_is_judged_when_it_has_grown() {
-    let fast = SoptdModel {
-        k: 1.0,
-        l: 0.1,
-        tau1: 0.9,
-        tau2: 0.2,
-    };
-    let mut sim = ProcessSimulator::new(&soptd_process(fast));
-    sim.set_rest(0.0);
-    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
-    let h = 0.05;
-    let mut at_90 = None;
-    for k in 0..(95.0 / h) as usize {
-        let t = k as f64 * h;
-        let (u, r) = match t {
-            t if t < 67.35 - 1e-9 => (1.238, 1.238),
-            t => (1.223 - 0.0057 * (t - 67.35), 1.226),
-        };
-        let y = if t < 67.35 - 1e-9 { sim.output() } else { 1.238 };
-        est.sample_with_setpoint(t, u, y, r).unwrap();
-        sim.advance(t, u, h);
-        if (t - 90.0).abs() < 0.025 {
-            at_90 = Some(est.model());
-        }
-    }
-    let m = at_90.unwrap();
+    let m = model_after_seed_93s_step(1.223, 0.0, 22.65);
     assert!(
         m.l > 10.0,
         "23 s after the step, no response yet, the published delay is {}",
@@ -593,6 +569,24 @@ fn a_change_too_small_to_judge_at_first_is_judged_when_it_has_grown() {
 /// rest restarts it: 0.5 s.
 #[test]
 fn a_small_change_under_noise_is_judged_from_when_it_could_be_seen() {
+    // The step's kick, Kp times the step.
+    let m = model_after_seed_93s_step(1.238 - SEED_93_KP * 0.012, 0.01, 45.0);
+    assert!(
+        m.l > 8.0 && m.l < 25.0,
+        "45 s after the step, no response yet, the published delay is {} (judged from when \
+         the change could be seen: about 14 s)",
+        m.l
+    );
+}
+
+/// The loop's proportional gain in seed 93 (it passes y's noise to u).
+const SEED_93_KP: f64 = 0.655;
+
+/// Seed 93's step: a fast process (L 0.1 s) at u = r = 1.238 until 67.35 s, then a
+/// set-point step to 1.226, u from `u_after` ramped down by the integral (0.0057 per s) and
+/// y held at 1.238 (a process with a long delay); noise of sd `noise` on y, passed to u by
+/// the proportional gain. The published model `after` s after the step.
+fn model_after_seed_93s_step(u_after: f64, noise: f64, after: f64) -> SoptdModel {
     let fast = SoptdModel {
         k: 1.0,
         l: 0.1,
@@ -603,31 +597,23 @@ fn a_small_change_under_noise_is_judged_from_when_it_could_be_seen() {
     sim.set_rest(0.0);
     let mut rng = ChaCha8Rng::seed_from_u64(93);
     let mut est = Estimator::new(Settings::DEFAULT).unwrap();
-    let h = 0.05;
-    let (step, kp) = (67.35, 0.655);
-    let mut at_45 = None;
-    for k in 0..((step + 46.0) / h) as usize {
+    let (h, step) = (0.05, 67.35);
+    let mut at = None;
+    for k in 0..((step + after + 1.0) / h) as usize {
         let t = k as f64 * h;
-        let n = 0.01 * normal(&mut rng);
+        let n = noise * normal(&mut rng);
         let (u, r) = match t {
-            t if t < step - 1e-9 => (1.238 - kp * n, 1.238),
-            // The step's kick, Kp times the step, then the integral's ramp.
-            t => (1.238 - kp * 0.012 - 0.0057 * (t - step) - kp * n, 1.226),
+            t if t < step - 1e-9 => (1.238 - SEED_93_KP * n, 1.238),
+            t => (u_after - 0.0057 * (t - step) - SEED_93_KP * n, 1.226),
         };
         let y = if t < step - 1e-9 { sim.output() } else { 1.238 } + n;
         est.sample_with_setpoint(t, u, y, r).unwrap();
         sim.advance(t, u, h);
-        if (t - (step + 45.0)).abs() < 0.025 {
-            at_45 = Some(est.model());
+        if (t - (step + after)).abs() < 0.025 {
+            at = Some(est.model());
         }
     }
-    let m = at_45.unwrap();
-    assert!(
-        m.l > 8.0 && m.l < 25.0,
-        "45 s after the step, no response yet, the published delay is {} (judged from when \
-         the change could be seen: about 14 s)",
-        m.l
-    );
+    at.unwrap()
 }
 
 /// The continuous scenario with noise, seed 60: a PID with a derivative (Kd 0.23) on y
