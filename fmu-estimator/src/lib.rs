@@ -946,15 +946,15 @@ impl Estimator {
         self.judge(yf, yd);
     }
 
-    /// The response watch of a new experiment: while y has not left where it was by more
-    /// than noise (8 sd) and 1 % of what the model expects of the input's change, the delay
-    /// is at least the time since the experiment began (less the model's lags' start,
-    /// a tenth of tau1 + tau2), and the published model's L is raised to that bound (the
-    /// controller then schedules on a longer delay: smaller gains before the process has
-    /// shown what it is), with the smaller lag capped at a quarter of the bound and the
-    /// excess folded by the half rule. A change too small to be seen in the noise (twice
-    /// the 8 sd) judges nothing until it grows, and then from when it was large enough. The
-    /// watch ends when y moves or the time since it began passes `max_delay`.
+    /// The response watch of a new experiment (or of a set-point change): while y has not
+    /// left where it was by more than noise (8 sd) and 1 % of what the model expects of the
+    /// input's change, the delay is at least the time since that change became large enough
+    /// to be seen (less the model's lags' start; `JUDGED`), and the published model's L is
+    /// raised to that bound (the controller then schedules on a longer delay: smaller gains
+    /// before the process has shown what it is), with the smaller lag capped at a quarter of
+    /// the bound and the excess folded by the half rule. A change too small to be seen in the
+    /// noise (twice the 8 sd) judges nothing until it grows. The watch ends when y moves or
+    /// the time since it began passes `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
         let Some(a) = &mut self.awaited else {
             return;
