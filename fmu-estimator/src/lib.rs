@@ -954,7 +954,7 @@ impl Estimator {
     /// before the process has shown what it is), with the smaller lag capped at a quarter of
     /// the bound and the excess folded by the half rule. A change too small to be seen in the
     /// noise (twice the 8 sd) judges nothing until it grows. The watch ends when y moves or
-    /// the time since it began passes `max_delay`.
+    /// the time since it began, less a tenth of the lags, passes `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
         let Some(a) = &mut self.awaited else {
             return;
