@@ -553,6 +553,11 @@ pub struct Estimator {
     /// least the time elapsed (a switch to a process with a longer delay shows first as
     /// a response that does not come).
     awaited: Option<Awaited>,
+    /// The published model before the response watch raised its delay (the last model from
+    /// data, or the initial one), while no valid fit has replaced the raised one: a
+    /// set-point change puts it back (see `sample_with_setpoint`).
+    #[serde(default)]
+    unraised: Option<SoptdModel>,
     /// The estimate a run of agreeing estimates started from, and the run's length in
     /// excited samples: a model is published only once the estimate has settled.
     reference: Option<SoptdModel>,
@@ -721,6 +726,7 @@ impl Estimator {
             setpoint: None,
             setpoint_y: None,
             awaited: None,
+            unraised: None,
             reference: None,
             simulation: None,
             agreeing: 0,
@@ -793,6 +799,16 @@ impl Estimator {
             // change the gate may open much later (see `grid_sample`).
             if let Some(u0) = u_before {
                 self.awaited = Some(Awaited::new(t, u0, y, 0.0));
+            }
+            // A raised delay is a bound from one experiment's late response, not an
+            // identified model: kept through the next, the cautious controller it schedules
+            // moved u too little for the gate to open, and no fit was valid again (the
+            // continuous scenario with noise, seed 5: raised to about 30 s on P1(35), held through
+            // P1(30) and P4(0.18) to the run's end). The next set-point change starts from the
+            // model before the raise, and its own watch raises the delay again if the response
+            // is late again.
+            if let Some(model) = self.unraised.take() {
+                self.published = model;
             }
         }
         self.setpoint = Some(r);
@@ -1030,6 +1046,7 @@ impl Estimator {
             if let Some(w) = &mut self.awaited {
                 w.before = Some((l0, small, large));
             }
+            self.unraised.get_or_insert(self.published);
             self.published.l = bound + fold;
             self.published.tau1 = large + fold;
             self.published.tau2 = kept;
@@ -1119,6 +1136,7 @@ impl Estimator {
         if self.valid {
             if let Some(e) = estimate {
                 self.published = e.model;
+                self.unraised = None;
                 self.identified = true;
             }
         }

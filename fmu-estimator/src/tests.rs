@@ -378,13 +378,28 @@ fn model_9_s_after(
     seed: u64,
     identified: impl Fn(&SoptdModel) -> bool,
 ) -> SoptdModel {
+    models_after(before_switch, after, held, noise, seed, identified, &[109.0])[0]
+}
+
+/// `model_9_s_after`, the published model read at each of `read_at` (times after 100 s, in
+/// increasing order; the run ends 1 s after the last).
+fn models_after(
+    before_switch: SoptdModel,
+    after: impl Fn(f64) -> (f64, Option<f64>),
+    held: f64,
+    noise: f64,
+    seed: u64,
+    identified: impl Fn(&SoptdModel) -> bool,
+    read_at: &[f64],
+) -> Vec<SoptdModel> {
     let mut sim = ProcessSimulator::new(&soptd_process(before_switch));
     sim.set_rest(1.0);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut est = Estimator::new(Settings::DEFAULT).unwrap();
     let h = 0.05;
-    let mut at_9 = None;
-    for k in 0..(110.0 / h) as usize {
+    let mut read = Vec::new();
+    let end = read_at.last().copied().unwrap_or(109.0) + 1.0;
+    for k in 0..(end / h) as usize {
         let t = k as f64 * h;
         // Before 100 s the set-point (the input's level) is given when it is given after.
         let before = |u: f64| (u, after(100.0).1.map(|_| u));
@@ -405,11 +420,12 @@ fn model_9_s_after(
         if (t - 99.0).abs() < 0.025 {
             assert!(est.identified() && identified(&est.model()), "{:?}", est.model());
         }
-        if (t - 109.0).abs() < 0.025 {
-            at_9 = Some(est.model());
+        if read_at.iter().any(|&at| (t - at).abs() < 0.025) {
+            read.push(est.model());
         }
     }
-    at_9.unwrap()
+    assert_eq!(read.len(), read_at.len());
+    read
 }
 
 /// A switch to a process with a 20 times longer delay at a set-point step, noise of sd
@@ -439,6 +455,45 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
     );
     // Lags below a quarter of the raised delay are kept (1.2 and 0.4 identified).
     assert!((m.tau2 - 0.4).abs() < 0.05 && (m.tau1 - 1.2).abs() < 0.05, "{m:?}");
+}
+
+/// A raised delay is a bound from one experiment's late response, not an identified model:
+/// the next set-point change starts from the model before the raise, and its own watch raises
+/// the delay again while the response is still late. Kept until a valid fit, the cautious
+/// controller a raised model schedules moved u too little for the gate to open on the fast
+/// processes that followed, and no fit was valid again (the continuous scenario with noise,
+/// seed 5: about 30 s held from a P1(35) through P1(30) and P4(0.18) to the run's end).
+#[test]
+fn a_raised_delay_holds_until_the_next_set_point_change() {
+    // A set-point step at 100 s into a process whose response does not come (the input's
+    // integral ramp), another at 115 s (a kick, then the ramp again).
+    let after = |t: f64| {
+        if t < 115.0 - 1e-9 {
+            (1.02 + 0.01 * (t - 100.0), Some(1.1))
+        } else {
+            (1.3 + 0.01 * (t - 115.0), Some(1.2))
+        }
+    };
+    let read = models_after(
+        FAST,
+        after,
+        1.0,
+        0.001,
+        11,
+        |m| (m.l - 0.5).abs() < 0.1,
+        &[114.0, 115.0, 124.0],
+    );
+    assert!(read[0].l > 7.0, "14 s without a response: the delay is {}", read[0].l);
+    assert!(
+        (read[1].l - 0.5).abs() < 0.1 && (read[1].tau1 - 1.2).abs() < 0.05,
+        "at the next set-point change the model before the raise is back: {:?}",
+        read[1]
+    );
+    assert!(
+        read[2].l > 7.0,
+        "9 s after it, still no response: the delay is {}",
+        read[2].l
+    );
 }
 
 /// A late response from a process with long lags (4 s and 3 s, identified first): the watch
