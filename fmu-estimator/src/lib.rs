@@ -803,8 +803,8 @@ impl Estimator {
             // A raised delay is a bound from one experiment's late response, not an
             // identified model: kept through the next, the cautious controller it schedules
             // moved u too little for the gate to open, and no fit was valid again (the
-            // continuous scenario with noise, seed 5: raised to about 30 s on P1(35), held through
-            // P1(30) and P4(0.18) to the run's end). The next set-point change starts from the
+            // continuous scenario with noise, seed 5: raised to 27 s on P1(35) and 29 s on P1(30),
+            // held through P4(0.18) to the run's end). The next set-point change starts from the
             // model before the raise, and its own watch raises the delay again if the response
             // is late again.
             if let Some(model) = self.unraised.take() {

@@ -462,7 +462,7 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
 /// the delay again while the response is still late. Kept until a valid fit, the cautious
 /// controller a raised model schedules moved u too little for the gate to open on the fast
 /// processes that followed, and no fit was valid again (the continuous scenario with noise,
-/// seed 5: about 30 s held from a P1(35) through P1(30) and P4(0.18) to the run's end).
+/// seed 5: 27 and 29 s raised on P1(35) and P1(30), held through P4(0.18) to the run's end).
 #[test]
 fn a_raised_delay_holds_until_the_next_set_point_change() {
     // A set-point step at 100 s into a process whose response does not come (the input's
