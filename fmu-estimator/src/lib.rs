@@ -1153,7 +1153,14 @@ impl Estimator {
         }
         self.published
             .validate()
-            .map_err(|e| EstimatorError::State(format!("published model: {e}")))
+            .map_err(|e| EstimatorError::State(format!("published model: {e}")))?;
+        // The model a set-point change puts back is published then: it is checked now.
+        match self.unraised {
+            Some(m) => m
+                .validate()
+                .map_err(|e| EstimatorError::State(format!("model before the raised delay: {e}"))),
+            None => Ok(()),
+        }
     }
 }
 

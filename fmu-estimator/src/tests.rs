@@ -496,6 +496,18 @@ fn a_raised_delay_holds_until_the_next_set_point_change() {
     );
 }
 
+/// A state read back from outside is refused when the model a set-point change would put
+/// back is not a model (it would be published unchecked), and accepted when it is.
+#[test]
+fn a_state_whose_model_before_the_raise_is_no_model_is_refused() {
+    let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    est.unraised = Some(FAST);
+    assert!(est.check_state().is_ok());
+    est.unraised = Some(SoptdModel { l: f64::NAN, ..FAST });
+    let err = est.check_state().unwrap_err().to_string();
+    assert!(err.contains("model before the raised delay"), "{err}");
+}
+
 /// A late response from a process with long lags (4 s and 3 s, identified first): the watch
 /// caps the smaller lag at a quarter of the raised delay and folds the excess by the half
 /// rule (half into the delay, half into the larger lag), so the schedule's derivative time
