@@ -20,7 +20,8 @@
 //!   least half the first of them: a loop that is at best barely stable, or in a limit cycle at the
 //!   actuator's limits;
 //! - on **runaway**: |e| beyond `runaway` (30) times the loop's scale (the larger of the last
-//!   set-point step and |r|), and again at 4 times the |e| of the last alarm: a loop
+//!   set-point step and |r|), and again at 4 times the |e| of the last alarm (at least the
+//!   first threshold again): a loop
 //!   diverging without oscillating makes no half-waves to compare (aggressive gains on a
 //!   process with an inverse response: |e| from 0.5 to 500 in 1.5 s, the monitor silent).
 //!   Healthy loops of the paper's continuous scenario reach 16 times (its plant switches
@@ -299,7 +300,15 @@ impl Monitor {
             // Runaway again only at RUNAWAY_REPEAT times this |e| (or the largest alarm's):
             // a corrective action that is not enough acts again, an oscillation's
             // half-waves stay the growth test's.
-            self.runaway_at = self.runaway_at.max(RUNAWAY_REPEAT * e.abs());
+            // Never below `runaway` times the scale: after a growth alarm at a small |e|,
+            // four times it is no runaway but the slow response to the u the alarm held (the
+            // paper's continuous scenario with the monitor, seed 19: a false alarm at |e| 0.6
+            // on P4(0.83) after a switch's kick, runaway then at 2.4 and 9.6 as y followed
+            // u = 14, and the gains at 1/64 left e at -12 for the 90 s segment).
+            self.runaway_at = self
+                .runaway_at
+                .max(RUNAWAY_REPEAT * e.abs())
+                .max(self.settings.runaway * scale);
             if a == Alarm::Sustained {
                 self.above = 0;
             }
@@ -442,6 +451,32 @@ mod tests {
             assert!(w[1].0 > 4.0 * w[0].0 && w[1].0 < 4.5 * w[0].0, "{alarms:?}");
         }
         assert!(alarms.len() >= 3, "{alarms:?}");
+    }
+
+    #[test]
+    fn after_a_growth_alarm_runaway_waits_for_its_own_threshold() {
+        // A settled loop at r = 1.852, a step to 1.456 (-0.396) and two half-waves of 0.4 and
+        // 0.45, a third that passes 0.6 (growth fires), then e
+        // runs monotonically to -12 (the process following a held u): 4 times the growth
+        // alarm's |e| is no runaway; 30 times the scale (|r| = 1.456) is.
+        let mut m = Monitor::new(MonitorSettings::default());
+        let r = 1.456;
+        for _ in 0..10 {
+            assert_eq!(m.observe(0.0, 1.852), None);
+        }
+        let mut alarms = Vec::new();
+        let first = [-0.2, -0.4, -0.2, 0.2, 0.45, 0.2, -0.2, -0.4, -0.6, -0.8];
+        let following = (0..200).map(|k| -0.8 - 0.06 * k as f64);
+        for e in first.into_iter().chain(following) {
+            alarms.extend(m.observe(e, r).map(|a| (e.abs(), a)));
+        }
+        assert_eq!(alarms.len(), 1, "{alarms:?}");
+        assert_eq!(alarms[0].1, Alarm::Growth);
+        for e in (0..400).map(|k| -13.0 - 0.1 * k as f64) {
+            alarms.extend(m.observe(e, r).map(|a| (e.abs(), a)));
+        }
+        assert_eq!(alarms.len(), 2, "{alarms:?}");
+        assert!(alarms[1].1 == Alarm::Runaway && alarms[1].0 > 30.0 * r, "{alarms:?}");
     }
 
     #[test]
