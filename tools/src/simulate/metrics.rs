@@ -13,6 +13,15 @@
 //! twice the larger of the peak over the three quarters before it and the set-point step.
 //! (A switching transient of a slow plant can peak late in a segment, so the comparison is
 //! with everything before the last quarter, not with its start, and the factor is 2.)
+//! It has also diverged when it has **swung away**: the peak |e| over its last quarter
+//! exceeds `SWUNG_AWAY` (3) times the loop's scale, the largest of the set-point step, |e| at
+//! the segment's start and |r|, and is not down by 10 % from the quarter before. A loop that
+//! swings between the actuator's limits makes a bounded error whose envelope does not grow
+//! (the identified continuous scenario with noise, seed 2: |e| from 0.55 to 10 with u at ±10
+//! for the whole segment, which the envelope test called healthy). |r| is in the scale
+//! because the paper's plant switches (bumpless off) move a healthy loop far from its
+//! set-point and it recovers slowly on P1(35): without |r| the test flagged 34 of the paper's
+//! 200 continuous runs, with it none.
 //! A process scenario's loop is never quiet, so `Judge` can narrow the envelope test: a
 //! segment shorter than `envelope_min` steps (a set-point change a few seconds before a
 //! flow move) has no envelope to judge, the transient it starts peaking in the next
@@ -45,6 +54,14 @@ pub struct SegmentMetrics {
 
 /// |e| above this is a divergence, whatever the envelope.
 pub const DIVERGED_ERROR: f64 = 1e3;
+
+/// A segment whose last quarter's peak |e| is beyond this many times the loop's scale, and
+/// not decaying, has swung away (see the module docs).
+pub const SWUNG_AWAY: f64 = 3.0;
+
+/// The last quarter's peak over the quarter before's below which a swung error is decaying,
+/// a recovery under way.
+const NOT_DECAYING: f64 = 0.9;
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct RunMetrics {
@@ -126,7 +143,17 @@ fn segment(t: &[f64], r: &[f64], y: &[f64], u: &[f64], h: f64, a: usize, b: usiz
     let growing = quarter >= 2
         && b - a >= judge.envelope_min
         && peak_e(b - quarter, b) > 2.0 * peak_e(a, b - quarter).max(step.abs()).max(judge.envelope_floor);
-    let diverged = !finite || peak_e(a, b) > DIVERGED_ERROR || growing;
+    let last_quarter = peak_e(b - quarter, b);
+    let scale = step
+        .abs()
+        .max((r[a] - y[a]).abs())
+        .max(r[a].abs())
+        .max(judge.envelope_floor);
+    let swung_away = quarter >= 2
+        && b - a >= judge.envelope_min
+        && last_quarter > SWUNG_AWAY * scale
+        && last_quarter > NOT_DECAYING * peak_e(b - 2 * quarter, b - quarter);
+    let diverged = !finite || peak_e(a, b) > DIVERGED_ERROR || growing || swung_away;
     SegmentMetrics {
         start: ta,
         end: t[b - 1],
@@ -472,6 +499,53 @@ mod tests {
         };
         assert!(!compute_judged(&t, &r, &wobble, &u, h, &[100], floor).whole.diverged);
         assert!(compute_judged(&t, &r, &growing, &u, h, &[600], floor).segments[1].diverged);
+    }
+
+    #[test]
+    fn a_loop_swinging_at_a_bounded_error_far_from_its_set_point_has_diverged() {
+        let h = 0.05;
+        let n = 1200;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * h).collect();
+        let u = vec![0.0; n];
+        // r steps from 1 to 1.5 at k = 600; the error then swings between 0.5 and 10 at a
+        // constant amplitude (u between its limits): no growth, but 10 is 6.7 times the scale.
+        let r: Vec<f64> = (0..n).map(|k| if k < 600 { 1.0 } else { 1.5 }).collect();
+        let swinging: Vec<f64> = (0..n)
+            .map(|k| {
+                let e = if k < 600 {
+                    0.0
+                } else {
+                    5.25 - 4.75 * (0.5 * (k - 600) as f64).cos()
+                };
+                r[k] - e
+            })
+            .collect();
+        let m = compute(&t, &r, &swinging, &u, h, &[600]);
+        assert!(!m.segments[0].diverged && m.segments[1].diverged, "{:?}", m.segments);
+        // The same swing decaying by a third per quarter is a recovery under way.
+        let recovering: Vec<f64> = (0..n)
+            .map(|k| {
+                let e = if k < 600 {
+                    0.0
+                } else {
+                    let decay = (-((k - 600) as f64) / 150.0 * (1.5f64).ln()).exp();
+                    decay * (5.25 - 4.75 * (0.5 * (k - 600) as f64).cos())
+                };
+                r[k] - e
+            })
+            .collect();
+        assert!(!compute(&t, &r, &recovering, &u, h, &[600]).whole.diverged);
+        // At 2.5 times the scale (|r| = 1.5) it is a large error, not a divergence.
+        let bounded: Vec<f64> = (0..n)
+            .map(|k| {
+                r[k] - if k < 600 {
+                    0.0
+                } else {
+                    3.75 * (0.5 * (k - 600) as f64).sin()
+                }
+            })
+            .collect();
+        assert!(!compute(&t, &r, &bounded, &u, h, &[600]).whole.diverged);
     }
 
     #[test]

@@ -947,7 +947,7 @@ pub fn summary(report: &SimulateReport) -> String {
     } else {
         let _ = writeln!(
             s,
-            "DIVERGED: {} of {runs} runs have a segment whose loop diverged (non-finite, |e| > 1e3, or a growing error envelope):",
+            "DIVERGED: {} of {runs} runs have a segment whose loop diverged (non-finite, |e| > 1e3, a growing error envelope, or an error swung 3 times the loop's scale away and not decaying):",
             diverged.len()
         );
         for (seed, who) in diverged.iter().take(20) {
