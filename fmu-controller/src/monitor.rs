@@ -13,8 +13,12 @@
 //!   one: an unstable loop, caught while |e| is some 2.3 times the step, not 1e3. One rise is
 //!   not enough: the paper's plant switches (bumpless off, the new process at rest under the
 //!   old u) give healthy loops an overshoot of 2.8 times the set-point step, which then
-//!   decays. Nor does a half-wave more than 3 times the one before count as growth: a switch
-//!   kicks a loop by that much at once, an unstable loop grows less per half-wave;
+//!   decays. Nor does a half-wave more than 3 times the one before count as growth when the
+//!   controller's parameters changed with a jump of u since the last set-point change
+//!   (`note_kick`): a switch kicks a loop by that much at once. Without a kick it is growth,
+//!   the fastest there is (a cold start under a wrong model, the identified continuous
+//!   scenario's seed 2: half-waves 0.55, 3.6 and 10 with u between its limits, the monitor
+//!   silent while the rule held for every half-wave);
 //! - on **sustained oscillation**: `sustained` (10) half-waves above the floor since the last
 //!   set-point change, regular (the longest at most 3 times the shortest) and the last still at
 //!   least half the first of them: a loop that is at best barely stable, or in a limit cycle at the
@@ -58,6 +62,10 @@ const RUNAWAY_REPEAT: f64 = 4.0;
 /// inverse response takes e from the step's -0.3 to +1.3 and -7.4 before it settles; an
 /// unstable loop's half-waves grow by less (1.9 times each at a growth of 3.5 per period).
 const FORCED: f64 = 3.0;
+
+/// A half-wave below this many times the floor is no real excursion to grow from: one more
+/// than `FORCED` times it is forced, kick or not.
+const SUBSTANTIAL: f64 = 2.0;
 
 /// A run of `sustained` half-waves is sustained while its last peak is at least this
 /// fraction of its first.
@@ -148,6 +156,12 @@ pub struct Monitor {
     /// Zero crossings seen so far (the half-waves' boundaries, for a caller that averages
     /// over them).
     pub crossings: u64,
+    /// The controller's parameters changed with a jump of u since the last set-point change
+    /// (a forced half-wave is then no growth), and one is noted for the next sample.
+    #[serde(default)]
+    kicked: bool,
+    #[serde(default)]
+    kick_pending: bool,
 }
 
 impl Monitor {
@@ -173,6 +187,8 @@ impl Monitor {
             noise_count: 0,
             noise_next: 0,
             crossings: 0,
+            kicked: false,
+            kick_pending: false,
         }
     }
 
@@ -233,6 +249,14 @@ impl Monitor {
         self.recent = (self.recent + 1).min(2);
     }
 
+    /// The controller's parameters changed with a jump of u (not bumplessly): until the next
+    /// set-point change a half-wave more than `FORCED` times the one before is the kick's,
+    /// not growth. Noted for the next `observe`, which may bring the set-point change the
+    /// kick came with.
+    pub fn note_kick(&mut self) {
+        self.kick_pending = true;
+    }
+
     /// One sample of the loop: the acting error and the set-point. Returns the alarm, if the
     /// sample completes one (the chain then starts again).
     pub fn observe(&mut self, e: f64, r: f64) -> Option<Alarm> {
@@ -244,8 +268,12 @@ impl Monitor {
             self.r = r;
             self.started = true;
             self.recent = 0;
+            self.kicked = false;
             self.restart();
         }
+        // After the set-point change it came with (a plant switch is one, and its new
+        // schedule kicks u at the same sample).
+        self.kicked |= std::mem::take(&mut self.kick_pending);
         self.note_noise(e);
         let floor = self.floor();
         // A zero crossing with hysteresis: the sign changes only where |e| leaves the floor's
@@ -347,13 +375,23 @@ impl Monitor {
         if self.episode {
             return Some(Alarm::Growth);
         }
-        // A half-wave more than FORCED times the one before is forced (a plant switch's
-        // kick, an inverse response to it), not grown: the run starts there.
-        if current > FORCED * done[done.len() - 1] {
+        // After a kick, a half-wave more than FORCED times the one before is forced (a plant
+        // switch's kick, an inverse response to it), not grown: the run starts there. So is
+        // one after a half-wave below SUBSTANTIAL times the floor, kick or not: a growth
+        // multiplies a real excursion, and the floor's noise estimate (a median of 32
+        // samples) dips now and then, so that noise makes half-waves a little above it.
+        let forced = |before: f64| {
+            if self.kicked || before < SUBSTANTIAL * floor {
+                FORCED * before
+            } else {
+                f64::INFINITY
+            }
+        };
+        if current > forced(done[done.len() - 1]) {
             return None;
         }
         let mut first = done.len() - 1;
-        while first > 0 && done[first] > rise * done[first - 1] && done[first] <= FORCED * done[first - 1] {
+        while first > 0 && done[first] > rise * done[first - 1] && done[first] <= forced(done[first - 1]) {
             first -= 1;
         }
         let rises = done.len() - first; // the current half-wave's rise included
@@ -583,16 +621,47 @@ mod tests {
     /// so the growth that follows is one rise, not two: no alarm.
     #[test]
     fn a_switch_kick_through_an_inverse_response_is_not_growth() {
-        let mut m = Monitor::new(MonitorSettings::default());
-        m.observe(0.0, 1.708);
-        let peaks = [-0.30, 1.30, -7.4, 3.0, -1.2, 0.5, -0.2];
-        for (i, p) in peaks.iter().enumerate() {
-            // Each half-wave a half-sine of 2 s to its peak.
-            for k in 0..40 {
-                let e = p * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
-                assert_eq!(m.observe(e, 1.402), None, "half-wave {i}, sample {k}");
+        // The paper's switch to P4 with bumpless off: the new schedule kicks u at the
+        // set-point change, and e runs -0.3, 1.3, -7.4 before it decays. Without the kick
+        // the same half-waves are growth (a loop that grew by itself).
+        for kicked in [true, false] {
+            let mut m = Monitor::new(MonitorSettings::default());
+            m.observe(0.0, 1.708);
+            if kicked {
+                m.note_kick();
+            }
+            let peaks = [-0.30, 1.30, -7.4, 3.0, -1.2, 0.5, -0.2];
+            let mut alarms = Vec::new();
+            for (i, p) in peaks.iter().enumerate() {
+                // Each half-wave a half-sine of 2 s to its peak.
+                for k in 0..40 {
+                    let e = p * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
+                    alarms.extend(m.observe(e, 1.402).map(|a| (i, a)));
+                }
+            }
+            if kicked {
+                assert_eq!(alarms, [], "kicked");
+            } else {
+                assert_eq!(alarms.first(), Some(&(2, Alarm::Growth)), "not kicked: {alarms:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_kick_counts_until_the_next_set_point_change() {
+        // A kick at one set-point change does not excuse a forced half-wave after the next.
+        let mut m = Monitor::new(MonitorSettings::default());
+        m.observe(0.0, 1.0);
+        m.note_kick();
+        m.observe(0.0, 1.5);
+        let mut alarms = Vec::new();
+        for (i, p) in [0.5, -1.7, 5.5].iter().enumerate() {
+            for k in 0..40 {
+                let e = p * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
+                alarms.extend(m.observe(e, 2.0).map(|a| (i, a)));
+            }
+        }
+        assert_eq!(alarms.first(), Some(&(2, Alarm::Growth)), "{alarms:?}");
     }
 
     /// A new model at every sample (the estimator raising its delay while the response is

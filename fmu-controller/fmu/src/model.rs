@@ -670,6 +670,11 @@ impl FopidController {
                 c.match_output(e, before + derivative_after);
             } else {
                 c.set_params(target).map_err(|err| err.to_string())?;
+                // u jumps: the monitor takes a half-wave 3 times the one before for the
+                // kick's, not for growth, until the next set-point change.
+                if let Some(watch) = self.watch.as_mut() {
+                    watch.monitor.note_kick();
+                }
             }
         }
         Ok(c)
