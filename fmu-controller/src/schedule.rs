@@ -8,7 +8,7 @@ use crate::fo::Approximation;
 use crate::fopid::FopidParams;
 use crate::map::ScheduleMap;
 use crate::rbf::RbfNetwork;
-use crate::supervisor::{check_realized, order_failure, simc, LoopCheck, Requirements};
+use crate::supervisor::{check_realized, simc, structure_failure, LoopCheck, Requirements};
 use crate::tuning::CostSettings;
 use plant_science::SoptdModel;
 use serde::{Deserialize, Serialize};
@@ -186,8 +186,8 @@ impl Scheduler {
         let process = plant_science::Plant::Soptd(*m).process();
         let check = check_realized(&params, approximation, &process, h);
         let req = &self.maps.requirements;
-        let orders = order_failure(&params);
-        if !supervise || (out.in_domain && check.meets(req) && orders.is_none()) {
+        let refused = structure_failure(&params);
+        if !supervise || (out.in_domain && check.meets(req) && refused.is_none()) {
             return Decision {
                 params,
                 source: Source::Network,
@@ -196,8 +196,8 @@ impl Scheduler {
                 reason: String::new(),
             };
         }
-        let reason = if let (true, Some(orders)) = (out.in_domain, &orders) {
-            format!("the scheduled orders are refused: {orders}")
+        let reason = if let (true, Some(refused)) = (out.in_domain, &refused) {
+            format!("the scheduled parameters are refused: {refused}")
         } else if out.in_domain {
             format!("the scheduled loop fails the check: {}", check.failures(req))
         } else {

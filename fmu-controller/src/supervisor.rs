@@ -115,6 +115,24 @@ pub fn order_failure(p: &FopidParams) -> Option<String> {
     (!bad.is_empty()).then(|| bad.join(", "))
 }
 
+/// Why the supervisor refuses `p` whatever its loop check says, if it does: orders outside
+/// `ORDER_BOUNDS` (`order_failure`), or no integral action (Ki <= 0 or lambda <= 0). A loop
+/// without it can be stable with every margin and still never reach its set-point: the
+/// paper's own network, supervised, scheduled Kp = Ki = 0 on P1(35) in the continuous
+/// scenario, and the loop check called it stable (it was, with u held at zero).
+pub fn structure_failure(p: &FopidParams) -> Option<String> {
+    let integral = (!(p.ki > 0.0 && p.lambda > 0.0)).then(|| {
+        format!(
+            "Ki = {}, lambda = {}: no integral action, the loop would not reach its set-point",
+            p.ki, p.lambda
+        )
+    });
+    match (order_failure(p), integral) {
+        (Some(a), Some(b)) => Some(format!("{a}, {b}")),
+        (a, b) => a.or(b),
+    }
+}
+
 /// The radius of the counting contour minus 1 (see the module docs).
 const CONTOUR_MARGIN: f64 = 1e-7;
 /// Largest relative error of the log-linear interpolation of the delay-free loop response

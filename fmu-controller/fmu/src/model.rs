@@ -1382,6 +1382,36 @@ mod tests {
     }
 
     #[test]
+    fn the_supervisor_refuses_a_schedule_without_integral_action() {
+        // The paper's network schedules the PID with Ki = 0 on P1(34) (eq. 1's model of the
+        // training set): stable, and it would never reach a set-point. Supervised, the
+        // fallback is in force, with integral action; unsupervised (the paper's scheme) the
+        // network's answer stands.
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+        let reduced: Vec<serde_json::Value> =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("training-reduced.json")).unwrap()).unwrap();
+        let m = reduced
+            .iter()
+            .find(|p| p["family"] == 1 && p["parameter"] == 34.0)
+            .expect("P1(34) in data/training-reduced.json");
+        for supervisor in [true, false] {
+            let mut c = bench_controller_instantiated();
+            c.set_integer(vr::CONTROLLER_TYPE, 0).unwrap();
+            c.set_integer(vr::NETWORK, 1).unwrap();
+            c.set_boolean(vr::SUPERVISOR, supervisor).unwrap();
+            set_model(&mut c, ["K", "L", "tau1", "tau2"].map(|n| m[n].as_f64().unwrap()));
+            c.exit_initialization(0.0).unwrap();
+            let ki = c.get_real(vr::KI).unwrap();
+            let fallback = c.get_boolean(vr::FALLBACK).unwrap();
+            if supervisor {
+                assert!(fallback && ki > 0.0, "supervised: fallback {fallback}, Ki {ki}");
+            } else {
+                assert!(!fallback && ki == 0.0, "the paper's network gives Ki = {ki} here");
+            }
+        }
+    }
+
+    #[test]
     fn the_monitor_acts_before_a_wrong_model_destabilizes_the_loop() {
         // The model check passes (it sees only the model it was handed), the real loop is
         // unstable: K x 0.2 (gains 5x too high), and a process whose delay is 5 times the
