@@ -441,6 +441,12 @@ impl Gate {
         }
     }
 
+    /// The noise levels have had their priming samples: until then they are no measure of
+    /// y's noise.
+    fn primed(&self) -> bool {
+        self.samples > Self::PRIMING + 2
+    }
+
     fn level(level: f64, d2: f64, samples: u64, a: f64) -> f64 {
         let d2 = d2.abs();
         if samples <= Self::PRIMING {
@@ -466,7 +472,7 @@ impl Gate {
         self.y_prev = [self.y_prev[1], y];
         self.u_prev = [self.u_prev[1], u];
         self.peak = activity.max(self.peak * (-h / Self::PEAK_TIME).exp());
-        if self.samples <= Self::PRIMING + 2 {
+        if !self.primed() {
             return false;
         }
         // The filtered derivative of white noise of sd s sampled at h: sd s (h w^3 / 16)^0.5.
@@ -992,6 +998,15 @@ impl Estimator {
         }
         let a = *a;
         let expected = a.expected;
+        // Until the noise level is primed (the gate's first samples, 1 s) y's noise cannot be
+        // told from a response: taken as one, the difference of two noise samples ended the
+        // start's watch at its first sample, and a cold start under noise kept the initial
+        // model's 0.5 s delay while a slow process had not answered (the continuous scenario
+        // with noise, 10 of its 14 divergences: the initial gains wound u up to 4.7 times
+        // what P1(21) needed before y moved, and the loop swung between u's limits).
+        if !self.gate.primed() {
+            return;
+        }
         let moved = (y - a.y0).abs() > seen.max(0.01 * expected);
         let p = self.published;
         let (l0, small, large) = a.before.unwrap_or((p.l, p.tau1.min(p.tau2), p.tau1.max(p.tau2)));

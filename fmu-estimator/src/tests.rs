@@ -457,6 +457,32 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
     assert!((m.tau2 - 0.4).abs() < 0.05 && (m.tau1 - 1.2).abs() < 0.05, "{m:?}");
 }
 
+/// A cold start: the loop's first set-point (0.548) under the initial model, noise of sd
+/// 0.01 on y, and a slow process (P1(21)) that does not answer for 10 s while the initial
+/// model's PI winds u up. 8 s in, the published delay is raised. Before the noise level was
+/// primed, the difference of two noise samples ended the watch at the first sample as a
+/// response, and the initial 0.5 s delay stayed in force (the continuous scenario with noise,
+/// seed 2).
+#[test]
+fn a_cold_start_under_noise_raises_the_delay_while_the_response_is_awaited() {
+    for (noise, seed) in [(0.01, 2), (0.01, 3), (0.0, 0)] {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+        let h = 0.05;
+        for k in 0..=160 {
+            let t = k as f64 * h;
+            let u = 0.675 + 0.27 * t;
+            est.sample_with_setpoint(t, u, noise * normal(&mut rng), 0.548).unwrap();
+        }
+        let m = est.model();
+        assert!(
+            m.l > 5.0,
+            "noise {noise}, seed {seed}: 8 s in, no response yet, the published delay is {}",
+            m.l
+        );
+    }
+}
+
 /// A raised delay is a bound from one experiment's late response, not an identified model:
 /// the next set-point change starts from the model before the raise, and its own watch raises
 /// the delay again while the response is still late. Kept until a valid fit, the cautious
