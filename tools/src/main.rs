@@ -168,7 +168,10 @@ distribution over the seeds.
 
 A run diverges when, in some segment, a value is not finite, |e| exceeds 1e3, or the error's
 envelope grows (the peak |e| of the segment's last quarter exceeds twice the larger of the
-peak before it and the set-point step). Diverged runs are listed in the summary and
+peak before it and the set-point step), or the error has swung away (that peak exceeds 3
+times the largest of the set-point step, |e| at the segment's start and |r|, and is not down
+by 10 % from the quarter before: a loop swinging between the actuator's limits at a bounded
+error). Diverged runs are listed in the summary and
 flagged in the JSON (\"diverged\" of each segment and of the whole run).
 
 Exit status: 0 on success, 1 when an FMU stopped a run, 2 on bad input (the message says what

@@ -1316,6 +1316,18 @@ mod tests {
         }
     }
 
+    /// Eq. 1's SOPTD model {K, L, tau1, tau2} of a training plant (data/training-reduced.json).
+    fn training_reduced(family: i64, parameter: f64) -> [f64; 4] {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
+        let reduced: Vec<serde_json::Value> =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("training-reduced.json")).unwrap()).unwrap();
+        let m = reduced
+            .iter()
+            .find(|p| p["family"] == family && p["parameter"] == parameter)
+            .unwrap_or_else(|| panic!("P{family}({parameter}) in data/training-reduced.json"));
+        ["K", "L", "tau1", "tau2"].map(|n| m[n].as_f64().unwrap())
+    }
+
     /// The test bench's controller (the shipped map) handed P1(12)'s SOPTD model of eq. 1
     /// (the training set's) with its gain times `k_factor`, in a loop with P1(12) itself, or
     /// with that SOPTD model with its delay times `delay_factor` when that is not 1: a unit
@@ -1324,17 +1336,10 @@ mod tests {
     /// back-off and the warnings.
     fn wrong_model(k_factor: f64, delay_factor: f64, monitor: bool, fractional: bool) -> (f64, f64, f64, f64, usize) {
         use plant_science::{Family, Plant, ProcessSimulator};
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
-        let reduced: Vec<serde_json::Value> =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("training-reduced.json")).unwrap()).unwrap();
-        let m = reduced
-            .iter()
-            .find(|p| p["family"] == 1 && p["parameter"] == 12.0)
-            .expect("P1(12) in data/training-reduced.json");
         let mut c = bench_controller_instantiated();
         c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
         c.set_boolean(vr::MONITOR, monitor).unwrap();
-        let [k, l, tau1, tau2] = ["K", "L", "tau1", "tau2"].map(|n| m[n].as_f64().unwrap());
+        let [k, l, tau1, tau2] = training_reduced(1, 12.0);
         set_model(&mut c, [k * k_factor, l, tau1, tau2]);
         c.exit_initialization(0.0).unwrap();
         c.take_messages();
@@ -1387,19 +1392,12 @@ mod tests {
         // training set): stable, and it would never reach a set-point. Supervised, the
         // fallback is in force, with integral action; unsupervised (the paper's scheme) the
         // network's answer stands.
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
-        let reduced: Vec<serde_json::Value> =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("training-reduced.json")).unwrap()).unwrap();
-        let m = reduced
-            .iter()
-            .find(|p| p["family"] == 1 && p["parameter"] == 34.0)
-            .expect("P1(34) in data/training-reduced.json");
         for supervisor in [true, false] {
             let mut c = bench_controller_instantiated();
             c.set_integer(vr::CONTROLLER_TYPE, 0).unwrap();
             c.set_integer(vr::NETWORK, 1).unwrap();
             c.set_boolean(vr::SUPERVISOR, supervisor).unwrap();
-            set_model(&mut c, ["K", "L", "tau1", "tau2"].map(|n| m[n].as_f64().unwrap()));
+            set_model(&mut c, training_reduced(1, 34.0));
             c.exit_initialization(0.0).unwrap();
             let ki = c.get_real(vr::KI).unwrap();
             let fallback = c.get_boolean(vr::FALLBACK).unwrap();
