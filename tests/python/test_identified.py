@@ -4,8 +4,8 @@ model unconnected). One realization that the 100-seed measurement (identified_ru
 in the README) found healthy: both controllers' runs end with exit status 0 (no divergence
 flagged) and at every segment's end the identified K is within 10 % of eq. 1's reduction of
 the process then running. The 100-seed figures are reported in the README, not asserted
-(ITAE over the paper oracle's, grid: medians 1.060 PID, 1.055 FOPID, no seed diverging, and
-none with noise either; in the continuous scenario 1 without noise, 5 with, and the medians
+(ITAE over the paper oracle's, grid: medians 1.046 PID, 1.090 FOPID, no seed diverging, and
+none with noise either; in the continuous scenario 1 without noise, 4 with, and the medians
 above issue 19's 1.10)."""
 
 import csv
