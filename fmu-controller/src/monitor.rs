@@ -15,7 +15,8 @@
 //!   old u) give healthy loops an overshoot of 2.8 times the set-point step, which then
 //!   decays. Nor does a half-wave more than 3 times the one before count as growth when the
 //!   controller's parameters changed with a jump of u since the last set-point change
-//!   (`note_kick`): a switch kicks a loop by that much at once. Without a kick it is growth,
+//!   (`note_kick`), a switch kicks a loop by that much at once, or when the half-wave before
+//!   was below twice the floor, no real excursion. Otherwise it is growth,
 //!   the fastest there is (a cold start under a wrong model, the identified continuous
 //!   scenario's seed 2: half-waves 0.55, 3.6 and 10 with u between its limits, the monitor
 //!   silent while the rule held for every half-wave);
@@ -157,9 +158,11 @@ pub struct Monitor {
     /// over them).
     pub crossings: u64,
     /// The controller's parameters changed with a jump of u since the last set-point change
-    /// (a forced half-wave is then no growth), and one is noted for the next sample.
+    /// (a forced half-wave is then no growth).
     #[serde(default)]
     kicked: bool,
+    /// A jump noted by `note_kick`, taken in at the next sample (after the set-point change
+    /// that sample may bring).
     #[serde(default)]
     kick_pending: bool,
 }
@@ -494,9 +497,9 @@ mod tests {
     #[test]
     fn after_a_growth_alarm_runaway_waits_for_its_own_threshold() {
         // A settled loop at r = 1.852, a step to 1.456 (-0.396) and two half-waves of 0.4 and
-        // 0.45, a third that passes 0.6 (growth fires), then e
-        // runs monotonically to -12 (the process following a held u): 4 times the growth
-        // alarm's |e| is no runaway; 30 times the scale (|r| = 1.456) is.
+        // 0.45, a third that passes 0.6 (growth fires), then e runs monotonically to -12 (the
+        // process following a held u): 4 times the growth alarm's |e| is no runaway; 30 times
+        // the scale (|r| = 1.456) is.
         let mut m = Monitor::new(MonitorSettings::default());
         let r = 1.456;
         for _ in 0..10 {

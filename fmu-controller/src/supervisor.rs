@@ -118,8 +118,9 @@ pub fn order_failure(p: &FopidParams) -> Option<String> {
 /// Why the supervisor refuses `p` whatever its loop check says, if it does: orders outside
 /// `ORDER_BOUNDS` (`order_failure`), or no integral action (Ki <= 0 or lambda <= 0). A loop
 /// without it can be stable with every margin and still never reach its set-point: the
-/// paper's own network, supervised, scheduled Kp = Ki = 0 on P1(35) in the continuous
-/// scenario, and the loop check called it stable (it was, with u held at zero).
+/// paper's own network gives the PID Ki = 0 on P1(34) to P1(38), and supervised in the
+/// continuous scenario it ran on P1(35) with Kp = Ki = 0: the loop check called it stable
+/// (it was: u was the derivative's alone) and y fell to 0.
 pub fn structure_failure(p: &FopidParams) -> Option<String> {
     let integral = (!(p.ki > 0.0 && p.lambda > 0.0)).then(|| {
         format!(

@@ -1002,8 +1002,8 @@ impl Estimator {
         // told from a response: taken as one, the difference of two noise samples ended the
         // start's watch at its first sample, and a cold start under noise kept the initial
         // model's 0.5 s delay while a slow process had not answered (the continuous scenario
-        // with noise, 10 of its 14 divergences: the initial gains wound u up to 4.7 times
-        // what P1(21) needed before y moved, and the loop swung between u's limits).
+        // with noise, 10 of its 14 divergences: the initial gains wound u up to 4.7, 8.6
+        // times what P1(21) needed, before y moved, and the loop swung between u's limits).
         if !self.gate.primed() {
             return;
         }
