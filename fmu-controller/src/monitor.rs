@@ -19,7 +19,7 @@
 //!   was below twice the floor, no real excursion. Otherwise it is growth,
 //!   the fastest there is (a cold start under a wrong model, the identified continuous
 //!   scenario's seed 2: half-waves 0.55, 3.6 and 10 with u between its limits, the monitor
-//!   silent while the rule held for every half-wave);
+//!   silent, since the run started at the forced 3.6 and 10 was one rise);
 //! - on **sustained oscillation**: `sustained` (10) half-waves above the floor since the last
 //!   set-point change, regular (the longest at most 3 times the shortest) and the last still at
 //!   least half the first of them: a loop that is at best barely stable, or in a limit cycle at the
