@@ -618,6 +618,19 @@ mod tests {
         assert!(e < 0.2, "fired at |e| = {e}");
     }
 
+    /// Feeds `m` one half-wave per peak, each a half-sine of 40 samples (2 s) to its peak, at
+    /// the set-point `r`; returns the alarms with the index of the half-wave they came in.
+    fn half_waves(m: &mut Monitor, peaks: &[f64], r: f64) -> Vec<(usize, Alarm)> {
+        let mut alarms = Vec::new();
+        for (i, p) in peaks.iter().enumerate() {
+            for k in 0..40 {
+                let e = p * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
+                alarms.extend(m.observe(e, r).map(|a| (i, a)));
+            }
+        }
+        alarms
+    }
+
     /// The paper's scenario, seed 3 (continuous, bumpless off): the switch to P4 kicks u from
     /// 1.7 to 11, and P4's inverse response takes e from the step's -0.30 to +1.30 and -7.4,
     /// then the loop settles. The second half-wave is forced (more than 3 times the first),
@@ -633,15 +646,7 @@ mod tests {
             if kicked {
                 m.note_kick();
             }
-            let peaks = [-0.30, 1.30, -7.4, 3.0, -1.2, 0.5, -0.2];
-            let mut alarms = Vec::new();
-            for (i, p) in peaks.iter().enumerate() {
-                // Each half-wave a half-sine of 2 s to its peak.
-                for k in 0..40 {
-                    let e = p * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
-                    alarms.extend(m.observe(e, 1.402).map(|a| (i, a)));
-                }
-            }
+            let alarms = half_waves(&mut m, &[-0.30, 1.30, -7.4, 3.0, -1.2, 0.5, -0.2], 1.402);
             if kicked {
                 assert_eq!(alarms, [], "kicked");
             } else {
@@ -657,13 +662,7 @@ mod tests {
         m.observe(0.0, 1.0);
         m.note_kick();
         m.observe(0.0, 1.5);
-        let mut alarms = Vec::new();
-        for (i, p) in [0.5, -1.7, 5.5].iter().enumerate() {
-            for k in 0..40 {
-                let e = p * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
-                alarms.extend(m.observe(e, 2.0).map(|a| (i, a)));
-            }
-        }
+        let alarms = half_waves(&mut m, &[0.5, -1.7, 5.5], 2.0);
         assert_eq!(alarms.first(), Some(&(2, Alarm::Growth)), "{alarms:?}");
     }
 

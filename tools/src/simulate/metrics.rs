@@ -507,44 +507,23 @@ mod tests {
         let n = 1200;
         let t: Vec<f64> = (0..n).map(|k| k as f64 * h).collect();
         let u = vec![0.0; n];
-        // r steps from 1 to 1.5 at k = 600; the error then swings between 0.5 and 10 at a
-        // constant amplitude (u between its limits): no growth, but 10 is 6.7 times the scale.
+        // r steps from 1 to 1.5 at k = 600; y = r - e, with e(j) from the step's j-th sample on.
         let r: Vec<f64> = (0..n).map(|k| if k < 600 { 1.0 } else { 1.5 }).collect();
-        let swinging: Vec<f64> = (0..n)
-            .map(|k| {
-                let e = if k < 600 {
-                    0.0
-                } else {
-                    5.25 - 4.75 * (0.5 * (k - 600) as f64).cos()
-                };
-                r[k] - e
-            })
-            .collect();
-        let m = compute(&t, &r, &swinging, &u, h, &[600]);
+        let output = |e: &dyn Fn(f64) -> f64| -> Vec<f64> {
+            (0..n)
+                .map(|k| r[k] - if k < 600 { 0.0 } else { e((k - 600) as f64) })
+                .collect()
+        };
+        // The error swings between 0.5 and 10 at a constant amplitude (u between its limits):
+        // no growth, but 10 is 6.7 times the scale.
+        let swing = |j: f64| 5.25 - 4.75 * (0.5 * j).cos();
+        let m = compute(&t, &r, &output(&swing), &u, h, &[600]);
         assert!(!m.segments[0].diverged && m.segments[1].diverged, "{:?}", m.segments);
         // The same swing decaying by a third per quarter is a recovery under way.
-        let recovering: Vec<f64> = (0..n)
-            .map(|k| {
-                let e = if k < 600 {
-                    0.0
-                } else {
-                    let decay = (-((k - 600) as f64) / 150.0 * (1.5f64).ln()).exp();
-                    decay * (5.25 - 4.75 * (0.5 * (k - 600) as f64).cos())
-                };
-                r[k] - e
-            })
-            .collect();
+        let recovering = output(&|j| (-j / 150.0 * (1.5f64).ln()).exp() * swing(j));
         assert!(!compute(&t, &r, &recovering, &u, h, &[600]).whole.diverged);
         // At 2.5 times the scale (|r| = 1.5) it is a large error, not a divergence.
-        let bounded: Vec<f64> = (0..n)
-            .map(|k| {
-                r[k] - if k < 600 {
-                    0.0
-                } else {
-                    3.75 * (0.5 * (k - 600) as f64).sin()
-                }
-            })
-            .collect();
+        let bounded = output(&|j| 3.75 * (0.5 * j).sin());
         assert!(!compute(&t, &r, &bounded, &u, h, &[600]).whole.diverged);
     }
 
