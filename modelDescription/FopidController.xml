@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{dfa7ed04-ee13-a89a-fb6c-aac6807efb93}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{f1c528ce-4a4c-5714-bffa-47b279301776}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FopidController" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -174,7 +174,7 @@
       <Integer min="-1" max="1" start="1"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="monitor" valueReference="46" causality="parameter" variability="fixed" description="Performance monitor: watch the control error for a growing or sustained oscillation and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change">
+    <ScalarVariable name="monitor" valueReference="46" causality="parameter" variability="fixed" description="Performance monitor: watch the control error for a growing or sustained oscillation, and u for a limit cycle between its limits, and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 41 -->

@@ -32,6 +32,11 @@
 //!   Healthy loops of the paper's continuous scenario reach 16 times (its plant switches
 //!   with bumpless off; 40 seeds), and at 10 times the monitor fired in 16 of 729 healthy
 //!   segments.
+//! - on a **limit cycle**: u swinging from one actuator limit to the other `LIMIT_SWINGS` (8)
+//!   times since the last set-point change (and again after as many more), when the caller
+//!   says where u is (`observe_actuator`): a relay-like oscillation at the limits can keep e on
+//!   one side of zero, where the half-wave tests see nothing (the identified continuous
+//!   scenario's seed 77: u between -10 and 10 every 0.75 s for 64 s, e between 0.57 and 1.47).
 //!
 //! Once it has fired, the monitor is in an **episode** (until `end_episode`, a new model):
 //! the loop was found unstable, so any half-wave that grows beyond the one before fires
@@ -54,6 +59,11 @@ use serde::{Deserialize, Serialize};
 
 /// Half-wave peaks kept (the growth test looks at a run of at most this many).
 pub const PEAKS: usize = 16;
+
+/// Swings of u from one actuator limit to the other since the last set-point change that
+/// fire: four periods of a limit cycle at the limits. A healthy transient's kick and
+/// overshoot reach each limit once or twice.
+pub const LIMIT_SWINGS: usize = 8;
 
 /// After an alarm, the factor on |e| at which runaway fires again.
 const RUNAWAY_REPEAT: f64 = 4.0;
@@ -117,6 +127,18 @@ pub enum Alarm {
     Growth,
     Sustained,
     Runaway,
+    /// u swings between the actuator's limits (`LIMIT_SWINGS` times since the last
+    /// set-point change).
+    LimitCycle,
+}
+
+/// Where u is against the actuator's limits, as the caller that limits it knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Actuator {
+    /// Within its limits, or not limited.
+    Free,
+    AtMin,
+    AtMax,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -165,6 +187,18 @@ pub struct Monitor {
     /// that sample may bring).
     #[serde(default)]
     kick_pending: bool,
+    /// The limit u was at last since the last set-point change (-1 the lower, 1 the upper,
+    /// 0 none yet).
+    #[serde(default)]
+    limit: i8,
+    /// Swings from one limit to the other since the last set-point change or limit-cycle
+    /// alarm.
+    #[serde(default)]
+    swings: usize,
+    /// Swings seen so far (the limit cycle's half-periods' boundaries, for a caller that
+    /// averages over them).
+    #[serde(default)]
+    pub swing_count: u64,
 }
 
 impl Monitor {
@@ -192,10 +226,15 @@ impl Monitor {
             crossings: 0,
             kicked: false,
             kick_pending: false,
+            limit: 0,
+            swings: 0,
+            swing_count: 0,
         }
     }
 
     fn restart(&mut self) {
+        self.limit = 0;
+        self.swings = 0;
         self.sign = 0;
         self.peak = 0.0;
         self.length = 0;
@@ -263,6 +302,14 @@ impl Monitor {
     /// One sample of the loop: the acting error and the set-point. Returns the alarm, if the
     /// sample completes one (the chain then starts again).
     pub fn observe(&mut self, e: f64, r: f64) -> Option<Alarm> {
+        self.observe_actuator(e, r, Actuator::Free)
+    }
+
+    /// `observe`, with where u is against its limits: a limit cycle between them is seen
+    /// even when e never crosses zero (the identified continuous scenario's seed 77: Kp 8.5
+    /// and Kd 43 on P2(0.67) swung u between -10 and 10 every 0.75 s for 64 s, with e between
+    /// 0.57 and 1.47, so the half-wave tests had nothing to compare).
+    pub fn observe_actuator(&mut self, e: f64, r: f64, actuator: Actuator) -> Option<Alarm> {
         if !(e.is_finite() && r.is_finite()) {
             return None;
         }
@@ -310,6 +357,18 @@ impl Monitor {
         self.sign = s;
         self.peak = self.peak.max(e.abs());
         self.length = self.length.saturating_add(1);
+        let side = match actuator {
+            Actuator::Free => 0,
+            Actuator::AtMin => -1,
+            Actuator::AtMax => 1,
+        };
+        if side != 0 && side != self.limit {
+            if self.limit != 0 {
+                self.swings += 1;
+                self.swing_count += 1;
+            }
+            self.limit = side;
+        }
         let scale = self.scale();
         // Before any alarm of this chain at `runaway` times the scale; after one at
         // RUNAWAY_REPEAT times the |e| it fired at.
@@ -320,6 +379,9 @@ impl Monitor {
         };
         let alarm = if scale > 0.0 && e.abs() > runaway_at {
             Some(Alarm::Runaway)
+        } else if self.swings >= LIMIT_SWINGS {
+            // Not once per half-wave: a limit cycle about an offset has no zero crossings.
+            Some(Alarm::LimitCycle)
         } else if self.fired {
             None
         } else {
@@ -343,6 +405,8 @@ impl Monitor {
             if a == Alarm::Sustained {
                 self.above = 0;
             }
+            // A cycle that goes on after the corrective action fires again after as many.
+            self.swings = 0;
         }
         alarm
     }
@@ -664,6 +728,67 @@ mod tests {
         m.observe(0.0, 1.5);
         let alarms = half_waves(&mut m, &[0.5, -1.7, 5.5], 2.0);
         assert_eq!(alarms.first(), Some(&(2, Alarm::Growth)), "{alarms:?}");
+    }
+
+    /// Feeds `m` a relay-like limit cycle: u at `max` for 15 samples, at `min` for 15, for
+    /// `periods` periods, with e between 0.57 and 1.47 (never crossing zero) at r = 1.788;
+    /// returns the alarms with the sample they came in.
+    fn limit_cycle(m: &mut Monitor, periods: usize) -> Vec<(usize, Alarm)> {
+        let mut alarms = Vec::new();
+        for k in 0..30 * periods {
+            let e = 1.02 + 0.45 * (std::f64::consts::PI * k as f64 / 15.0).sin();
+            let at = if (k / 15) % 2 == 0 {
+                Actuator::AtMax
+            } else {
+                Actuator::AtMin
+            };
+            alarms.extend(m.observe_actuator(e, 1.788, at).map(|a| (k, a)));
+        }
+        alarms
+    }
+
+    /// The identified continuous scenario's seed 77: u between its limits every 0.75 s, e on
+    /// one side of zero. The half-wave tests see nothing (no alarm when the monitor is not
+    /// told where u is); the limit cycle fires at the eighth swing and again after eight more.
+    #[test]
+    fn a_limit_cycle_at_the_actuator_limits_fires_without_zero_crossings() {
+        let mut blind = Monitor::new(MonitorSettings::default());
+        blind.observe(0.0, 0.773);
+        let mut cycles = 0;
+        for k in 0..600 {
+            let e = 1.02 + 0.45 * (std::f64::consts::PI * k as f64 / 15.0).sin();
+            cycles += blind.observe(e, 1.788).is_some() as usize;
+        }
+        assert_eq!(cycles, 0, "without the actuator's side");
+        let mut m = Monitor::new(MonitorSettings::default());
+        m.observe(0.0, 0.773);
+        let alarms = limit_cycle(&mut m, 10);
+        // The first swing is at sample 15, the eighth at 8 x 15 = 120, the sixteenth at 240.
+        assert_eq!(alarms.first(), Some(&(120, Alarm::LimitCycle)), "{alarms:?}");
+        assert_eq!(alarms.get(1), Some(&(240, Alarm::LimitCycle)), "{alarms:?}");
+        assert_eq!(m.swing_count, 19);
+    }
+
+    #[test]
+    fn a_transient_that_touches_each_limit_a_few_times_makes_no_alarm() {
+        // A step's kick to the upper limit, an overshoot to the lower, and back three times
+        // (7 swings), then a set-point change: the count starts again, and 7 more make none.
+        let mut m = Monitor::new(MonitorSettings::default());
+        m.observe(0.0, 1.0);
+        let mut alarms = Vec::new();
+        for r in [1.5, 0.8] {
+            for k in 0..8 * 15 {
+                let e = 0.3 * (-0.01 * k as f64).exp() * (std::f64::consts::PI * k as f64 / 15.0).cos();
+                let at = if (k / 15) % 2 == 0 {
+                    Actuator::AtMax
+                } else {
+                    Actuator::AtMin
+                };
+                alarms.extend(m.observe_actuator(e, r, at));
+            }
+        }
+        assert_eq!(alarms, []);
+        assert_eq!(m.swing_count, 14);
     }
 
     /// A new model at every sample (the estimator raising its delay while the response is

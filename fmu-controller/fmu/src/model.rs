@@ -35,7 +35,7 @@
 use controller_science::fo::{Approximation, Settle, MAX_ORDER};
 use controller_science::fopid::{Fopid, FopidParams, Limits};
 use controller_science::measured::{MeasuredSchedule, NODES};
-use controller_science::monitor::{Alarm, Monitor, MonitorSettings};
+use controller_science::monitor::{Actuator, Alarm, Monitor, MonitorSettings};
 use controller_science::sampling::SampleClock;
 use controller_science::schedule::{Decision, MapScheduler, Network, RbfScheduler, Scheduler, Source};
 use fmi2_slave::{
@@ -188,7 +188,7 @@ fmi2_slave::variables! {
             .describe("1 = reverse acting (u rises while y is below r: a process whose output rises with u, K > 0), -1 = direct acting (a process whose output falls as u rises, K < 0: cooling, a valve that closes on signal)"),
         MONITOR = 46 => Variable::named("monitor", Boolean, Parameter, Fixed)
             .start(0.0)
-            .describe("Performance monitor: watch the control error for a growing or sustained oscillation and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change"),
+            .describe("Performance monitor: watch the control error for a growing or sustained oscillation, and u for a limit cycle between its limits, and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change"),
         MONITOR_ALARM = 47 => Variable::named("monitorAlarm", Boolean, Output, Discrete)
             .depends_on(&[])
             .describe("The performance monitor fired: the gains in force are the schedule's times monitorBackoff"),
@@ -268,6 +268,15 @@ const BACKOFF_STEP: f64 = 0.25;
 /// The smallest factor the monitor puts on the gains (four alarms).
 const MIN_BACKOFF: f64 = 1.0 / 256.0;
 
+/// Where a corrective action of the monitor puts the unlimited u.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Hold {
+    /// u as a whole: the back-off's end, u as it is.
+    Whole(f64),
+    /// u less the derivative's share: an alarm, the oscillation's midline.
+    Midline(f64),
+}
+
 /// The performance monitor's state in the controller: what it has seen and the factor on
 /// the gains it set.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -276,11 +285,13 @@ struct Watch {
     backoff: f64,
     /// The SOPTD inputs the back-off was set under: new ones (a new model) end the episode.
     soptd: [f64; 4],
-    /// Sum and count of u over the current half-wave of e and over the one before: their
-    /// mean is the oscillation's midline, where u is put at an alarm.
-    current: (f64, u32),
-    previous: (f64, u32),
-    crossings: u64,
+    /// u's mean over the last two half-waves of e: the oscillation's midline, where u is put
+    /// at an alarm.
+    half_waves: Midline,
+    /// u's mean over the last two swings between the actuator's limits (one period of a
+    /// limit cycle), where u is put at a limit-cycle alarm: e may never cross zero there.
+    #[serde(default)]
+    swings: Midline,
 }
 
 impl Watch {
@@ -289,15 +300,56 @@ impl Watch {
             monitor: Monitor::new(MonitorSettings::default()),
             backoff: 1.0,
             soptd,
-            current: (0.0, 0),
-            previous: (0.0, 0),
-            crossings: 0,
+            half_waves: Midline::default(),
+            swings: Midline::default(),
+        }
+    }
+}
+
+/// The mean of u over the intervals between boundaries the monitor counts (its zero
+/// crossings of e, or its swings between the limits).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct Midline {
+    /// Sum and count of u over the current interval, the one before and the one before that.
+    current: (f64, u32),
+    previous: (f64, u32),
+    #[serde(default)]
+    earlier: (f64, u32),
+    /// The monitor's count of boundaries at the current interval's start.
+    boundaries: u64,
+}
+
+impl Midline {
+    /// One sample of u, with the monitor's count of boundaries so far.
+    fn note(&mut self, boundaries: u64, u: f64) {
+        if boundaries != self.boundaries {
+            self.boundaries = boundaries;
+            self.earlier = self.previous;
+            self.previous = self.current;
+            self.current = (0.0, 0);
+        }
+        if u.is_finite() {
+            self.current.0 += u;
+            self.current.1 = self.current.1.saturating_add(1);
         }
     }
 
-    /// The mean of u over the last two half-waves (None before any sample).
-    fn midline(&self) -> Option<f64> {
-        let (s, n) = (self.current.0 + self.previous.0, self.current.1 + self.previous.1);
+    /// The mean of u over the current interval and the one before (None before any sample):
+    /// a growth alarm comes within a half-wave.
+    fn mean(&self) -> Option<f64> {
+        Self::mean_of(self.current, self.previous)
+    }
+
+    /// The mean of u over the two intervals completed before the current one: a limit-cycle
+    /// alarm comes at a swing, the current interval's first sample, and the two before it are
+    /// one period (with the current one, half a period at one limit and a sample: y went to
+    /// -6.5 for a set-point of 1.79).
+    fn last_period(&self) -> Option<f64> {
+        Self::mean_of(self.previous, self.earlier).or_else(|| self.mean())
+    }
+
+    fn mean_of(a: (f64, u32), b: (f64, u32)) -> Option<f64> {
+        let (s, n) = (a.0 + b.0, a.1 + b.1);
         (n > 0).then(|| s / n as f64)
     }
 }
@@ -629,9 +681,9 @@ impl FopidController {
         self.refresh_holding(None)
     }
 
-    /// `refresh`; with `hold`, a parameter change puts the unlimited u there (the monitor's
-    /// corrective actions) whatever `bumpless` says.
-    fn refresh_holding(&mut self, hold: Option<f64>) -> Result<&mut Fopid, String> {
+    /// `refresh`; with `hold`, a parameter change puts the unlimited u where it says (the
+    /// monitor's corrective actions) whatever `bumpless` says.
+    fn refresh_holding(&mut self, hold: Option<Hold>) -> Result<&mut Fopid, String> {
         let target = self.target_params();
         let e = self.acting_error();
         // Scheduled on w, the parameters move with every sample of w: always bumpless; and
@@ -651,11 +703,25 @@ impl FopidController {
             // the integral for good (the model switching to P1(20) at a step, Kd 0.11 ->
             // 0.81, wound u to -7.9 and the loop diverged). The derivative's change then
             // bumps u and decays. Scheduled on w, the parameters move a little every sample
-            // and the whole u is matched (a step of w moves no u). A hold (the monitor's)
-            // is where the whole u goes.
-            let spare_derivative = hold.is_none() && self.settings.scheduling_source == 0;
-            let derivative_before = if spare_derivative { c.derivative_term(e) } else { 0.0 };
-            let before = hold.unwrap_or_else(|| c.unlimited_output(e)) - derivative_before;
+            // and the whole u is matched (a step of w moves no u). The back-off's end is
+            // where the whole u goes; an alarm's midline is where u goes less the
+            // derivative's share: the derivative of an oscillating error swings about zero,
+            // and matched at the alarm's sample its snapshot stayed in the integral (Kd 43 in
+            // a limit cycle on P2(0.67), a set-point of 1.79: y fell to -1.1 after the alarm,
+            // with the derivative spared to -0.09).
+            let spare_derivative = match hold {
+                None => self.settings.scheduling_source == 0,
+                Some(Hold::Whole(_)) => false,
+                Some(Hold::Midline(_)) => true,
+            };
+            let derivative_before = match hold {
+                None if spare_derivative => c.derivative_term(e),
+                _ => 0.0,
+            };
+            let before = match hold {
+                None => c.unlimited_output(e),
+                Some(Hold::Whole(u) | Hold::Midline(u)) => u,
+            } - derivative_before;
             if bumpless || hold.is_some() {
                 // A new SOPTD model is a jump: the operators whose order changes start at
                 // rest (the old realization's states are no rest under the new one). On w
@@ -682,11 +748,12 @@ impl FopidController {
 
     /// The performance monitor's sample: on an alarm the gains in force are multiplied by
     /// `BACKOFF_STEP` (at most down to `MIN_BACKOFF`), one warning per episode; new SOPTD inputs (a new model,
-    /// scheduling on them) end the episode. Returns the u a change of the back-off holds:
-    /// the oscillation's midline at an alarm, u as it is when the back-off ends (the gains
-    /// return bumplessly, or the integral, grown to hold u under the smaller gains, would kick
-    /// u by their ratio).
-    fn watch_loop(&mut self, e: f64, u: f64) -> Option<f64> {
+    /// scheduling on them) end the episode. Returns where a change of the back-off puts u:
+    /// at an alarm the oscillation's midline (over e's last two half-waves, or a limit
+    /// cycle's last period between u's limits) less the derivative's share, when the back-off
+    /// ends u as it is (the gains return bumplessly, or the integral, grown to hold u under
+    /// the smaller gains, would kick u by their ratio).
+    fn watch_loop(&mut self, e: f64, u: f64) -> Option<Hold> {
         if !self.settings.monitor {
             return None;
         }
@@ -694,11 +761,15 @@ impl FopidController {
         let soptd = self.soptd;
         let r = self.r;
         let new_model = self.settings.scheduling_source == 0;
+        let limits = self
+            .settings
+            .limit_output
+            .then_some((self.settings.u_min, self.settings.u_max));
         let watch = self.watch.get_or_insert_with(|| Watch::new(soptd));
         let mut hold = None;
         if new_model && watch.soptd != soptd {
             if watch.backoff < 1.0 {
-                hold = unlimited;
+                hold = unlimited.map(Hold::Whole);
                 self.messages.push(LogMessage {
                     category: "logEvents",
                     warning: false,
@@ -709,23 +780,25 @@ impl FopidController {
             watch.backoff = 1.0;
             watch.soptd = soptd;
         }
-        let alarm = watch.monitor.observe(e, r);
-        if watch.monitor.crossings != watch.crossings {
-            watch.crossings = watch.monitor.crossings;
-            watch.previous = watch.current;
-            watch.current = (0.0, 0);
-        }
-        if u.is_finite() {
-            watch.current.0 += u;
-            watch.current.1 = watch.current.1.saturating_add(1);
-        }
+        let actuator = match limits {
+            Some((min, _)) if u <= min => Actuator::AtMin,
+            Some((_, max)) if u >= max => Actuator::AtMax,
+            _ => Actuator::Free,
+        };
+        let alarm = watch.monitor.observe_actuator(e, r, actuator);
+        watch.half_waves.note(watch.monitor.crossings, u);
+        watch.swings.note(watch.monitor.swing_count, u);
         let Some(alarm) = alarm else {
             return hold;
         };
         // The gains fall, and u goes to the oscillation's midline (where the loop was
         // oscillating about), not kept where the swing had carried it: the integral holds
         // that u, and with gains a quarter as large it would hold it four times as long.
-        let hold = watch.midline();
+        let hold = match alarm {
+            Alarm::LimitCycle => watch.swings.last_period(),
+            _ => watch.half_waves.mean(),
+        }
+        .map(Hold::Midline);
         let first = watch.backoff == 1.0;
         let before = watch.backoff;
         watch.backoff = (watch.backoff * BACKOFF_STEP).max(MIN_BACKOFF);
@@ -733,6 +806,7 @@ impl FopidController {
             Alarm::Growth => "a growing oscillation of the control error",
             Alarm::Sustained => "a sustained oscillation of the control error",
             Alarm::Runaway => "a control error 30 times the set-point's scale and growing",
+            Alarm::LimitCycle => "u swinging between its limits",
         };
         let text = format!(
             "monitor: {why} at t = {:.3} s; the gains in force are the schedule's times {} (were {}){}",
@@ -1384,6 +1458,85 @@ mod tests {
             plant.advance(t, u, h);
         }
         (before_alarm, worst, late, c.backoff(), warnings)
+    }
+
+    /// The identified continuous scenario's seed 77: the FOPID handed P3(14.6)'s identified
+    /// model (lags of 27 and 7.6 s: Kp 8.5, Kd 43) in a loop with P2(0.67), u limited to
+    /// +-10, a set-point step from rest to 1.788 for 600 s. Returns max |e| after the
+    /// monitor's first warning, max |e| over the last 100 s, the swings of u between its
+    /// limits in them, and the warnings' texts.
+    fn limit_cycle_loop(monitor: bool) -> (f64, f64, usize, Vec<String>) {
+        use plant_science::{Family, Plant, ProcessSimulator};
+        let mut c = bench_controller_instantiated();
+        c.set_integer(vr::CONTROLLER_TYPE, 1).unwrap();
+        c.set_boolean(vr::MONITOR, monitor).unwrap();
+        c.set_boolean(vr::LIMIT_OUTPUT, true).unwrap();
+        c.set_real(vr::U_MIN, -10.0).unwrap();
+        c.set_real(vr::U_MAX, 10.0).unwrap();
+        set_model(&mut c, [1.292, 1.008, 27.421, 7.630]);
+        c.exit_initialization(0.0).unwrap();
+        c.take_messages();
+        let process = Plant::TestBench {
+            family: Family::P2,
+            parameter: 0.668,
+        }
+        .process();
+        let mut plant = ProcessSimulator::new(&process);
+        let r = 1.788;
+        c.set_real(vr::R, r).unwrap();
+        let (h, n) = (0.05, 12_000);
+        let (mut after_alarm, mut late, mut swings, mut side) = (0.0f64, 0.0f64, 0, 0.0f64);
+        let mut warnings = Vec::new();
+        for k in 0..n {
+            let t = k as f64 * h;
+            let y = plant.output();
+            c.set_real(vr::Y, y).unwrap();
+            let u = c.get_real(vr::U).unwrap();
+            if !warnings.is_empty() {
+                after_alarm = after_alarm.max((r - y).abs());
+            }
+            if k >= n - 2000 {
+                late = late.max((r - y).abs());
+                let at = if u >= 10.0 {
+                    1.0
+                } else if u <= -10.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                swings += (at != 0.0 && side != 0.0 && at != side) as usize;
+                if at != 0.0 {
+                    side = at;
+                }
+            }
+            c.do_step(t, h).unwrap();
+            warnings.extend(c.take_messages().into_iter().filter(|m| m.warning).map(|m| m.text));
+            plant.advance(t, u, h);
+        }
+        (after_alarm, late, swings, warnings)
+    }
+
+    #[test]
+    fn the_monitor_catches_a_limit_cycle_about_an_offset() {
+        // Without the monitor u swings between its limits to the end, e on one side of zero.
+        let (_, late, swings, warnings) = limit_cycle_loop(false);
+        assert!(
+            late > 0.25 && swings > 50,
+            "without the monitor: |e| {late} and {swings} swings in the last 100 s"
+        );
+        assert_eq!(warnings, Vec::<String>::new());
+        // With it the limit cycle fires (one warning per episode), and u goes to the cycle's
+        // midline less the derivative's share: |e| stays within 1.25 times the step (1.88;
+        // held at the half-period's mean, y went to -6.5, |e| 8.3; with the derivative's
+        // snapshot, to -1.1, |e| 2.9) and the loop settles under the backed-off gains.
+        let (after_alarm, late, swings, warnings) = limit_cycle_loop(true);
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(warnings[0].contains("u swinging between its limits"), "{warnings:?}");
+        assert!(after_alarm < 1.25 * 1.788, "|e| {after_alarm} after the alarm");
+        assert!(
+            late < 0.01 && swings == 0,
+            "|e| {late} and {swings} swings in the last 100 s"
+        );
     }
 
     #[test]
