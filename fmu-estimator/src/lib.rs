@@ -799,7 +799,7 @@ impl Estimator {
         }
         let u_before = self.last.map(|(_, u, _)| u);
         self.sample(t, u, y)?;
-        if self.setpoint.is_some_and(|before| before != r) {
+        if let Some(before) = self.setpoint.filter(|&before| before != r) {
             self.setpoint_y = Some(y);
             // The response watch starts at the change itself, from u before it: on a small
             // change the gate may open much later (see `grid_sample`).
@@ -812,9 +812,19 @@ impl Estimator {
             // continuous scenario with noise, seed 5: raised to 27 s on P1(35) and 29 s on P1(30),
             // held through P4(0.18) to the run's end). The next set-point change starts from the
             // model before the raise, and its own watch raises the delay again if the response
-            // is late again.
-            if let Some(model) = self.unraised.take() {
-                self.published = model;
+            // is late again. Unless the change is too small for its response to be judged in
+            // the noise (below the smaller of `JUDGED`'s multiples of what can be seen): its
+            // watch could never raise the delay again, and the model before the raise, often
+            // the initial one, ran unguarded on the new process (the continuous scenario with
+            // noise, seeds 69 and 94: steps of -0.0025 and 0.014 from a delay raised to 20 and
+            // 25 s back to 0.5 s on P1(15) and P1(33), whose loops then wound u up until |e|
+            // was 0.35 and 0.25, 140 and 18 times the step).
+            let smallest_judged = Self::JUDGED.iter().map(|j| j.0).fold(f64::INFINITY, f64::min);
+            let judged = (r - before).abs() >= smallest_judged * self.seen();
+            if judged {
+                if let Some(model) = self.unraised.take() {
+                    self.published = model;
+                }
             }
         }
         self.setpoint = Some(r);
@@ -968,6 +978,12 @@ impl Estimator {
         self.judge(yf, yd);
     }
 
+    /// The smallest change of y that can be told from its noise (8 sd by the gate's noise
+    /// level on y; 0 without noise).
+    fn seen(&self) -> f64 {
+        Gate::SIGMAS * self.gate.level_y / Gate::D2_PER_SD
+    }
+
     /// The response watch of a new experiment (or of a set-point change): while y has not
     /// left where it was by more than noise (8 sd) and 1 % of what the model expects of the
     /// input's change, the delay is at least the time since that change became large enough
@@ -978,11 +994,10 @@ impl Estimator {
     /// noise (twice the 8 sd) judges nothing until it grows. The watch ends when y moves or
     /// the time since it began, less a tenth of the lags, passes `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
+        let seen = self.seen();
         let Some(a) = &mut self.awaited else {
             return;
         };
-        let noise = self.gate.level_y / Gate::D2_PER_SD;
-        let seen = Gate::SIGMAS * noise;
         let so_far = a.expected;
         a.expected = a.expected.max((self.published.k * (u - a.u0)).abs());
         for (since, (multiple, _)) in a.visible_since.iter_mut().zip(Self::JUDGED) {

@@ -522,6 +522,43 @@ fn a_raised_delay_holds_until_the_next_set_point_change() {
     );
 }
 
+/// A set-point change too small for its response to be judged in the noise (below twice
+/// the 8 sd that can be seen) keeps a raised delay: its own watch could never raise it
+/// again, and the model before the raise ran unguarded on the new process (the continuous
+/// scenario with noise, seeds 69 and 94: steps of -0.0025 and 0.014 put the initial 0.5 s
+/// delay back on P1(15) and P1(33)). The next change large enough to judge puts the model
+/// before the raise back.
+#[test]
+fn a_set_point_change_too_small_to_judge_keeps_a_raised_delay() {
+    // Noise of sd 0.01 (8 sd: 0.08). A step at 100 s into a process whose response does not
+    // come, a change of 0.003 at 115 s, one of 0.4 at 130 s.
+    let after = |t: f64| match t {
+        t if t < 115.0 - 1e-9 => (1.3 + 0.05 * (t - 100.0), Some(1.1)),
+        t if t < 130.0 - 1e-9 => (2.05 + 0.01 * (t - 115.0), Some(1.103)),
+        t => (2.5 + 0.01 * (t - 130.0), Some(1.503)),
+    };
+    let read = models_after(
+        FAST,
+        after,
+        1.0,
+        0.01,
+        11,
+        |m| (m.l - 0.5).abs() < 0.1,
+        &[114.0, 115.5, 130.0],
+    );
+    assert!(read[0].l > 7.0, "14 s without a response: the delay is {}", read[0].l);
+    assert!(
+        read[1].l >= read[0].l,
+        "a change of 0.003 under noise of sd 0.01 keeps the raised delay: {:?}",
+        read[1]
+    );
+    assert!(
+        (read[2].l - 0.5).abs() < 0.1 && (read[2].tau1 - 1.2).abs() < 0.05,
+        "a change of 0.4 puts the model before the raise back: {:?}",
+        read[2]
+    );
+}
+
 /// A state read back from outside is refused when the model a set-point change would put
 /// back is not a model (it would be published unchecked), and accepted when it is.
 #[test]
