@@ -978,8 +978,9 @@ impl Estimator {
         self.judge(yf, yd);
     }
 
-    /// The smallest change of y that can be told from its noise (8 sd by the gate's noise
-    /// level on y; 0 without noise).
+    /// The smallest change of y that can be told from its noise: 8 sd by the gate's noise
+    /// level on y (from y's second differences, which a loop's smooth motion raises little:
+    /// near 0 without noise).
     fn seen(&self) -> f64 {
         Gate::SIGMAS * self.gate.level_y / Gate::D2_PER_SD
     }
