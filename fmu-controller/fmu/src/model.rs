@@ -709,19 +709,14 @@ impl FopidController {
             // and matched at the alarm's sample its snapshot stayed in the integral (Kd 43 in
             // a limit cycle on P2(0.67), a set-point of 1.79: y fell to -1.1 after the alarm,
             // with the derivative spared to -0.09).
-            let spare_derivative = match hold {
-                None => self.settings.scheduling_source == 0,
-                Some(Hold::Whole(_)) => false,
-                Some(Hold::Midline(_)) => true,
+            // `before`: the u to keep, less the derivative's share when `spare_derivative`
+            // (the new parameters' derivative share is then added to it).
+            let (before, spare_derivative) = match hold {
+                None if self.settings.scheduling_source == 0 => (c.unlimited_output(e) - c.derivative_term(e), true),
+                None => (c.unlimited_output(e), false),
+                Some(Hold::Whole(u)) => (u, false),
+                Some(Hold::Midline(u)) => (u, true),
             };
-            let derivative_before = match hold {
-                None if spare_derivative => c.derivative_term(e),
-                _ => 0.0,
-            };
-            let before = match hold {
-                None => c.unlimited_output(e),
-                Some(Hold::Whole(u) | Hold::Midline(u)) => u,
-            } - derivative_before;
             if bumpless || hold.is_some() {
                 // A new SOPTD model is a jump: the operators whose order changes start at
                 // rest (the old realization's states are no rest under the new one). On w
