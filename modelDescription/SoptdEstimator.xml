@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SoptdEstimator" guid="{0b6ba7c5-dadd-426c-6c2f-a8be2e17b075}" description="Online closed-loop identification of the SOPTD model of eq. 2 from u and y: state-variable-filter least squares with a bank of delays, excitation-gated forgetting, the last good model held" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SoptdEstimator" guid="{2566c72e-5cc1-e867-2496-9ad28ddb6b7e}" description="Online closed-loop identification of the SOPTD model of eq. 2 from u and y: state-variable-filter least squares with a bank of delays, excitation-gated forgetting, the last good model held" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SoptdEstimator" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -111,6 +111,14 @@
     <ScalarVariable name="r" valueReference="23" causality="input" variability="continuous" description="The loop's set-point (optional): a change starts a new experiment, the data before it keep 2 % of their weight; unconnected, only 5 s of rest starts one">
       <Real start="0.0"/>
     </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="startAtRest" valueReference="24" causality="parameter" variability="fixed" description="true: before the first step the process rested under u = uRest (a cold start, e.g. a plant simulated from its initial state), and the first step is identified; false: under the first u (a bumpless start), and the filters' first 12/bandwidth s are not fitted">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="uRest" valueReference="25" causality="parameter" variability="fixed" description="The input the process rested under before the first step, when startAtRest">
+      <Real start="0.0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -125,15 +133,15 @@
       <Unknown index="23" dependencies="" dependenciesKind=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="15" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="16" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="17" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="18" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="19" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="20" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="21" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="22" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="23" dependencies="3 4 5 6 7 8 9 10 11 12 13 14" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="15" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="16" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="18" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="19" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="20" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="21" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="22" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="23" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

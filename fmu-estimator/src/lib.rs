@@ -101,6 +101,14 @@ pub struct Settings {
     pub min_excited_time: f64,
     /// The model published before the first valid estimate.
     pub initial: SoptdModel,
+    /// The input the process rested under before the first sample, when it is known (a
+    /// cold start: the loop closed on a process at rest, as a simulation from its initial
+    /// state or a plant started from steady state): the first step is then seen through
+    /// the filters and fitted. None: the process is taken to have rested under the first
+    /// sample's u (a bumpless start), and the filters' start-up is not fitted (the input
+    /// before the first sample is not known, so their first 12/bandwidth s are not data).
+    #[serde(default)]
+    pub rest_input: Option<f64>,
 }
 
 impl Settings {
@@ -114,6 +122,7 @@ impl Settings {
         gain_tolerance: 0.05,
         min_excited_time: 2.0,
         initial: SoptdModel::DEFAULT_START,
+        rest_input: None,
     };
 
     /// The most samples of delayed input a setting may keep (the memory bound).
@@ -163,6 +172,9 @@ impl Settings {
         self.initial
             .validate()
             .map_err(|e| EstimatorError::Setting(format!("initial model: {e}")))?;
+        if let Some(u) = self.rest_input.filter(|u| !u.is_finite()) {
+            return bad(format!("uRest = {u}: must be finite"));
+        }
         Ok(())
     }
 
@@ -680,8 +692,9 @@ pub struct Estimate {
 }
 
 impl Estimator {
-    /// Filter time constants (1 / bandwidth) after the first sample before any is used:
-    /// the filters start at rest at the first sample, which the loop may not have been.
+    /// Filter time constants (1 / bandwidth) after the first sample before any is used,
+    /// unless the rest input is known: the filters start at rest under the first sample's
+    /// u, which the loop may not have been.
     const SETTLE: f64 = 12.0;
     /// Rest before an excitation that starts a new experiment, s.
     const REST_TIME: f64 = 5.0;
@@ -842,14 +855,24 @@ impl Estimator {
         }
         let Some((t0, u0, y0)) = self.last else {
             // At rest before the first sample: every lag at its input, the history full.
-            self.u_lags = [u; 3];
+            // Under the known rest input the first sample's u is a step the filters see, and
+            // every delayed input is known from the start; under the first u the step that
+            // brought u there, if any, is not seen, and the filters' start-up is not fitted.
+            let rest = self.settings.rest_input;
+            let before = rest.unwrap_or(u);
+            self.u_lags = [before; 3];
             self.y_lags = [y; 3];
-            self.history.fill(u);
+            self.history.fill(before);
             self.next_grid = t + self.settings.sample_period;
-            self.known_from = t + Self::SETTLE / self.settings.bandwidth;
-            // The start is a new experiment too; the input before it is not known, so the
-            // loop is taken to have rested where the initial model puts y0 (y = K0 u).
-            self.awaited = Some(Awaited::new(t, y / self.settings.initial.k, y, 0.0));
+            self.known_from = match rest {
+                Some(_) => t - self.settings.max_delay,
+                None => t + Self::SETTLE / self.settings.bandwidth,
+            };
+            // The start is a new experiment too. Without the rest input the input before it
+            // is not known, so the loop is taken to have rested where the initial model puts
+            // y0 (y = K0 u).
+            let u_before = rest.unwrap_or(y / self.settings.initial.k);
+            self.awaited = Some(Awaited::new(t, u_before, y, 0.0));
             self.last = Some((t, u, y));
             return Ok(());
         };

@@ -315,6 +315,13 @@ fn bad_settings_are_refused_with_what_to_change() {
             },
             "delays",
         ),
+        (
+            Settings {
+                rest_input: Some(f64::NAN),
+                ..Settings::DEFAULT
+            },
+            "uRest",
+        ),
     ] {
         let err = Estimator::new(s).unwrap_err().to_string();
         assert!(err.contains(what), "{err}");
@@ -845,4 +852,51 @@ fn a_set_point_change_starts_a_new_experiment_in_a_loop_that_never_rests() {
             );
         }
     }
+}
+
+/// A cold start: a PI loop closed at t = 0 on a process at rest under u = 0, its output
+/// measured about an offset (y = 15 + the process's), one set-point step and nothing after.
+/// Told the rest input, the estimator sees the first step through its filters and
+/// identifies the process from it; not told, it takes the rest to have been under the first
+/// u (the PI's kick), does not fit the filters' start-up, and the one step is lost.
+#[test]
+fn a_cold_start_from_a_known_rest_is_identified_from_its_first_step() {
+    let m = SoptdModel {
+        k: 2.0,
+        l: 1.3,
+        tau1: 3.0,
+        tau2: 0.7,
+    };
+    let run = |rest_input: Option<f64>| {
+        let mut lp = Loop::new(&soptd_process(m), &m, 0.0, 7);
+        let mut est = Estimator::new(Settings {
+            rest_input,
+            ..Settings::DEFAULT
+        })
+        .unwrap();
+        let h = 0.05;
+        let mut valid_at = None;
+        for k in 0..(60.0 / h) as usize {
+            let t = k as f64 * h;
+            // The loop as Loop::step, y measured about the offset.
+            let y = 15.0 + lp.sim.output();
+            let e = 16.0 - y;
+            lp.u = lp.kc * (e + lp.integral / lp.ti);
+            lp.integral += e * h;
+            est.sample(t, lp.u, y).unwrap();
+            lp.sim.advance(t, lp.u, h);
+            if est.valid() && valid_at.is_none() {
+                valid_at = Some(t);
+            }
+        }
+        (valid_at, est.model(), est.identified())
+    };
+    let (valid_at, e, _) = run(Some(0.0));
+    let valid_at = valid_at.expect("the first step identified");
+    assert!(valid_at < 10.0, "valid at {valid_at} s");
+    assert!((e.k / m.k - 1.0).abs() < 0.02, "{e:?}");
+    assert!((e.residence_time() / m.residence_time() - 1.0).abs() < 0.05, "{e:?}");
+    // (The response watch may still raise the initial model's delay.)
+    let (valid_at, e, identified) = run(None);
+    assert!(valid_at.is_none() && !identified, "{valid_at:?} {e:?}");
 }

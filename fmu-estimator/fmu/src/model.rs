@@ -108,6 +108,12 @@ fmi2_slave::variables! {
         R = 23 => Variable::named("r", Real, Input, Continuous)
             .start(0.0)
             .describe("The loop's set-point (optional): a change starts a new experiment, the data before it keep 2 % of their weight; unconnected, only 5 s of rest starts one"),
+        START_AT_REST = 24 => Variable::named("startAtRest", Boolean, Parameter, Fixed)
+            .start(0.0)
+            .describe("true: before the first step the process rested under u = uRest (a cold start, e.g. a plant simulated from its initial state), and the first step is identified; false: under the first u (a bumpless start), and the filters' first 12/bandwidth s are not fitted"),
+        U_REST = 25 => Variable::named("uRest", Real, Parameter, Fixed)
+            .start(0.0)
+            .describe("The input the process rested under before the first step, when startAtRest"),
     }
 }
 
@@ -142,6 +148,8 @@ pub struct SoptdEstimator {
     u: f64,
     y: f64,
     r: f64,
+    /// uRest, kept while startAtRest is false (the settings' rest input is then None).
+    u_rest: f64,
     /// The identifier from the end of initialization on.
     estimator: Option<Estimator>,
 }
@@ -154,6 +162,8 @@ pub struct EstimatorState {
     y: f64,
     #[serde(default)]
     r: f64,
+    #[serde(default)]
+    u_rest: f64,
     estimator: Option<Estimator>,
 }
 
@@ -175,10 +185,12 @@ impl SoptdEstimator {
                     tau1: start(vr::TAU1_0),
                     tau2: start(vr::TAU2_0),
                 },
+                rest_input: (start(vr::START_AT_REST) != 0.0).then_some(start(vr::U_REST)),
             },
             u: start(vr::U),
             y: start(vr::Y),
             r: start(vr::R),
+            u_rest: start(vr::U_REST),
             estimator: None,
         }
     }
@@ -236,6 +248,7 @@ impl CoSimulation for SoptdEstimator {
             vr::L0 => s.initial.l,
             vr::TAU1_0 => s.initial.tau1,
             vr::TAU2_0 => s.initial.tau2,
+            vr::U_REST => self.u_rest,
             vr::K => m.k,
             vr::L => m.l,
             vr::TAU1 => m.tau1,
@@ -282,6 +295,15 @@ impl CoSimulation for SoptdEstimator {
             vr::MIN_EXCITED_TIME => {
                 check_alone("minExcitedTime", value, true)?;
                 s.min_excited_time = value;
+            }
+            vr::U_REST => {
+                if !value.is_finite() {
+                    return Err(format!("uRest = {value}: must be finite").into());
+                }
+                self.u_rest = value;
+                if s.rest_input.is_some() {
+                    s.rest_input = Some(value);
+                }
             }
             vr::K0 | vr::L0 | vr::TAU1_0 | vr::TAU2_0 => {
                 let mut m = s.initial;
@@ -331,7 +353,18 @@ impl CoSimulation for SoptdEstimator {
         match vr {
             vr::VALID => Ok(e.is_some_and(Estimator::valid)),
             vr::IDENTIFIED => Ok(e.is_some_and(Estimator::identified)),
+            vr::START_AT_REST => Ok(self.settings.rest_input.is_some()),
             _ => Err(format!("no Boolean variable {vr}").into()),
+        }
+    }
+
+    fn set_boolean(&mut self, vr: u32, value: bool) -> ModelResult<()> {
+        match vr {
+            vr::START_AT_REST => {
+                self.settings.rest_input = value.then_some(self.u_rest);
+                Ok(())
+            }
+            _ => Err(format!("Boolean variable {vr} cannot be set").into()),
         }
     }
 
@@ -359,6 +392,7 @@ impl CoSimulation for SoptdEstimator {
             u: self.u,
             y: self.y,
             r: self.r,
+            u_rest: self.u_rest,
             estimator: self.estimator.clone(),
         }
     }
@@ -371,6 +405,7 @@ impl CoSimulation for SoptdEstimator {
         self.u = s.u;
         self.y = s.y;
         self.r = s.r;
+        self.u_rest = s.u_rest;
         self.estimator = s.estimator.clone();
         Ok(())
     }
