@@ -38,9 +38,12 @@ def test_one_identified_realization_runs_and_identifies_k(tmp_path):
 def test_the_nonlinear_heater_scheduled_by_identification_runs_within_its_limits(tmp_path):
     """examples/water-heater-nonlinear/identified.toml: the heater's controller scheduled on
     the SoptdEstimator's model instead of the measured flow. What holds (the README reports
-    the rest: no fit is ever valid on this profile, the flow's moves being disturbances the
-    estimator cannot see): both runs end with exit status 0, u stays in the element's
-    0-36 kW, and the model handed to the controller stays physical."""
+    the rest: no fit after the cold start's is valid on this profile, the flow's moves being
+    disturbances the estimator cannot see): both runs end with exit status 0, u stays in the
+    element's 0-36 kW, and the model handed to the controller stays physical; the cold start
+    from rest (startAtRest) is identified within 40 s, K and the residence time within 5 % of
+    the design's model at the start's flow (q = 0.1 L/s: K 2.383, L 4.79, tau 5.38 and 3.27 s;
+    not told the rest, the estimator fits nothing then)."""
     fmu_path("SoptdEstimator")
     fmu_path("WaterHeater")
     designed_water_heater()
@@ -55,3 +58,8 @@ def test_the_nonlinear_heater_scheduled_by_identification_runs_within_its_limits
         for r in rows:
             assert -1e-9 <= float(r["controller.u"]) <= 36.0 + 1e-9, r
             assert float(r["estimator.K"]) > 0 and float(r["estimator.L"]) >= 0, r
+        first = next(r for r in rows if float(r["estimator.valid"]) > 0.5)
+        assert float(first["time"]) < 40.0, first
+        k = float(first["estimator.K"])
+        residence = sum(float(first[f"estimator.{n}"]) for n in ("L", "tau1", "tau2"))
+        assert abs(k / 2.383 - 1) < 0.05 and abs(residence / (4.79 + 5.38 + 3.27) - 1) < 0.05, first
