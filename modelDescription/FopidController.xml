@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{f1c528ce-4a4c-5714-bffa-47b279301776}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{b27573bb-4004-8fbf-dcb2-4c1c6852b03a}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FopidController" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -154,7 +154,7 @@
       <Real start="100.0"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="bumpless" valueReference="35" causality="parameter" variability="fixed" description="Keep u continuous when the parameters change">
+    <ScalarVariable name="bumpless" valueReference="35" causality="parameter" variability="fixed" description="Keep u continuous when the parameters change: scheduled on w, u as a whole; on the SOPTD inputs (a new model comes in a jump, often with a set-point step), the integral's share, and u moves by the new gains' proportional and derivative shares of the error now">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 36 -->

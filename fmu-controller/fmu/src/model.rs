@@ -170,7 +170,7 @@ fmi2_slave::variables! {
             .describe("Upper limit of u"),
         BUMPLESS = 35 => Variable::named("bumpless", Boolean, Parameter, Fixed)
             .start(0.0)
-            .describe("Keep u continuous when the parameters change"),
+            .describe("Keep u continuous when the parameters change: scheduled on w, u as a whole; on the SOPTD inputs (a new model comes in a jump, often with a set-point step), the integral's share, and u moves by the new gains' proportional and derivative shares of the error now"),
         SAMPLE_STEP = 36 => Variable::named("sampleStep", Real, Parameter, Fixed)
             .start(0.05)
             .unit("s")
@@ -275,6 +275,15 @@ enum Hold {
     Whole(f64),
     /// u less the derivative's share: an alarm, the oscillation's midline.
     Midline(f64),
+}
+
+/// The shares of u a parameter change leaves out of what it keeps: the new parameters give
+/// their own shares of the error now instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Spare {
+    Nothing,
+    Derivative,
+    ProportionalAndDerivative,
 }
 
 /// The performance monitor's state in the controller: what it has seen and the factor on
@@ -709,13 +718,25 @@ impl FopidController {
             // and matched at the alarm's sample its snapshot stayed in the integral (Kd 43 in
             // a limit cycle on P2(0.67), a set-point of 1.79: y fell to -1.1 after the alarm,
             // with the derivative spared to -0.09).
-            // `before`: the u to keep, less the derivative's share when `spare_derivative`
-            // (the new parameters' derivative share is then added to it).
-            let (before, spare_derivative) = match hold {
-                None if self.settings.scheduling_source == 0 => (c.unlimited_output(e) - c.derivative_term(e), true),
-                None => (c.unlimited_output(e), false),
-                Some(Hold::Whole(u)) => (u, false),
-                Some(Hold::Midline(u)) => (u, true),
+            //
+            // Scheduled on the SOPTD inputs, the proportional share is spared as well: it too
+            // is the step's, Kp e with e as large as the step right after it, and it decays as
+            // the loop responds. Matched, the old gain's share stayed in the integral: a model
+            // of Kp 15.7 (P3(18.4) fitted with L = 0.36 s), a step of -1.11 into P1(33) and
+            // the response watch's raise to L = 22 s, Kp 0.70 and Ki 0.020, put (15.7 - 0.70)
+            // e = -16 in the integral; u stayed at its limit of -10 for 26 s, then the
+            // integral took it hundreds of seconds to unwind, and y fell to -9.9 for a
+            // set-point of 0.72 (the identified continuous scenario with the cold start
+            // identified, seed 55). So what is kept is the integral's share, and u moves by
+            // the new gains' proportional and derivative shares of the error now.
+            // `before`: the u to keep, less the shares `spare` names (the new parameters'
+            // shares are then added to it).
+            let spared = |c: &Fopid| c.params().kp * e + c.derivative_term(e);
+            let (before, spare) = match hold {
+                None if self.settings.scheduling_source == 0 => (c.unlimited_output(e) - spared(c), Spare::ProportionalAndDerivative),
+                None => (c.unlimited_output(e), Spare::Nothing),
+                Some(Hold::Whole(u)) => (u, Spare::Nothing),
+                Some(Hold::Midline(u)) => (u, Spare::Derivative),
             };
             if bumpless || hold.is_some() {
                 // A new SOPTD model is a jump: the operators whose order changes start at
@@ -727,8 +748,12 @@ impl FopidController {
                     Settle::StructureChange
                 };
                 c.set_params_at(target, e, settle).map_err(|err| err.to_string())?;
-                let derivative_after = if spare_derivative { c.derivative_term(e) } else { 0.0 };
-                c.match_output(e, before + derivative_after);
+                let after = match spare {
+                    Spare::Nothing => 0.0,
+                    Spare::Derivative => c.derivative_term(e),
+                    Spare::ProportionalAndDerivative => spared(c),
+                };
+                c.match_output(e, before + after);
             } else {
                 c.set_params(target).map_err(|err| err.to_string())?;
                 // u jumps: the monitor takes a half-wave 3 times the one before for the
@@ -1325,6 +1350,54 @@ mod tests {
             assert!(
                 lowest >= before - 1e-9,
                 "fractional {fractional}: u fell from {before} to {lowest}"
+            );
+        }
+    }
+
+    /// A new SOPTD model at a large error keeps the integral's share of u, not the old gain's
+    /// proportional share. The identified continuous scenario's seed 55 (the FOPID, u limited
+    /// to +-10): P3(18.4) fitted with L = 0.36 s (Kp 15.7, Kd 101 from the fallback), a
+    /// set-point step of -1.11 into P1(33), whose delay of 25 s the response watch raised 4 s
+    /// later (L 21.9 s: Kp 0.70, Ki 0.020). With the proportional share matched, the old
+    /// gain's (15.7 - 0.70) e = -16 stayed in the integral: u at -10 while y waited, and
+    /// for hundreds of seconds after (Ki e = 0.02 a second).
+    #[test]
+    fn a_new_model_at_a_large_error_keeps_no_old_proportional_share() {
+        for fractional in [false, true] {
+            let mut c = bench_controller_instantiated();
+            c.set_integer(vr::CONTROLLER_TYPE, fractional as i32).unwrap();
+            c.set_boolean(vr::BUMPLESS, true).unwrap();
+            c.set_boolean(vr::LIMIT_OUTPUT, true).unwrap();
+            c.set_real(vr::U_MIN, -10.0).unwrap();
+            c.set_real(vr::U_MAX, 10.0).unwrap();
+            set_model(&mut c, [1.162, 0.363, 26.782, 13.379]);
+            c.set_real(vr::R, 1.829).unwrap();
+            c.set_real(vr::Y, 1.829).unwrap();
+            c.exit_initialization(0.0).unwrap();
+            let mut t = 0.0;
+            let mut step = |c: &mut FopidController, seconds: f64| {
+                let mut lowest = f64::INFINITY;
+                for _ in 0..(seconds / 0.05).round() as usize {
+                    c.do_step(t, 0.05).unwrap();
+                    t += 0.05;
+                    lowest = lowest.min(c.get_real(vr::U).unwrap());
+                }
+                lowest
+            };
+            step(&mut c, 100.0);
+            let rest = c.get_real(vr::U).unwrap();
+            // The step; y waits out the new process's delay.
+            c.set_real(vr::R, 0.717).unwrap();
+            assert_eq!(step(&mut c, 4.0), -10.0, "fractional {fractional}: the old gains' u at its limit");
+            set_model(&mut c, [1.162, 21.857, 31.305, 4.333]);
+            let kp = c.get_real(vr::KP).unwrap();
+            assert!(kp < 1.0, "the raised model's Kp {kp}");
+            // The new gains' own action on e = -1.11 from about where the integral was: u
+            // off its limit at once, and down only by the new integral's ramp while y waits.
+            let lowest = step(&mut c, 20.0);
+            assert!(
+                lowest > rest + 2.0 * kp * (0.717 - 1.829) - 1.0,
+                "fractional {fractional}: u at {lowest} from a rest at {rest}"
             );
         }
     }
