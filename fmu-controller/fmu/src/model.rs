@@ -733,7 +733,9 @@ impl FopidController {
             // shares are then added to it).
             let spared = |c: &Fopid| c.params().kp * e + c.derivative_term(e);
             let (before, spare) = match hold {
-                None if self.settings.scheduling_source == 0 => (c.unlimited_output(e) - spared(c), Spare::ProportionalAndDerivative),
+                None if self.settings.scheduling_source == 0 => {
+                    (c.unlimited_output(e) - spared(c), Spare::ProportionalAndDerivative)
+                }
                 None => (c.unlimited_output(e), Spare::Nothing),
                 Some(Hold::Whole(u)) => (u, Spare::Nothing),
                 Some(Hold::Midline(u)) => (u, Spare::Derivative),
@@ -1388,7 +1390,11 @@ mod tests {
             let rest = c.get_real(vr::U).unwrap();
             // The step; y waits out the new process's delay.
             c.set_real(vr::R, 0.717).unwrap();
-            assert_eq!(step(&mut c, 4.0), -10.0, "fractional {fractional}: the old gains' u at its limit");
+            assert_eq!(
+                step(&mut c, 4.0),
+                -10.0,
+                "fractional {fractional}: the old gains' u at its limit"
+            );
             set_model(&mut c, [1.162, 21.857, 31.305, 4.333]);
             let kp = c.get_real(vr::KP).unwrap();
             assert!(kp < 1.0, "the raised model's Kp {kp}");
