@@ -7,7 +7,8 @@ use rand_chacha::ChaCha8Rng;
 
 /// A PI loop (SIMC tuning from `model`, the controller's knowledge) around `process`,
 /// stepped at `h`, with set-points `steps` (time, value), noise of sd `noise` on the
-/// measured y. Calls `each(t, estimator)` after every sample.
+/// measured y, which is measured about `offset` (0 unless set). Calls `each(t, estimator)`
+/// after every sample.
 pub(crate) struct Loop {
     pub sim: ProcessSimulator,
     pub kc: f64,
@@ -16,6 +17,7 @@ pub(crate) struct Loop {
     pub u: f64,
     pub rng: ChaCha8Rng,
     pub noise: f64,
+    pub offset: f64,
 }
 
 impl Loop {
@@ -33,6 +35,7 @@ impl Loop {
             u: 0.0,
             rng: ChaCha8Rng::seed_from_u64(seed),
             noise,
+            offset: 0.0,
         }
     }
 
@@ -43,7 +46,7 @@ impl Loop {
         } else {
             0.0
         };
-        let y = self.sim.output() + n;
+        let y = self.offset + self.sim.output() + n;
         let e = r - y;
         self.u = self.kc * (e + self.integral / self.ti);
         self.integral += e * h;
@@ -869,6 +872,7 @@ fn a_cold_start_from_a_known_rest_is_identified_from_its_first_step() {
     };
     let run = |rest_input: Option<f64>| {
         let mut lp = Loop::new(&soptd_process(m), &m, 0.0, 7);
+        lp.offset = 15.0;
         let mut est = Estimator::new(Settings {
             rest_input,
             ..Settings::DEFAULT
@@ -878,13 +882,7 @@ fn a_cold_start_from_a_known_rest_is_identified_from_its_first_step() {
         let mut valid_at = None;
         for k in 0..(60.0 / h) as usize {
             let t = k as f64 * h;
-            // The loop as Loop::step, y measured about the offset.
-            let y = 15.0 + lp.sim.output();
-            let e = 16.0 - y;
-            lp.u = lp.kc * (e + lp.integral / lp.ti);
-            lp.integral += e * h;
-            est.sample(t, lp.u, y).unwrap();
-            lp.sim.advance(t, lp.u, h);
+            lp.step(t, h, 16.0, &mut est);
             if est.valid() && valid_at.is_none() {
                 valid_at = Some(t);
             }

@@ -4,12 +4,13 @@ model unconnected). One realization that the 100-seed measurement (identified_ru
 in the README) found healthy: both controllers' runs end with exit status 0 (no divergence
 flagged) and at every segment's end the identified K is within 10 % of eq. 1's reduction of
 the process then running. The 100-seed figures are reported in the README, not asserted
-(ITAE over the paper oracle's, grid: medians 1.046 PID, 1.090 FOPID, no seed diverging, and
-none with noise either; in the continuous scenario 1 without noise, 4 with, and the medians
-above issue 19's 1.10)."""
+(ITAE over the paper oracle's, grid: medians 1.002 PID, 1.017 FOPID, no seed diverging, and
+none with noise either; in the continuous scenario none without noise, 1 with, and the
+medians above issue 19's 1.10)."""
 
 import csv
 import subprocess
+import tomllib
 
 from conftest import DIST, FOPID, ROOT, designed_water_heater, fmu_path
 
@@ -42,12 +43,13 @@ def test_the_nonlinear_heater_scheduled_by_identification_runs_within_its_limits
     disturbances the estimator cannot see): both runs end with exit status 0, u stays in the
     element's 0-36 kW, and the model handed to the controller stays physical; the cold start
     from rest (startAtRest) is identified within 40 s, K and the residence time within 5 % of
-    the design's model at the start's flow (q = 0.1 L/s: K 2.383, L 4.79, tau 5.38 and 3.27 s;
-    not told the rest, the estimator fits nothing then)."""
+    the design's model at the start's flow, the estimator's initial model (q = 0.1 L/s: K
+    2.383, L 4.79, tau 5.38 and 3.27 s; not told the rest, the estimator fits nothing then)."""
     fmu_path("SoptdEstimator")
     fmu_path("WaterHeater")
     designed_water_heater()
     system = ROOT / "examples" / "water-heater-nonlinear" / "identified.toml"
+    design = next(f["start"] for f in tomllib.loads(system.read_text())["fmu"] if f["name"] == "estimator")
     p = subprocess.run([str(FOPID), "simulate", system, "--compare", "pid,fopid", "--out", tmp_path, "-q"],
                        capture_output=True, text=True)
     assert p.returncode == 0, (p.stdout[-2000:], p.stderr[-2000:])
@@ -62,4 +64,5 @@ def test_the_nonlinear_heater_scheduled_by_identification_runs_within_its_limits
         assert float(first["time"]) < 40.0, first
         k = float(first["estimator.K"])
         residence = sum(float(first[f"estimator.{n}"]) for n in ("L", "tau1", "tau2"))
-        assert abs(k / 2.383 - 1) < 0.05 and abs(residence / (4.79 + 5.38 + 3.27) - 1) < 0.05, first
+        assert abs(k / design["K0"] - 1) < 0.05, first
+        assert abs(residence / (design["L0"] + design["tau1_0"] + design["tau2_0"]) - 1) < 0.05, first

@@ -286,6 +286,17 @@ enum Spare {
     ProportionalAndDerivative,
 }
 
+impl Spare {
+    /// The shares left out, of `c`'s output for the error `e`.
+    fn of(self, c: &Fopid, e: f64) -> f64 {
+        match self {
+            Spare::Nothing => 0.0,
+            Spare::Derivative => c.derivative_term(e),
+            Spare::ProportionalAndDerivative => c.params().kp * e + c.derivative_term(e),
+        }
+    }
+}
+
 /// The performance monitor's state in the controller: what it has seen and the factor on
 /// the gains it set.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -731,10 +742,10 @@ impl FopidController {
             // the new gains' proportional and derivative shares of the error now.
             // `before`: the u to keep, less the shares `spare` names (the new parameters'
             // shares are then added to it).
-            let spared = |c: &Fopid| c.params().kp * e + c.derivative_term(e);
             let (before, spare) = match hold {
                 None if self.settings.scheduling_source == 0 => {
-                    (c.unlimited_output(e) - spared(c), Spare::ProportionalAndDerivative)
+                    let spare = Spare::ProportionalAndDerivative;
+                    (c.unlimited_output(e) - spare.of(c, e), spare)
                 }
                 None => (c.unlimited_output(e), Spare::Nothing),
                 Some(Hold::Whole(u)) => (u, Spare::Nothing),
@@ -750,12 +761,7 @@ impl FopidController {
                     Settle::StructureChange
                 };
                 c.set_params_at(target, e, settle).map_err(|err| err.to_string())?;
-                let after = match spare {
-                    Spare::Nothing => 0.0,
-                    Spare::Derivative => c.derivative_term(e),
-                    Spare::ProportionalAndDerivative => spared(c),
-                };
-                c.match_output(e, before + after);
+                c.match_output(e, before + spare.of(c, e));
             } else {
                 c.set_params(target).map_err(|err| err.to_string())?;
                 // u jumps: the monitor takes a half-wave 3 times the one before for the
