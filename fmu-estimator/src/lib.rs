@@ -21,7 +21,7 @@
 //! spacing up to `max_delay`: fine where a small delay matters most) gives intervals, each
 //! with its own least squares with the delayed input at both ends (an over-sized
 //! numerator: the delay between them at sub-sample resolution). The interval with the
-//! smallest residual wins, and among near-ties (within 10 % of it) the longest delay: where
+//! smallest residual wins, and among near-ties (within 30 % of it) the longest delay: where
 //! the data cannot tell a delay from a lag, the longer delay schedules the more cautious
 //! controller.
 //!
@@ -54,7 +54,9 @@
 //! (a1 > 0, a2 >= 0, real poles or the critically damped model of the same a1) and of K0's
 //! sign, enough excited time is in memory, the estimate has settled (a run of agreeing
 //! estimates) and its own simulation follows the filtered y over that run. Otherwise the
-//! last published model is held and `valid` is false. A new excitation after a rest, or a
+//! last published model is held and `valid` is false. An estimate still unsettled when the
+//! loop comes to rest goes on being judged at rest (its data and so it no longer change; its
+//! simulation goes on following y, or not). A new excitation after a rest, or a
 //! change of the set-point when it is given (`sample_with_setpoint`), starts a new
 //! experiment: the old data are discounted, and while the response to it does not come the
 //! published delay is raised to the time elapsed since the input's change became large
@@ -717,8 +719,14 @@ impl Estimator {
     /// Candidates whose residual is within this fraction of the best's are ties, and the
     /// longest delay among them wins (100 seeds of the identified grid scenario, before the
     /// set-point input: ITAE ratio medians PID 1.077, FOPID 1.363, 1 seed with a diverged
-    /// run; the smallest residual alone: 1.100, 1.408, 2 seeds).
-    const DELAY_TIE: f64 = 0.1;
+    /// run; the smallest residual alone: 1.100, 1.408, 2 seeds). 30 %, not 10 %: an inverse
+    /// response (P4) is fitted best with a shorter delay than eq. 1's reduction gives it
+    /// (P4(0.87): 0.65 s for 1.26 s), which schedules gains too high for it; in 30 seeds of
+    /// the continuous scenario the ITAE ratios' medians went from 1.159 / 1.352 (PID /
+    /// FOPID) to 1.086 / 1.318, P4's from 1.58 / 1.88 to 1.08 / 1.41, and with noise the
+    /// FOPID's from 1.474 to 1.233 (60 %: 1.089 / 1.265, with noise 1.197 / 1.249, the
+    /// grid's FOPID 1.152 against 1.088).
+    const DELAY_TIE: f64 = 0.3;
 
     pub fn new(settings: Settings) -> Result<Estimator, EstimatorError> {
         settings.check()?;
@@ -945,6 +953,16 @@ impl Estimator {
         self.recent_head = (self.recent_head + 1) % RECENT;
         if !self.gate.open(y, u, activity_y, activity_u, self.published.k, w, h) {
             self.rest_samples += 1;
+            // The experiment's estimate, not yet settled when the loop came to rest, goes on
+            // being judged: the data and so the estimate no longer change, and its
+            // simulation goes on being checked against y as the loop settles. Otherwise a
+            // response that comes to rest before a run of agreeing estimates is long enough
+            // (the heater's cold start: the gate shut at 29 s, a run of 6.7 s needed, the
+            // estimate's residence time still rising 1 % a second until 25 s) is never
+            // published. Not while a response is awaited: the watch's raised delay stays.
+            if !self.valid && self.reference.is_some() && self.awaited.is_none() && self.setpoint_y.is_none() {
+                self.judge(yf, yd);
+            }
             return;
         }
         // A new excitation after a rest, or after a set-point change, is a new experiment

@@ -44,7 +44,9 @@ def test_the_nonlinear_heater_scheduled_by_identification_runs_within_its_limits
     element's 0-36 kW, and the model handed to the controller stays physical; the cold start
     from rest (startAtRest) is identified within 40 s, K and the residence time within 5 % of
     the design's model at the start's flow, the estimator's initial model (q = 0.1 L/s: K
-    2.383, L 4.79, tau 5.38 and 3.27 s; not told the rest, the estimator fits nothing then)."""
+    2.383, L 4.79, tau 5.38 and 3.27 s; not told the rest, the estimator fits nothing then).
+    The FOPID's start is published at rest (31.9 s: its run of agreeing estimates is cut at
+    25 s, the gate shuts at 29 s); were an estimate not judged at rest, it would never be."""
     fmu_path("SoptdEstimator")
     fmu_path("WaterHeater")
     designed_water_heater()
