@@ -725,7 +725,8 @@ impl Estimator {
     /// the continuous scenario the ITAE ratios' medians went from 1.159 / 1.352 (PID /
     /// FOPID) to 1.086 / 1.318, P4's from 1.58 / 1.88 to 1.08 / 1.41, and with noise the
     /// FOPID's from 1.474 to 1.233 (60 %: 1.089 / 1.265, with noise 1.197 / 1.249, the
-    /// grid's FOPID 1.152 against 1.088).
+    /// grid's FOPID 1.152 against 1.088). In 100 seeds, with judging at rest too, P4 gained
+    /// in every scenario but the medians moved both ways (README, "Identified scheduling").
     const DELAY_TIE: f64 = 0.3;
 
     pub fn new(settings: Settings) -> Result<Estimator, EstimatorError> {
