@@ -3,10 +3,8 @@ SoptdEstimator between the loop's u and y and the controller's model inputs, the
 model unconnected). One realization that the 100-seed measurement (identified_runs.py, figures
 in the README) found healthy: both controllers' runs end with exit status 0 (no divergence
 flagged) and at every segment's end the identified K is within 10 % of eq. 1's reduction of
-the process then running. The 100-seed figures are reported in the README, not asserted
-(ITAE over the paper oracle's, grid: medians 1.002 PID, 1.017 FOPID, no seed diverging, and
-none with noise either; in the continuous scenario none without noise, 1 with, and the
-medians above issue 19's 1.10)."""
+the process then running. The 100-seed figures are reported in the README ("Identified
+scheduling, measured"), not asserted, and not repeated here (copies went stale)."""
 
 import csv
 import subprocess
