@@ -898,3 +898,48 @@ fn a_cold_start_from_a_known_rest_is_identified_from_its_first_step() {
     let (valid_at, e, identified) = run(None);
     assert!(valid_at.is_none() && !identified, "{valid_at:?} {e:?}");
 }
+
+/// Judged in the user's units: a gain of 0.03 or 30 (u in another unit) and the set-point
+/// scaled by sqrt(K), so u and y move by different factors. The fit, the gate and judging
+/// at rest are relative, so the same model is published at the same time, K scaled.
+#[test]
+fn a_gain_far_from_1_is_identified_as_a_gain_of_1() {
+    let run = |k: f64| {
+        let m = SoptdModel {
+            k,
+            l: 1.3,
+            tau1: 3.0,
+            tau2: 0.7,
+        };
+        let mut lp = Loop::new(&soptd_process(m), &m, 0.0, 7);
+        let mut est = Estimator::new(Settings {
+            initial: SoptdModel {
+                k,
+                ..SoptdModel::DEFAULT_START
+            },
+            rest_input: Some(0.0),
+            ..Settings::DEFAULT
+        })
+        .unwrap();
+        let h = 0.05;
+        let mut valid_at = None;
+        for i in 0..(200.0 / h) as usize {
+            let t = i as f64 * h;
+            lp.step(t, h, steps(t) * k.sqrt(), &mut est);
+            if est.valid() && valid_at.is_none() {
+                valid_at = Some(t);
+            }
+        }
+        (valid_at.expect("identified"), est.model())
+    };
+    let (at_1, one) = run(1.0);
+    assert!((one.k - 1.0).abs() < 2e-3 && (one.l - 1.3).abs() < 0.05, "{one:?}");
+    for k in [0.03, 30.0] {
+        let (at, e) = run(k);
+        assert_eq!(at, at_1, "K {k}: valid at {at} s, at {at_1} s for K = 1");
+        assert!((e.k / k / one.k - 1.0).abs() < 1e-6, "K {k}: {e:?} against {one:?}");
+        for (a, b) in [(e.l, one.l), (e.tau1, one.tau1), (e.tau2, one.tau2)] {
+            assert!((a / b - 1.0).abs() < 1e-6, "K {k}: {e:?} against {one:?}");
+        }
+    }
+}
