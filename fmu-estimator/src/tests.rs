@@ -943,3 +943,99 @@ fn a_gain_far_from_1_is_identified_as_a_gain_of_1() {
         }
     }
 }
+
+/// A loop's u and y at every step of `h` over `seconds`: a PI (gain `kc`, integral time
+/// `ti`) around `m`, from rest, with the set-point `r(t)`.
+fn pi_record(m: SoptdModel, kc: f64, ti: f64, seconds: f64, r: impl Fn(f64) -> f64) -> (Vec<f64>, Vec<f64>) {
+    let h = 0.05;
+    let mut sim = ProcessSimulator::new(&soptd_process(m));
+    sim.set_rest(0.0);
+    let (mut integral, mut us, mut ys) = (0.0, vec![], vec![]);
+    for k in 0..(seconds / h) as usize {
+        let t = k as f64 * h;
+        let y = sim.output();
+        let e = r(t) - y;
+        let u = kc * (e + integral / ti);
+        integral += e * h;
+        us.push(u);
+        ys.push(y);
+        sim.advance(t, u, h);
+    }
+    (us, ys)
+}
+
+/// `model` simulated on recorded u (held over each step) from `from` s on, against y; and
+/// the mean square of y's distance from where it was at the experiment's start, 0 s.
+fn simulated_from(model: SoptdModel, offset: f64, us: &[f64], ys: &[f64], from: f64) -> (Simulation, f64) {
+    let h = 0.05;
+    let k0 = (from / h) as usize;
+    let slope = (ys[k0 + 1] - ys[k0 - 1]) / (2.0 * h);
+    let mut sim = Simulation::start(model, offset, ys[k0], slope);
+    let lag = (model.l / h).round() as usize;
+    for k in k0 + 1..ys.len() {
+        sim.advance(us[k - 1 - lag], ys[k], h);
+    }
+    let mut experiment = Excursion::default();
+    for &y in ys {
+        experiment.add(y);
+    }
+    (sim, experiment.mean_square())
+}
+
+/// The simulation check measures a run's error against how far y went in the experiment,
+/// when the run began late in it. A model right but for its offset (0.05), whose run began
+/// 30 s after a step of 1, when the loop has settled, follows y (its RMS error 4.9 % of the
+/// experiment's RMS excursion); judged by the run's own excursion, near 0, it does not. A model whose lag is 6 times too long, under a sluggish PI
+/// whose u creeps (the case the check was made for), does not follow y from a run begun
+/// at the experiment's start (2 s). From a run begun at 10 s or later it does (its RMS
+/// error 5 % of the experiment's excursion, 15 % of the run's): the price of the change,
+/// in the README's known limits.
+#[test]
+fn the_simulation_check_measures_a_late_run_against_the_experiment() {
+    let m = SoptdModel {
+        k: 1.0,
+        l: 0.5,
+        tau1: 1.0,
+        tau2: 0.3,
+    };
+    let (us, ys) = pi_record(m, 0.8, 1.0, 60.0, |_| 1.0);
+    let (late, experiment) = simulated_from(m, 0.05, &us, &ys, 30.0);
+    assert!(late.follows(0.1, experiment), "{late:?}, experiment {experiment}");
+    assert!(!late.follows(0.1, 0.0), "passes on its own excursion: {late:?}");
+    let (us, ys) = pi_record(m, 0.1, 1.0, 60.0, |_| 1.0);
+    let (slow, experiment) = simulated_from(SoptdModel { tau1: 6.0, ..m }, 0.0, &us, &ys, 2.0);
+    assert!(!slow.follows(0.1, experiment), "{slow:?}, experiment {experiment}");
+}
+
+/// A run of agreeing estimates that begins as a high-order response settles (P1(10) from a
+/// cold start under a PI tuned from its reduction): measured against the run's own small
+/// excursion, its model failed the simulation check for the whole 150 s.
+#[test]
+fn a_high_order_cold_start_is_published_as_it_settles() {
+    let plant = Plant::test_bench(Family::P1, 10.0).unwrap();
+    let process = plant.process();
+    let red = reduce(&process, &ReductionOptions::default()).model;
+    let mut lp = Loop::new(&process, &red, 0.0, 7);
+    let mut est = Estimator::new(Settings {
+        rest_input: Some(0.0),
+        ..Settings::DEFAULT
+    })
+    .unwrap();
+    let h = 0.05;
+    let mut valid_at = None;
+    for i in 0..(150.0 / h) as usize {
+        let t = i as f64 * h;
+        lp.step(t, h, 1.0, &mut est);
+        if est.valid() && valid_at.is_none() {
+            valid_at = Some(t);
+        }
+    }
+    let e = est.model();
+    let valid_at = valid_at.expect("published");
+    assert!(valid_at < 40.0, "valid at {valid_at} s");
+    assert!((e.k / red.k - 1.0).abs() < 0.05, "{e:?} against {red:?}");
+    assert!(
+        (e.residence_time() / red.residence_time() - 1.0).abs() < 0.1,
+        "{e:?} against {red:?}"
+    );
+}
