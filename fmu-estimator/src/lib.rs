@@ -53,10 +53,7 @@
 //! K is determined to `gain_tolerance` relative standard error, the model is physical
 //! (a1 > 0, a2 >= 0, real poles or the critically damped model of the same a1) and of K0's
 //! sign, enough excited time is in memory, the estimate has settled (a run of agreeing
-//! estimates) and its own simulation follows the filtered y over that run (its error
-//! measured against how far y went in the experiment, when farther than in the run: a run
-//! that began late in an experiment, as y settled, failed on the offset's error alone,
-//! `Simulation::follows`). Otherwise the
+//! estimates) and its own simulation follows the filtered y over that run. Otherwise the
 //! last published model is held and `valid` is false. An estimate still unsettled when the
 //! loop comes to rest goes on being judged at rest (its data and so it no longer change; its
 //! simulation goes on following y, or not). A new excitation after a rest, or a
@@ -590,46 +587,8 @@ pub struct Estimator {
     /// published only when its simulation follows the filtered y too.
     simulation: Option<Simulation>,
     agreeing: u64,
-    /// How far the filtered y has gone since the current experiment began: what the
-    /// simulation's error is measured against, when larger than its run's own excursion.
-    #[serde(default)]
-    experiment: Excursion,
     #[serde(skip)]
     transitions: Option<(Transition, Transition)>,
-}
-
-/// How far the filtered y has gone from where it was at a start: the sum of squares of
-/// its distance over the samples since, and their count.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-struct Excursion {
-    start: Option<f64>,
-    sum: f64,
-    samples: f64,
-}
-
-impl Excursion {
-    fn restart(&mut self, yf: f64) {
-        *self = Excursion {
-            start: Some(yf),
-            sum: 0.0,
-            samples: 0.0,
-        };
-    }
-
-    fn add(&mut self, yf: f64) {
-        let start = *self.start.get_or_insert(yf);
-        self.sum += (yf - start) * (yf - start);
-        self.samples += 1.0;
-    }
-
-    /// The mean square distance (0 before any sample).
-    fn mean_square(&self) -> f64 {
-        if self.samples > 0.0 {
-            self.sum / self.samples
-        } else {
-            0.0
-        }
-    }
 }
 
 /// A model's response to the filtered input, simulated from a start where it agreed with
@@ -641,12 +600,9 @@ struct Simulation {
     /// The two lags' states (the second is the output).
     x: [f64; 2],
     y_start: f64,
-    /// Sums over the run of (simulated - y_f)^2 and of (y_f - y_start)^2, and the run's
-    /// length in samples.
+    /// Sums over the run of (simulated - y_f)^2 and of (y_f - y_start)^2.
     error: f64,
     excursion: f64,
-    #[serde(default)]
-    samples: f64,
 }
 
 impl Simulation {
@@ -658,7 +614,6 @@ impl Simulation {
             y_start: yf,
             error: 0.0,
             excursion: 0.0,
-            samples: 0.0,
         }
     }
 
@@ -686,18 +641,11 @@ impl Simulation {
         self.x = [next1, next2];
         self.error += (next2 - yf) * (next2 - yf);
         self.excursion += (yf - self.y_start) * (yf - self.y_start);
-        self.samples += 1.0;
     }
 
-    /// Whether the simulation's RMS error is within `tolerance` of y_f's RMS excursion over
-    /// the run, or over the experiment the run is part of (`experiment`, its mean square),
-    /// whichever is larger. How far y went is the experiment's: a run that began late in it,
-    /// because the estimate drifted and its run restarted as y settled, was held to its own
-    /// small excursion, far stricter than a run that began with the experiment. The error
-    /// is still the run's, on the run's data.
-    fn follows(&self, tolerance: f64, experiment: f64) -> bool {
-        let excursion = self.excursion.max(self.samples * experiment);
-        excursion > 0.0 && self.error <= tolerance * tolerance * excursion
+    /// Whether the simulation's RMS error is within `tolerance` of y_f's RMS excursion.
+    fn follows(&self, tolerance: f64) -> bool {
+        self.excursion > 0.0 && self.error <= tolerance * tolerance * self.excursion
     }
 }
 
@@ -810,7 +758,6 @@ impl Estimator {
             reference: None,
             simulation: None,
             agreeing: 0,
-            experiment: Excursion::default(),
             transitions: None,
         })
     }
@@ -994,7 +941,6 @@ impl Estimator {
         let n = self.history.len();
         self.head = (self.head + 1) % n;
         self.history[self.head] = uf;
-        self.experiment.add(yf);
 
         let g = self.next_grid;
         if let Some(sim) = &mut self.simulation {
@@ -1034,7 +980,6 @@ impl Estimator {
             self.reference = None;
             self.simulation = None;
             self.agreeing = 0;
-            self.experiment.restart(yf);
             // What the input did since `start` counts (a kick that has decayed by now). The
             // output is judged from where it was at the set-point change, when one started
             // the experiment: a plant switched with it may jump there (the bench's new process
@@ -1247,10 +1192,7 @@ impl Estimator {
                 self.agreeing = 0;
             }
         }
-        let experiment = self.experiment.mean_square();
-        let simulated = self
-            .simulation
-            .is_some_and(|m| m.follows(Self::SIMULATION_TOLERANCE, experiment));
+        let simulated = self.simulation.is_some_and(|m| m.follows(Self::SIMULATION_TOLERANCE));
         // Settled: the run of agreeing estimates lasts min_excited_time and half the model's
         // residence time (a slow process's early estimates extrapolate a response that has
         // barely begun).
@@ -1281,14 +1223,6 @@ impl Estimator {
         }
         if self.bank.len() + 1 != self.settings.delays {
             return Err(EstimatorError::State("the delay bank has the wrong size".into()));
-        }
-        let x = self.experiment;
-        if !(x.sum.is_finite() && x.sum >= 0.0 && x.samples.is_finite() && x.samples >= 0.0)
-            || x.start.is_some_and(|y| !y.is_finite())
-        {
-            return Err(EstimatorError::State(
-                "the experiment's excursion is not a finite sum".into(),
-            ));
         }
         self.published
             .validate()
