@@ -69,12 +69,23 @@ fn soptd_process(m: SoptdModel) -> Process {
 fn closed_loop(process: &Process, model: &SoptdModel, noise: f64, seconds: f64, r: impl Fn(f64) -> f64) -> Estimator {
     let mut lp = Loop::new(process, model, noise, 7);
     let mut est = Estimator::new(Settings::DEFAULT).unwrap();
+    run_loop(&mut lp, &mut est, seconds, r);
+    est
+}
+
+/// Steps `lp` at 0.05 s for `seconds` with set-point `r(t)`, feeding `est`; returns the
+/// time of the first sample after which the estimate was valid (None: never).
+fn run_loop(lp: &mut Loop, est: &mut Estimator, seconds: f64, r: impl Fn(f64) -> f64) -> Option<f64> {
     let h = 0.05;
+    let mut valid_at = None;
     for k in 0..(seconds / h) as usize {
         let t = k as f64 * h;
-        lp.step(t, h, r(t), &mut est);
+        lp.step(t, h, r(t), est);
+        if est.valid() && valid_at.is_none() {
+            valid_at = Some(t);
+        }
     }
-    est
+    valid_at
 }
 
 fn steps(t: f64) -> f64 {
@@ -878,15 +889,7 @@ fn a_cold_start_from_a_known_rest_is_identified_from_its_first_step() {
             ..Settings::DEFAULT
         })
         .unwrap();
-        let h = 0.05;
-        let mut valid_at = None;
-        for k in 0..(60.0 / h) as usize {
-            let t = k as f64 * h;
-            lp.step(t, h, 16.0, &mut est);
-            if est.valid() && valid_at.is_none() {
-                valid_at = Some(t);
-            }
-        }
+        let valid_at = run_loop(&mut lp, &mut est, 60.0, |_| 16.0);
         (valid_at, est.model(), est.identified())
     };
     let (valid_at, e, _) = run(Some(0.0));
@@ -921,15 +924,7 @@ fn a_gain_far_from_1_is_identified_as_a_gain_of_1() {
             ..Settings::DEFAULT
         })
         .unwrap();
-        let h = 0.05;
-        let mut valid_at = None;
-        for i in 0..(200.0 / h) as usize {
-            let t = i as f64 * h;
-            lp.step(t, h, steps(t) * k.sqrt(), &mut est);
-            if est.valid() && valid_at.is_none() {
-                valid_at = Some(t);
-            }
-        }
+        let valid_at = run_loop(&mut lp, &mut est, 200.0, |t| steps(t) * k.sqrt());
         (valid_at.expect("identified"), est.model())
     };
     let (at_1, one) = run(1.0);
