@@ -56,13 +56,14 @@
 //! estimates) and its own simulation follows the filtered y over that run. Otherwise the
 //! last published model is held and `valid` is false. An estimate still unsettled when the
 //! loop comes to rest goes on being judged at rest (its data and so it no longer change; its
-//! simulation goes on following y, or not). A new excitation after a rest, or a
+//! simulation goes on following y, or not: its error counts at rest, y's excursion, no
+//! response, does not). A new excitation after a rest, or a
 //! change of the set-point when it is given (`sample_with_setpoint`), starts a new
 //! experiment: the old data are discounted, and while the response to it does not come the
-//! published delay is raised to the time elapsed since the input's change became large
-//! enough to be seen in y's noise (a lower bound: the controller detunes before the process
-//! has shown what it is), the old process's smaller lag capped at a quarter of it (the excess
-//! folded by Skogestad's half rule). Given the set-point, that watch starts at its change,
+//! published delay is raised to twice the time elapsed since the input's change became
+//! large enough to be seen in y's noise (that time is a lower bound, twice it the even guess:
+//! the controller detunes before the process has shown what it is), the old process's smaller
+//! lag capped at a quarter of the bound (the excess folded by Skogestad's half rule). Given the set-point, that watch starts at its change,
 //! however late the change excites the loop.
 
 use nalgebra::{SMatrix, SVector};
@@ -600,9 +601,13 @@ struct Simulation {
     /// The two lags' states (the second is the output).
     x: [f64; 2],
     y_start: f64,
-    /// Sums over the run of (simulated - y_f)^2 and of (y_f - y_start)^2.
+    /// Sums over the run of (simulated - y_f)^2, and of (y_f - y_start)^2 over its excited
+    /// samples (`count_excursion`).
     error: f64,
     excursion: f64,
+    /// The last sample's (y_f - y_start)^2, until it is counted.
+    #[serde(default)]
+    latest_excursion: f64,
 }
 
 impl Simulation {
@@ -614,6 +619,7 @@ impl Simulation {
             y_start: yf,
             error: 0.0,
             excursion: 0.0,
+            latest_excursion: 0.0,
         }
     }
 
@@ -640,7 +646,17 @@ impl Simulation {
         };
         self.x = [next1, next2];
         self.error += (next2 - yf) * (next2 - yf);
-        self.excursion += (yf - self.y_start) * (yf - self.y_start);
+        self.latest_excursion = (yf - self.y_start) * (yf - self.y_start);
+    }
+
+    /// The last sample's excursion counts: it was excited. A sample at rest shows no
+    /// response, and its error counts but its excursion does not: counted, a long rest
+    /// diluted a fit's transient error until any model of the right gain passed (the
+    /// continuous scenario with noise, seed 43: 40 s after P2(0.15) had settled, a fit with
+    /// tau1 = 3.7 s for 1.0 s passed, and the gains it scheduled took u to -10 and y from
+    /// 1.82 to 0.83 for a set-point of 1.83).
+    fn count_excursion(&mut self) {
+        self.excursion += self.latest_excursion;
     }
 
     /// Whether the simulation's RMS error is within `tolerance` of y_f's RMS excursion.
@@ -701,9 +717,19 @@ impl Estimator {
     /// Rest before an excitation that starts a new experiment, s.
     const REST_TIME: f64 = 5.0;
     /// The largest smaller lag of a model whose delay the response watch has raised, as a
-    /// fraction of that delay (see `await_response`): P1(24), the bench's process of the
+    /// fraction of the bound on that delay (see `await_response`): P1(24), the bench's process of the
     /// seeds that needed it, has lags of 0.25 times its delay.
     const LATE_LAG_SHARE: f64 = 0.25;
+    /// The delay published while a response is late, as a multiple of the bound (the time
+    /// it has been late; see `await_response`). The bound is only what the delay is at
+    /// least: when the moment of looking is as likely anywhere in the wait, the delay is
+    /// beyond twice the time waited as often as below it (Gott's argument), so twice the
+    /// bound is the even guess. At the bound itself, the gains scheduled as y waited were
+    /// always those of the shortest delay the process could still have, and the integral
+    /// wound u up by the time y moved: a cold start on P1(26), r = 1.87 (the continuous
+    /// scenario's seed 3), took u from 2.4 to 4.1 (the process needs 1.87) and y overshot to
+    /// 4.05; at twice the bound, u to 2.7 and y to 2.69.
+    const LATE_DELAY_FACTOR: f64 = 2.0;
     /// How the response watch judges a change of input (see `await_response`): from when it
     /// first passed this many times what the noise lets be seen of y, less this share of the
     /// model's tau1 + tau2 (the lags' start).
@@ -961,10 +987,15 @@ impl Estimator {
             // (the heater's cold start: the gate shut at 29 s, a run of 6.7 s needed, the
             // estimate's residence time still rising 1 % a second until 25 s) is never
             // published. Not while a response is awaited: the watch's raised delay stays.
+            // The simulation's error at rest counts, its excursion does not
+            // (`Simulation::count_excursion`).
             if !self.valid && self.reference.is_some() && self.awaited.is_none() && self.setpoint_y.is_none() {
                 self.judge(yf, yd);
             }
             return;
+        }
+        if let Some(sim) = &mut self.simulation {
+            sim.count_excursion();
         }
         // A new excitation after a rest, or after a set-point change, is a new experiment
         // (in the paper's scenario the plant switches with the set-point): what the loop did
@@ -1031,8 +1062,8 @@ impl Estimator {
     /// left where it was by more than noise (8 sd) and 1 % of what the model expects of the
     /// input's change, the delay is at least the time since that change became large enough
     /// to be seen (less the model's lags' start; `JUDGED`), and the published model's L is
-    /// raised to that bound (the controller then schedules on a longer delay: smaller gains
-    /// before the process has shown what it is), with the smaller lag capped at a quarter of
+    /// raised to `LATE_DELAY_FACTOR` times that bound (the controller then schedules on a
+    /// longer delay: smaller gains before the process has shown what it is), with the smaller lag capped at a quarter of
     /// the bound and the excess folded by the half rule. A change too small to be seen in the
     /// noise (twice the 8 sd) judges nothing until it grows. The watch ends when y moves or
     /// the time since it began, less a tenth of the lags, passes `max_delay`.
@@ -1102,7 +1133,7 @@ impl Estimator {
         // kept as it was, a long lag with the raised delay scheduled a large derivative (a
         // switch from P3(16.8), tau 16.8, to P1(24), tau 4.1 and L 16.7: Kd 7.0, and the loop
         // oscillated with a period of 45 s to 3.6 times the step, the continuous scenario's
-        // seeds 8 and 47). So the smaller lag is capped at LATE_LAG_SHARE of the raised delay,
+        // seeds 8 and 47). So the smaller lag is capped at LATE_LAG_SHARE of the bound,
         // and the excess is folded into the delay and the larger lag by Skogestad's half rule
         // (half of it to each). The whole lag folded (tau2 = 0) took every such model out of
         // the schedule's domain to a sluggish PI, small lags too: the grid scenario's P1
@@ -1112,7 +1143,8 @@ impl Estimator {
         // model's delay has the fold's half in it too, an approximation of the same lags and
         // no evidence of lateness: compared with that, a large fold raised the model before
         // its response could be late, at every set-point change from a model with lags about
-        // its delay (P4's).
+        // its delay (P4's). The delay published is LATE_DELAY_FACTOR times the bound, the
+        // fold's half added.
         if bound > l0 {
             let kept = small.min(Self::LATE_LAG_SHARE * bound);
             let fold = 0.5 * (small - kept);
@@ -1120,7 +1152,7 @@ impl Estimator {
                 w.before = Some((l0, small, large));
             }
             self.unraised.get_or_insert(self.published);
-            self.published.l = bound + fold;
+            self.published.l = Self::LATE_DELAY_FACTOR * bound + fold;
             self.published.tau1 = large + fold;
             self.published.tau2 = kept;
             self.valid = false;

@@ -21,10 +21,25 @@ pub(crate) struct Loop {
 }
 
 impl Loop {
-    pub fn new(process: &Process, model: &SoptdModel, noise: f64, seed: u64) -> Loop {
+    /// SIMC's PI for `model` (gain, integral time).
+    fn tuning(model: &SoptdModel) -> (f64, f64) {
         let tc = model.l.max(0.3 * model.tau1).max(0.1);
         let kc = model.tau1 / (model.k * (tc + model.l));
         let ti = model.tau1.min(4.0 * (tc + model.l)).max(0.05);
+        (kc, ti)
+    }
+
+    /// SIMC's PI for `model` from the next step on, bumpless: the integral is set so that u
+    /// at the error `e` is what the old gains would make of it.
+    fn retune(&mut self, model: &SoptdModel, e: f64) {
+        let (kc, ti) = Self::tuning(model);
+        let u = self.kc * (e + self.integral / self.ti);
+        self.integral = (u / kc - e) * ti;
+        (self.kc, self.ti) = (kc, ti);
+    }
+
+    pub fn new(process: &Process, model: &SoptdModel, noise: f64, seed: u64) -> Loop {
+        let (kc, ti) = Self::tuning(model);
         let mut sim = ProcessSimulator::new(process);
         sim.set_rest(0.0);
         Loop {
@@ -450,8 +465,8 @@ fn models_after(
 }
 
 /// A switch to a process with a 20 times longer delay at a set-point step, noise of sd
-/// 0.001 on y: until its response comes (10 s later), the published delay grows with the
-/// time elapsed. The input is what a PID makes of the step (seed 86 of the identified
+/// 0.001 on y: until its response comes (10 s later), the published delay grows with
+/// twice the time elapsed. The input is what a PID makes of the step (seed 86 of the identified
 /// scenario): a kick that decays in two samples, then the integral's ramp, which carries u
 /// back through where it was when the gate opened; the experiment must start from u before
 /// the step (from after the kick it judged the change too small to wait for, and the
@@ -469,9 +484,12 @@ fn a_response_that_does_not_come_raises_the_delay_from_before_the_step() {
         (u, None)
     };
     let m = model_9_s_after(FAST, after, 1.0, 0.001, 11, |m| (m.l - 0.5).abs() < 0.1);
+    // Twice the time the response has been late (about 8.5 s of the 9: from the step, less
+    // the lags' start), not the time itself: that is only what the delay is at least.
     assert!(
-        m.l > 7.0,
-        "9 s after the switch, no response yet, the published delay is {}",
+        m.l > 2.0 * 7.0 && m.l < 2.0 * 9.0,
+        "9 s after the switch, no response yet, the published delay is {} (twice the 7-9 s \
+         it has been late)",
         m.l
     );
     // Lags below a quarter of the raised delay are kept (1.2 and 0.4 identified).
@@ -617,9 +635,9 @@ fn a_late_response_caps_a_long_smaller_lag_at_a_quarter_of_the_delay() {
         "9 s after the switch, no response yet, the published delay is {}",
         m.l
     );
-    // The smaller lag capped: tau2 = a quarter of the bound, the bound being the delay
-    // less the half of the excess folded into it.
-    let bound = m.l - 0.5 * (3.0 - m.tau2);
+    // The smaller lag capped: tau2 = a quarter of the bound, the delay being twice the
+    // bound plus the half of the excess folded into it.
+    let bound = (m.l - 0.5 * (3.0 - m.tau2)) / Estimator::LATE_DELAY_FACTOR;
     assert!(
         m.tau2 < 2.5 && (m.tau2 - 0.25 * bound).abs() < 0.1,
         "the smaller lag is not capped: {m:?}"
@@ -722,10 +740,11 @@ fn a_change_too_small_to_judge_at_first_is_judged_when_it_has_grown() {
 fn a_small_change_under_noise_is_judged_from_when_it_could_be_seen() {
     // The step's kick, Kp times the step.
     let m = model_after_seed_93s_step(1.238 - SEED_93_KP * 0.012, 0.01, 45.0);
+    let bound = m.l / Estimator::LATE_DELAY_FACTOR;
     assert!(
-        m.l > 8.0 && m.l < 25.0,
-        "45 s after the step, no response yet, the published delay is {} (judged from when \
-         the change could be seen: about 14 s)",
+        bound > 8.0 && bound < 25.0,
+        "45 s after the step, no response yet, the published delay is {} (twice a bound \
+         judged from when the change could be seen: about 14 s)",
         m.l
     );
 }
@@ -937,4 +956,42 @@ fn a_gain_far_from_1_is_identified_as_a_gain_of_1() {
             assert!((a / b - 1.0).abs() < 1e-6, "K {k}: {e:?} against {one:?}");
         }
     }
+}
+
+/// A cold start on a process with a long delay (L = 16.7 s, lags of 4.1 s: P1(24)'s
+/// reduction), its SIMC PI scheduled on the published model at every step (bumpless), from
+/// the initial model (L = 0.5 s; u reaches 2.2 in the 1 s before the watch can judge). While
+/// y waits, the watch raises the delay and the integral goes on winding u up: with the delay
+/// published at the time waited itself (`LATE_DELAY_FACTOR` 1) u rose to 3.72 and y to 3.61
+/// for a set-point of 1; at twice it, 2.99 and 2.94.
+#[test]
+fn a_cold_start_on_a_long_delay_winds_up_less_with_twice_the_time_waited() {
+    let process = soptd_process(SoptdModel {
+        k: 1.0,
+        l: 16.7,
+        tau1: 4.1,
+        tau2: 4.1,
+    });
+    let initial = SoptdModel::DEFAULT_START;
+    let mut lp = Loop::new(&process, &initial, 0.0, 1);
+    let mut est = Estimator::new(Settings {
+        rest_input: Some(0.0),
+        ..Settings::DEFAULT
+    })
+    .unwrap();
+    let (h, r) = (0.05, 1.0);
+    let (mut model, mut peak_y, mut peak_u) = (initial, 0.0f64, 0.0f64);
+    for k in 0..(120.0 / h) as usize {
+        lp.step(k as f64 * h, h, r, &mut est);
+        peak_u = peak_u.max(lp.u);
+        peak_y = peak_y.max(lp.sim.output());
+        if est.model() != model {
+            model = est.model();
+            lp.retune(&model, r - lp.sim.output());
+        }
+    }
+    assert!(
+        peak_y < 3.3,
+        "y overshot to {peak_y:.3} (u to {peak_u:.3}) for a set-point of 1"
+    );
 }
