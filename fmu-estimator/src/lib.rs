@@ -63,8 +63,8 @@
 //! published delay is raised to twice the time elapsed since the input's change became
 //! large enough to be seen in y's noise (that time is a lower bound, twice it the even guess:
 //! the controller detunes before the process has shown what it is), the old process's smaller
-//! lag capped at a quarter of the bound (the excess folded by Skogestad's half rule). Given the set-point, that watch starts at its change,
-//! however late the change excites the loop.
+//! lag capped at a quarter of the bound (the excess folded by Skogestad's half rule). Given
+//! the set-point, that watch starts at its change, however late the change excites the loop.
 
 use nalgebra::{SMatrix, SVector};
 use plant_science::SoptdModel;
@@ -717,8 +717,8 @@ impl Estimator {
     /// Rest before an excitation that starts a new experiment, s.
     const REST_TIME: f64 = 5.0;
     /// The largest smaller lag of a model whose delay the response watch has raised, as a
-    /// fraction of the bound on that delay (see `await_response`): P1(24), the bench's process of the
-    /// seeds that needed it, has lags of 0.25 times its delay.
+    /// fraction of the bound on that delay (see `await_response`): P1(24), the bench's
+    /// process of the seeds that needed it, has lags of 0.25 times its delay.
     const LATE_LAG_SHARE: f64 = 0.25;
     /// The delay published while a response is late, as a multiple of the bound (the time
     /// it has been late; see `await_response`). The bound is only what the delay is at
@@ -1063,8 +1063,8 @@ impl Estimator {
     /// input's change, the delay is at least the time since that change became large enough
     /// to be seen (less the model's lags' start; `JUDGED`), and the published model's L is
     /// raised to `LATE_DELAY_FACTOR` times that bound (the controller then schedules on a
-    /// longer delay: smaller gains before the process has shown what it is), with the smaller lag capped at a quarter of
-    /// the bound and the excess folded by the half rule. A change too small to be seen in the
+    /// longer delay: smaller gains before the process has shown what it is), with the smaller
+    /// lag capped at a quarter of the bound and the excess folded by the half rule. A change too small to be seen in the
     /// noise (twice the 8 sd) judges nothing until it grows. The watch ends when y moves or
     /// the time since it began, less a tenth of the lags, passes `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
