@@ -605,9 +605,6 @@ struct Simulation {
     /// samples (`count_excursion`).
     error: f64,
     excursion: f64,
-    /// The last sample's (y_f - y_start)^2, until it is counted.
-    #[serde(default)]
-    latest_excursion: f64,
 }
 
 impl Simulation {
@@ -619,7 +616,6 @@ impl Simulation {
             y_start: yf,
             error: 0.0,
             excursion: 0.0,
-            latest_excursion: 0.0,
         }
     }
 
@@ -646,17 +642,16 @@ impl Simulation {
         };
         self.x = [next1, next2];
         self.error += (next2 - yf) * (next2 - yf);
-        self.latest_excursion = (yf - self.y_start) * (yf - self.y_start);
     }
 
-    /// The last sample's excursion counts: it was excited. A sample at rest shows no
+    /// The excursion of an excited sample's `yf` counts. A sample at rest shows no
     /// response, and its error counts but its excursion does not: counted, a long rest
     /// diluted a fit's transient error until any model of the right gain passed (the
     /// continuous scenario with noise, seed 43: 40 s after P2(0.15) had settled, a fit with
     /// tau1 = 3.7 s for 1.0 s passed, and the gains it scheduled took u to -10 and y from
     /// 1.82 to 0.83 for a set-point of 1.83).
-    fn count_excursion(&mut self) {
-        self.excursion += self.latest_excursion;
+    fn count_excursion(&mut self, yf: f64) {
+        self.excursion += (yf - self.y_start) * (yf - self.y_start);
     }
 
     /// Whether the simulation's RMS error is within `tolerance` of y_f's RMS excursion.
@@ -995,7 +990,7 @@ impl Estimator {
             return;
         }
         if let Some(sim) = &mut self.simulation {
-            sim.count_excursion();
+            sim.count_excursion(yf);
         }
         // A new excitation after a rest, or after a set-point change, is a new experiment
         // (in the paper's scenario the plant switches with the set-point): what the loop did
