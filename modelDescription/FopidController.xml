@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{b27573bb-4004-8fbf-dcb2-4c1c6852b03a}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FopidController" guid="{09f0294b-59e2-09c9-f977-8bf8a4a9dad3}" description="RBF-scheduled PID / FOPID controller Kp + Ki/s^lambda + Kd s^mu (Das et al., 2011)" version="0.1.0" generationTool="fopid-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FopidController" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -174,7 +174,7 @@
       <Integer min="-1" max="1" start="1"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="monitor" valueReference="46" causality="parameter" variability="fixed" description="Performance monitor: watch the control error for a growing or sustained oscillation, and u for a limit cycle between its limits, and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change">
+    <ScalarVariable name="monitor" valueReference="46" causality="parameter" variability="fixed" description="Performance monitor: watch the control error for a growing or sustained oscillation, and u for a limit cycle between its limits, and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change; after a chain of alarms a calm loop gets the gains back a step at a time, up to the first alarm's quarter">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 41 -->
@@ -182,7 +182,7 @@
       <Boolean/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="monitorBackoff" valueReference="48" causality="output" variability="discrete" initial="calculated" description="The factor the monitor put on the gains (1 until it fires, a quarter of it at each alarm, at least 1/256)">
+    <ScalarVariable name="monitorBackoff" valueReference="48" causality="output" variability="discrete" initial="calculated" description="The factor the monitor put on the gains (1 until it fires, a quarter of it at each alarm, at least 1/256; four times it when the loop is calm, at most 1/4)">
       <Real/>
     </ScalarVariable>
     <!-- index 43 -->

@@ -42,7 +42,9 @@
 //! the loop was found unstable, so any half-wave that grows beyond the one before fires
 //! again (the corrective action was not enough). A new model ends the episode, not the chain
 //! of half-waves. It fires at most once per half-wave. A set-point change
-//! starts a new chain (its step is a new transient, not a growth).
+//! starts a new chain (its step is a new transient, not a growth). In an episode it says when
+//! the loop is **calm** (`calm`: |e| has set no new high for `CALM_HALF_WAVES` of the
+//! oscillation's half-waves), for a caller that eases its corrective action.
 //!
 //! **The floor** is what counts as a real excursion: the larger of 25 % of the last set-point
 //! step and `noise_factor` (5) times the noise on e, the sd estimated from the median of |e's
@@ -64,6 +66,11 @@ pub const PEAKS: usize = 16;
 /// fire: four periods of a limit cycle at the limits. A healthy transient's kick and
 /// overshoot reach each limit once or twice.
 pub const LIMIT_SWINGS: usize = 8;
+
+/// After an alarm the loop is calm when |e| has set no new high (since the alarm) for this
+/// many of its half-waves (the mean length of the chain's completed half-waves at the
+/// alarm): four periods of the oscillation that fired.
+pub const CALM_HALF_WAVES: u32 = 8;
 
 /// After an alarm, the factor on |e| at which runaway fires again.
 const RUNAWAY_REPEAT: f64 = 4.0;
@@ -199,6 +206,16 @@ pub struct Monitor {
     /// averages over them).
     #[serde(default)]
     pub swing_count: u64,
+    /// Samples without a new high of |e| that make the loop calm after the last alarm or
+    /// easing (0: not in an episode).
+    #[serde(default)]
+    calm_needed: u32,
+    /// The largest |e| since the last alarm, easing or set-point change, and the samples
+    /// since it was set.
+    #[serde(default)]
+    high: f64,
+    #[serde(default)]
+    since_high: u32,
 }
 
 impl Monitor {
@@ -229,6 +246,9 @@ impl Monitor {
             limit: 0,
             swings: 0,
             swing_count: 0,
+            calm_needed: 0,
+            high: 0.0,
+            since_high: 0,
         }
     }
 
@@ -253,6 +273,25 @@ impl Monitor {
     pub fn end_episode(&mut self) {
         self.episode = false;
         self.runaway_at = 0.0;
+        self.calm_needed = 0;
+    }
+
+    /// In an episode, the loop is calm: |e| has set no new high for `CALM_HALF_WAVES` of the
+    /// half-waves before the last alarm since that alarm or the last easing (`note_eased`).
+    /// The corrective action may then be eased: an alarm's hold puts u at a midline estimated
+    /// over a half-wave or two, and when that estimate is off, y settles on it under gains too
+    /// small to correct it (the identified continuous scenario's seed 41: a third alarm, 1 s
+    /// after the second, fired on y's response to the second's hold at u = 3.6 where the
+    /// process needed 0.5, and put u at 2.3 under 1/64 of the gains: y sat at 2.9 for a
+    /// set-point of 0.5 for the segment's 95 s).
+    pub fn calm(&self) -> bool {
+        self.episode && self.calm_needed > 0 && self.since_high >= self.calm_needed
+    }
+
+    /// The caller eased its corrective action: calm is judged afresh from now.
+    pub fn note_eased(&mut self, e: f64) {
+        self.high = e.abs();
+        self.since_high = 0;
     }
 
     pub fn in_episode(&self) -> bool {
@@ -319,6 +358,7 @@ impl Monitor {
             self.started = true;
             self.recent = 0;
             self.kicked = false;
+            self.high = 0.0;
             self.restart();
         }
         // After the set-point change it came with (a plant switch is one, and its new
@@ -353,6 +393,12 @@ impl Monitor {
             self.length = 0;
             self.fired = false;
             self.crossings += 1;
+        }
+        if e.abs() > self.high {
+            self.high = e.abs();
+            self.since_high = 0;
+        } else {
+            self.since_high = self.since_high.saturating_add(1);
         }
         self.sign = s;
         self.peak = self.peak.max(e.abs());
@@ -405,6 +451,17 @@ impl Monitor {
             if a == Alarm::Sustained {
                 self.above = 0;
             }
+            // Calm is judged on the oscillation's own time scale: its half-waves' mean length
+            // (a runaway without crossings: the time it took).
+            let done = &self.lengths[..self.count];
+            let mean = if done.is_empty() {
+                self.length
+            } else {
+                (done.iter().map(|&l| l as u64).sum::<u64>() / done.len() as u64) as u32
+            };
+            self.calm_needed = CALM_HALF_WAVES.saturating_mul(mean.max(1));
+            self.high = e.abs();
+            self.since_high = 0;
             // A cycle that goes on after the corrective action fires again after as many.
             self.swings = 0;
         }
@@ -512,6 +569,46 @@ mod tests {
                     "sigma {sigma} omega {omega} noise {noise}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_loop_is_calm_after_eight_half_waves_without_a_new_high() {
+        // Growing half-waves pi s long (63 samples) until the alarm, then a decay from the
+        // alarm's |e|: calm 8 half-waves after the alarm (|e| set no new high since), not
+        // before; judged afresh after an easing; never outside an episode.
+        let h = 0.05;
+        let mut m = Monitor::new(MonitorSettings::default());
+        let mut t = 0.0f64;
+        while m.observe((0.2 * t).exp() * t.sin(), 1.0).is_none() {
+            assert!(!m.calm());
+            t += h;
+        }
+        let (alarm, at) = (t, (0.2 * t).exp());
+        let half_wave = std::f64::consts::PI / h;
+        let mut calm_at = None;
+        while t < alarm + 60.0 {
+            t += h;
+            let e = at * (-0.5 * (t - alarm)).exp() * t.sin();
+            m.observe(e, 1.0);
+            if m.calm() {
+                calm_at = Some(t);
+                break;
+            }
+        }
+        let waited = (calm_at.expect("never calm") - alarm) / h;
+        let needed = CALM_HALF_WAVES as f64 * half_wave;
+        assert!(
+            (waited - needed).abs() < 0.1 * needed,
+            "calm after {waited} samples, {needed} expected"
+        );
+        m.note_eased(0.0);
+        assert!(!m.calm());
+        m.end_episode();
+        for _ in 0..(2.0 * needed) as usize {
+            t += h;
+            m.observe(1e-3 * t.cos(), 1.0);
+            assert!(!m.calm());
         }
     }
 

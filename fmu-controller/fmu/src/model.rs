@@ -188,13 +188,13 @@ fmi2_slave::variables! {
             .describe("1 = reverse acting (u rises while y is below r: a process whose output rises with u, K > 0), -1 = direct acting (a process whose output falls as u rises, K < 0: cooling, a valve that closes on signal)"),
         MONITOR = 46 => Variable::named("monitor", Boolean, Parameter, Fixed)
             .start(0.0)
-            .describe("Performance monitor: watch the control error for a growing or sustained oscillation, and u for a limit cycle between its limits, and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change"),
+            .describe("Performance monitor: watch the control error for a growing or sustained oscillation, and u for a limit cycle between its limits, and quarter the gains in force at each alarm (bumpless), until the SOPTD inputs change; after a chain of alarms a calm loop gets the gains back a step at a time, up to the first alarm's quarter"),
         MONITOR_ALARM = 47 => Variable::named("monitorAlarm", Boolean, Output, Discrete)
             .depends_on(&[])
             .describe("The performance monitor fired: the gains in force are the schedule's times monitorBackoff"),
         MONITOR_BACKOFF = 48 => Variable::named("monitorBackoff", Real, Output, Discrete)
             .depends_on(&[])
-            .describe("The factor the monitor put on the gains (1 until it fires, a quarter of it at each alarm, at least 1/256)"),
+            .describe("The factor the monitor put on the gains (1 until it fires, a quarter of it at each alarm, at least 1/256; four times it when the loop is calm, at most 1/4)"),
         SCHEDULING_SOURCE = 45 => Variable::named("schedulingSource", Integer, Parameter, Fixed)
             .start(0.0)
             .range(0.0, 1.0)
@@ -312,6 +312,19 @@ struct Watch {
     /// limit cycle), where u is put at a limit-cycle alarm: e may never cross zero there.
     #[serde(default)]
     swings: Midline,
+    /// The largest back-off a calm loop eases back to in this episode: the first alarm's
+    /// (the schedule's own gains were found wrong, and only a new model brings them back),
+    /// and after an alarm at a level eased back to, that alarm's (a level that failed twice
+    /// is not tried a third time: no hunting between two levels).
+    #[serde(default = "first_alarm_backoff")]
+    ceiling: f64,
+    /// The back-off in force was reached by easing (a calm loop), not by an alarm.
+    #[serde(default)]
+    eased: bool,
+}
+
+fn first_alarm_backoff() -> f64 {
+    BACKOFF_STEP
 }
 
 impl Watch {
@@ -322,6 +335,8 @@ impl Watch {
             soptd,
             half_waves: Midline::default(),
             swings: Midline::default(),
+            ceiling: first_alarm_backoff(),
+            eased: false,
         }
     }
 }
@@ -806,6 +821,8 @@ impl FopidController {
             }
             watch.monitor.end_episode();
             watch.backoff = 1.0;
+            watch.ceiling = first_alarm_backoff();
+            watch.eased = false;
             watch.soptd = soptd;
         }
         let actuator = match limits {
@@ -817,6 +834,26 @@ impl FopidController {
         watch.half_waves.note(watch.monitor.crossings, u);
         watch.swings.note(watch.monitor.swing_count, u);
         let Some(alarm) = alarm else {
+            // A calm loop after more than one alarm: the gains return a step (bumplessly,
+            // u as it is), up to the ceiling. An alarm's hold may have put u off where the
+            // process needs it, and under a sixteenth of the gains or less the integral takes
+            // hundreds of seconds to correct it.
+            if watch.backoff < watch.ceiling && watch.monitor.calm() {
+                let before = watch.backoff;
+                watch.backoff = (watch.backoff / BACKOFF_STEP).min(watch.ceiling);
+                watch.eased = true;
+                watch.monitor.note_eased(e);
+                self.messages.push(LogMessage {
+                    category: "logEvents",
+                    warning: false,
+                    text: format!(
+                        "monitor: the loop is calm at t = {:.3} s; the gains in force are the schedule's times {} (were {})",
+                        self.clock.time, watch.backoff, before
+                    ),
+                });
+                self.u_cache = None;
+                return unlimited.map(Hold::Whole);
+            }
             return hold;
         };
         // The gains fall, and u goes to the oscillation's midline (where the loop was
@@ -830,6 +867,10 @@ impl FopidController {
         let first = watch.backoff == 1.0;
         let before = watch.backoff;
         watch.backoff = (watch.backoff * BACKOFF_STEP).max(MIN_BACKOFF);
+        if watch.eased {
+            watch.ceiling = watch.backoff;
+            watch.eased = false;
+        }
         let why = match alarm {
             Alarm::Growth => "a growing oscillation of the control error",
             Alarm::Sustained => "a sustained oscillation of the control error",
@@ -1594,6 +1635,77 @@ mod tests {
             plant.advance(t, u, h);
         }
         (after_alarm, late, swings, warnings)
+    }
+
+    /// The identified continuous scenario's seed 41 (PID): the controller handed an identified
+    /// P3(16) model (K 0.893, L 4.03 s, lags 19.2 and 10.0 s; the supervisor's SIMC fallback,
+    /// Kp 2.7 and Kd 17.7) when the plant switches to P2(0.80) at rest under u = 0.89, the
+    /// set-point 0.50, u limited to +-10, the model never replaced. Returns the back-off's
+    /// smallest value and its value at the end, max |e| over the last 100 s of 300 s, and
+    /// the events logged.
+    fn backoff_lock_loop() -> (f64, f64, f64, Vec<String>) {
+        use plant_science::{Family, Plant, ProcessSimulator};
+        let mut c = bench_controller_instantiated();
+        c.set_integer(vr::CONTROLLER_TYPE, 0).unwrap();
+        c.set_boolean(vr::MONITOR, true).unwrap();
+        c.set_boolean(vr::LIMIT_OUTPUT, true).unwrap();
+        c.set_real(vr::U_MIN, -10.0).unwrap();
+        c.set_real(vr::U_MAX, 10.0).unwrap();
+        set_model(&mut c, [0.893, 4.031, 19.222, 10.024]);
+        c.exit_initialization(0.0).unwrap();
+        c.take_messages();
+        let process = Plant::TestBench {
+            family: Family::P2,
+            parameter: 0.801,
+        }
+        .process();
+        let mut plant = ProcessSimulator::new(&process);
+        plant.set_rest(0.89);
+        let r = 0.501;
+        c.set_real(vr::R, r).unwrap();
+        let (h, n) = (0.05, 6_000);
+        let (mut least, mut late) = (1.0f64, 0.0f64);
+        let mut events = Vec::new();
+        for k in 0..n {
+            let t = k as f64 * h;
+            let y = plant.output();
+            c.set_real(vr::Y, y).unwrap();
+            let u = c.get_real(vr::U).unwrap();
+            if k >= n - 2000 {
+                late = late.max((r - y).abs());
+            }
+            c.do_step(t, h).unwrap();
+            least = least.min(c.backoff());
+            events.extend(c.take_messages().into_iter().map(|m| m.text));
+            plant.advance(t, u, h);
+        }
+        (least, c.backoff(), late, events)
+    }
+
+    #[test]
+    fn a_calm_loop_eases_the_back_off_of_a_chain_of_alarms() {
+        // Three alarms in 3 s take the gains to 1/64; the third fired on y's response to the
+        // second's hold (u put at 3.6 where the process needs 0.5), and held at 1/64 the loop
+        // sat at y = 3 with |e| above 2.0 to the end. Calm, the gains come back a step at a
+        // time to the first alarm's quarter, no further (the schedule's gains were found
+        // unstable), and the loop tracks.
+        let (least, end, late, events) = backoff_lock_loop();
+        let eased = events.iter().filter(|e| e.contains("the loop is calm")).count();
+        assert!(least <= 1.0 / 64.0, "the gains went only to {least}: {events:?}");
+        assert!(
+            end == 0.25 && eased == 2,
+            "back-off {end} at the end, eased {eased} times: {events:?}"
+        );
+        assert!(late < 0.5, "|e| {late} in the last 100 s (2.0 without easing)");
+        // Gains 20 to 330 times too high: an easing that fires again lowers the ceiling to
+        // the level below it, so the gains do not hunt between two levels, and the loop settles.
+        for k_factor in [0.05, 0.01, 0.003] {
+            let (_, _, late, backoff, warnings) = wrong_model(k_factor, 1.0, true, false);
+            assert!(
+                late < 0.05 && warnings == 1,
+                "K x {k_factor}: |e| {late} in the last 100 s, back-off {backoff}, {warnings} warnings"
+            );
+        }
     }
 
     #[test]
