@@ -790,12 +790,13 @@ impl FopidController {
     }
 
     /// The performance monitor's sample: on an alarm the gains in force are multiplied by
-    /// `BACKOFF_STEP` (at most down to `MIN_BACKOFF`), one warning per episode; new SOPTD inputs (a new model,
+    /// `BACKOFF_STEP` (at most down to `MIN_BACKOFF`), one warning per episode; a calm loop
+    /// divides it out again, up to the episode's ceiling; new SOPTD inputs (a new model,
     /// scheduling on them) end the episode. Returns where a change of the back-off puts u:
     /// at an alarm the oscillation's midline (over e's last two half-waves, or a limit
     /// cycle's last period between u's limits) less the derivative's share, when the back-off
-    /// ends u as it is (the gains return bumplessly, or the integral, grown to hold u under
-    /// the smaller gains, would kick u by their ratio).
+    /// eases or ends u as it is (the gains return bumplessly, or the integral, grown to hold u
+    /// under the smaller gains, would kick u by their ratio).
     fn watch_loop(&mut self, e: f64, u: f64) -> Option<Hold> {
         if !self.settings.monitor {
             return None;
