@@ -1582,27 +1582,42 @@ mod tests {
         (before_alarm, worst, late, c.backoff(), warnings)
     }
 
+    /// The bench controller of `controller_type`, `monitor` on or off, u limited to +-10 as in
+    /// the identified scenario, handed the SOPTD `model` and initialized, and the P2 process
+    /// of `parameter` it runs in (the identified continuous scenario's switches to P2 under
+    /// an old process's model).
+    fn limited_loop(
+        controller_type: i32,
+        monitor: bool,
+        model: [f64; 4],
+        parameter: f64,
+    ) -> (FopidController, plant_science::Process) {
+        use plant_science::{Family, Plant};
+        let mut c = bench_controller_instantiated();
+        c.set_integer(vr::CONTROLLER_TYPE, controller_type).unwrap();
+        c.set_boolean(vr::MONITOR, monitor).unwrap();
+        c.set_boolean(vr::LIMIT_OUTPUT, true).unwrap();
+        c.set_real(vr::U_MIN, -10.0).unwrap();
+        c.set_real(vr::U_MAX, 10.0).unwrap();
+        set_model(&mut c, model);
+        c.exit_initialization(0.0).unwrap();
+        c.take_messages();
+        let process = Plant::TestBench {
+            family: Family::P2,
+            parameter,
+        }
+        .process();
+        (c, process)
+    }
+
     /// The identified continuous scenario's seed 77: the FOPID handed P3(14.6)'s identified
     /// model (lags of 27 and 7.6 s: Kp 8.5, Kd 43) in a loop with P2(0.67), u limited to
     /// +-10, a set-point step from rest to 1.788 for 600 s. Returns max |e| after the
     /// monitor's first warning, max |e| over the last 100 s, the swings of u between its
     /// limits in them, and the warnings' texts.
     fn limit_cycle_loop(monitor: bool) -> (f64, f64, usize, Vec<String>) {
-        use plant_science::{Family, Plant, ProcessSimulator};
-        let mut c = bench_controller_instantiated();
-        c.set_integer(vr::CONTROLLER_TYPE, 1).unwrap();
-        c.set_boolean(vr::MONITOR, monitor).unwrap();
-        c.set_boolean(vr::LIMIT_OUTPUT, true).unwrap();
-        c.set_real(vr::U_MIN, -10.0).unwrap();
-        c.set_real(vr::U_MAX, 10.0).unwrap();
-        set_model(&mut c, [1.292, 1.008, 27.421, 7.630]);
-        c.exit_initialization(0.0).unwrap();
-        c.take_messages();
-        let process = Plant::TestBench {
-            family: Family::P2,
-            parameter: 0.668,
-        }
-        .process();
+        use plant_science::ProcessSimulator;
+        let (mut c, process) = limited_loop(1, monitor, [1.292, 1.008, 27.421, 7.630], 0.668);
         let mut plant = ProcessSimulator::new(&process);
         let r = 1.788;
         c.set_real(vr::R, r).unwrap();
@@ -1645,21 +1660,8 @@ mod tests {
     /// smallest value and its value at the end, max |e| over the last 100 s of 300 s, and
     /// the events logged.
     fn backoff_lock_loop() -> (f64, f64, f64, Vec<String>) {
-        use plant_science::{Family, Plant, ProcessSimulator};
-        let mut c = bench_controller_instantiated();
-        c.set_integer(vr::CONTROLLER_TYPE, 0).unwrap();
-        c.set_boolean(vr::MONITOR, true).unwrap();
-        c.set_boolean(vr::LIMIT_OUTPUT, true).unwrap();
-        c.set_real(vr::U_MIN, -10.0).unwrap();
-        c.set_real(vr::U_MAX, 10.0).unwrap();
-        set_model(&mut c, [0.893, 4.031, 19.222, 10.024]);
-        c.exit_initialization(0.0).unwrap();
-        c.take_messages();
-        let process = Plant::TestBench {
-            family: Family::P2,
-            parameter: 0.801,
-        }
-        .process();
+        use plant_science::ProcessSimulator;
+        let (mut c, process) = limited_loop(0, true, [0.893, 4.031, 19.222, 10.024], 0.801);
         let mut plant = ProcessSimulator::new(&process);
         plant.set_rest(0.89);
         let r = 0.501;
