@@ -68,8 +68,10 @@ pub const PEAKS: usize = 16;
 pub const LIMIT_SWINGS: usize = 8;
 
 /// After an alarm the loop is calm when |e| has set no new high (since the alarm) for this
-/// many of its half-waves (the mean length of the chain's completed half-waves at the
-/// alarm): four periods of the oscillation that fired.
+/// many of its half-waves: the mean length of the chain's completed half-waves at the alarm,
+/// all of them since the last set-point change, not only the oscillation that fired (a
+/// quasi-static half-wave in the chain, a lock's own, lengthens the wait; see the README's
+/// Known limits).
 pub const CALM_HALF_WAVES: u32 = 8;
 
 /// After an alarm, the factor on |e| at which runaway fires again.
@@ -451,7 +453,7 @@ impl Monitor {
             if a == Alarm::Sustained {
                 self.above = 0;
             }
-            // Calm is judged on the oscillation's own time scale: its half-waves' mean length
+            // Calm is judged on the chain's time scale: its completed half-waves' mean length
             // (a runaway without crossings: the time it took).
             let done = &self.lengths[..self.count];
             let mean = if done.is_empty() {

@@ -1059,9 +1059,10 @@ impl Estimator {
     /// to be seen (less the model's lags' start; `JUDGED`), and the published model's L is
     /// raised to `LATE_DELAY_FACTOR` times that bound (the controller then schedules on a
     /// longer delay: smaller gains before the process has shown what it is), with the smaller
-    /// lag capped at a quarter of the bound and the excess folded by the half rule. A change too small to be seen in the
-    /// noise (twice the 8 sd) judges nothing until it grows. The watch ends when y moves or
-    /// the time since it began, less a tenth of the lags, passes `max_delay`.
+    /// lag capped at a quarter of the bound and the excess folded by the half rule. A change
+    /// too small to be seen in the noise (twice the 8 sd) judges nothing until it grows. The
+    /// watch ends when y moves or the time since it began, less a tenth of the lags, passes
+    /// `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
         let seen = self.seen();
         let Some(a) = &mut self.awaited else {
