@@ -68,10 +68,9 @@ pub const PEAKS: usize = 16;
 pub const LIMIT_SWINGS: usize = 8;
 
 /// After an alarm the loop is calm when |e| has set no new high (since the alarm) for this
-/// many of its half-waves: the mean length of the chain's completed half-waves at the alarm,
-/// all of them since the last set-point change, not only the oscillation that fired (a
-/// quasi-static half-wave in the chain, a lock's own, lengthens the wait; see the README's
-/// Known limits).
+/// many of its half-waves: the lower median length of the chain's completed half-waves at the
+/// alarm (all of them since the last set-point change; the median, so that one quasi-static
+/// half-wave in the chain, a lock's own, does not set the wait).
 pub const CALM_HALF_WAVES: u32 = 8;
 
 /// After an alarm, the factor on |e| at which runaway fires again.
@@ -453,15 +452,20 @@ impl Monitor {
             if a == Alarm::Sustained {
                 self.above = 0;
             }
-            // Calm is judged on the chain's time scale: its completed half-waves' mean length
-            // (a runaway without crossings: the time it took).
-            let done = &self.lengths[..self.count];
-            let mean = if done.is_empty() {
+            // Calm is judged on the oscillation's time scale: the lower median of the chain's
+            // completed half-waves' lengths (a runaway without crossings: the time it took).
+            // Not their mean: one quasi-static half-wave in the chain (y settling on where an
+            // alarm's hold put u, under gains too small to move it) set the wait (the identified
+            // continuous scenario's seed 41, the FOPID: half-waves of 31, 28 and 817 samples,
+            // and the wait was 117 s for an oscillation whose half-wave is 1.5 s).
+            let mut done = self.lengths;
+            let done = &mut done[..self.count];
+            let typical = if done.is_empty() {
                 self.length
             } else {
-                (done.iter().map(|&l| l as u64).sum::<u64>() / done.len() as u64) as u32
+                *done.select_nth_unstable((done.len() - 1) / 2).1
             };
-            self.calm_needed = CALM_HALF_WAVES.saturating_mul(mean.max(1));
+            self.calm_needed = CALM_HALF_WAVES.saturating_mul(typical.max(1));
             self.high = e.abs();
             self.since_high = 0;
             // A cycle that goes on after the corrective action fires again after as many.
@@ -612,6 +616,50 @@ mod tests {
             m.observe(1e-3 * t.cos(), 1.0);
             assert!(!m.calm());
         }
+    }
+
+    #[test]
+    fn a_quasi_static_half_wave_does_not_set_the_calm_wait() {
+        // An oscillation of 40-sample half-waves fires, then one half-wave of 800 samples
+        // (y settling where an alarm's hold put u), then a growing one fires again: calm
+        // comes 8 of the oscillation's half-waves after that one's peak, not 8 of their mean
+        // (1 536 samples).
+        let mut m = Monitor::new(MonitorSettings::default());
+        let r = 2.0;
+        let alarms = half_waves(&mut m, &[0.6, -0.9, 1.4, -2.2], r);
+        assert_eq!(alarms.len(), 2, "{alarms:?}");
+        for k in 0..800 {
+            let e = (std::f64::consts::PI * (k as f64 + 0.5) / 800.0).sin();
+            assert_eq!(m.observe(e, r), None, "the quasi-static half-wave fired at sample {k}");
+        }
+        let mut fired = false;
+        for k in 0..20 {
+            let e = -1.6 * (std::f64::consts::PI * (k as f64 + 0.5) / 40.0).sin();
+            fired |= m.observe(e, r).is_some();
+        }
+        assert!(fired, "the growing half-wave after the quasi-static one did not fire");
+        let mut waited = 0usize;
+        for k in 20..2000 {
+            // The firing half-wave's fall (its peak at sample 19), then half-waves of 40
+            // samples decaying from 0.8 by half each.
+            let peak = if k < 40 {
+                -1.6
+            } else {
+                0.8 * (-0.5f64).powi((k / 40) as i32 - 1)
+            };
+            let e = peak * (std::f64::consts::PI * ((k % 40) as f64 + 0.5) / 40.0).sin();
+            m.observe(e, r);
+            waited += 1;
+            if m.calm() {
+                break;
+            }
+        }
+        // The floor's hysteresis moves a half-wave's ends by a few samples.
+        let needed = CALM_HALF_WAVES as usize * 40;
+        assert!(
+            waited >= needed * 9 / 10 && waited <= needed * 5 / 4,
+            "calm {waited} samples after the peak, {needed} expected"
+        );
     }
 
     #[test]
