@@ -639,7 +639,7 @@ mod tests {
         }
         assert!(fired, "the growing half-wave after the quasi-static one did not fire");
         let mut waited = 0usize;
-        for k in 20..2000 {
+        for k in 20..2000usize {
             // The firing half-wave's fall (its peak at sample 19), then half-waves of 40
             // samples decaying from 0.8 by half each.
             let peak = if k < 40 {
