@@ -61,10 +61,12 @@
 //! change of the set-point when it is given (`sample_with_setpoint`), starts a new
 //! experiment: the old data are discounted, and while the response to it does not come the
 //! published delay is raised to twice the time elapsed since the input's change became
-//! large enough to be seen in y's noise (that time is a lower bound, twice it the even guess:
-//! the controller detunes before the process has shown what it is), the old process's smaller
-//! lag capped at a quarter of the bound (the excess folded by Skogestad's half rule). Given
-//! the set-point, that watch starts at its change, however late the change excites the loop.
+//! large enough to be seen in y's noise, in a sample of y or in its average over about a
+//! second, which has a sixth of a sample's noise (that time is a lower bound, twice it the
+//! even guess: the controller detunes before the process has shown what it is), the old
+//! process's smaller lag capped at a quarter of the bound (the excess folded by Skogestad's
+//! half rule). Given the set-point, that watch starts at its change, however late the
+//! change excites the loop.
 
 use nalgebra::{SMatrix, SVector};
 use plant_science::SoptdModel;
@@ -677,6 +679,90 @@ struct Awaited {
     /// what the noise lets be seen of y (None before): the response is awaited from then.
     #[serde(default)]
     visible_since: [Option<f64>; 2],
+    /// The same watch on averages of u and y (see `MeanWatch`).
+    #[serde(default)]
+    mean: MeanWatch,
+}
+
+/// The response watch's test on averages: white noise of sd s averaged over n samples has
+/// sd s / n^0.5, so a change of y's average can be told from the noise at a small fraction
+/// of what one sample needs, and a small change of u judged: a step of 0.011, about one
+/// noise sd, into P1(24) (L = 17 s) under P2's model (L = 1 s) moved u by less than the
+/// sample test can judge (K |u - u0| peaked at 0.15, and it needs 0.16), and P2's gains
+/// swung y on P1(24) with growing half-waves 60 s long (the identified continuous scenario
+/// with noise, seed 34). The averages are exponential, of time constant `AVERAGE_TIME`,
+/// started at the watch's start; their reference is the mean of the watch's first
+/// `2 AVERAGE_TIME` (the same variance), taken after them (a switch may move y at the change
+/// itself, and u's kick at the change is the sample test's). u's average lags u as y's lags
+/// y, so the lags' start is judged as for a sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct MeanWatch {
+    /// The exponential averages of u and y (from the first sample).
+    average: Option<(f64, f64)>,
+    /// Sums of u and y over the first samples, and their count, until the reference is
+    /// taken.
+    sums: (f64, f64),
+    count: u32,
+    /// The means of u and y over the watch's first samples.
+    reference: Option<(f64, f64)>,
+    /// The largest change of y the model expects of u's average since the reference.
+    expected: f64,
+    /// When `expected` first passed each of `Estimator::JUDGED`'s multiples of what the
+    /// noise lets be seen of y's average.
+    visible_since: [Option<f64>; 2],
+}
+
+impl MeanWatch {
+    /// The time constant of the averages, s: the sample test sees the fast responses.
+    const AVERAGE_TIME: f64 = 1.0;
+
+    /// The weight the average keeps at each grid sample of period `h`, and the samples of
+    /// the reference (the same noise variance: `(1 - a) / (1 + a)` of it is `1 / n`).
+    fn weights(h: f64) -> (f64, u32) {
+        let a = (-h / Self::AVERAGE_TIME).exp();
+        (a, ((1.0 + a) / (1.0 - a)).round().max(1.0) as u32)
+    }
+
+    /// What can be seen of y's average, given `seen` of a sample (both against a
+    /// reference: a sample against a sample, the average against the reference mean).
+    fn seen(seen: f64, h: f64) -> f64 {
+        let (_, n) = Self::weights(h);
+        seen / (n as f64).sqrt()
+    }
+
+    /// The grid sample `u`, `y` at `g` (period `h`), the model's gain `k`, and what can be
+    /// seen of y's average `seen`.
+    fn sample(&mut self, g: f64, h: f64, u: f64, y: f64, k: f64, seen: f64) {
+        let (a, n) = Self::weights(h);
+        let (au, ay) = self
+            .average
+            .map_or((u, y), |(au, ay)| (a * au + (1.0 - a) * u, a * ay + (1.0 - a) * y));
+        self.average = Some((au, ay));
+        let Some((u0, _)) = self.reference else {
+            self.sums = (self.sums.0 + u, self.sums.1 + y);
+            self.count += 1;
+            if self.count >= n {
+                let n = self.count as f64;
+                self.reference = Some((self.sums.0 / n, self.sums.1 / n));
+            }
+            return;
+        };
+        self.expected = self.expected.max((k * (au - u0)).abs());
+        for (since, (multiple, _)) in self.visible_since.iter_mut().zip(Estimator::JUDGED) {
+            if since.is_none() && self.expected > multiple * seen {
+                *since = Some(g);
+            }
+        }
+    }
+
+    /// Whether y's average has left its reference by more than `seen` and 1 % of
+    /// `expected` (the sample test's).
+    fn moved(&self, seen: f64, expected: f64) -> bool {
+        match (self.average, self.reference) {
+            (Some((_, y)), Some((_, y0))) => (y - y0).abs() > seen.max(0.01 * expected),
+            _ => false,
+        }
+    }
 }
 
 impl Awaited {
@@ -690,6 +776,7 @@ impl Awaited {
             expected,
             before: None,
             visible_since: [None; 2],
+            mean: MeanWatch::default(),
         }
     }
 }
@@ -1061,13 +1148,19 @@ impl Estimator {
     /// longer delay: smaller gains before the process has shown what it is), with the smaller
     /// lag capped at a quarter of the bound and the excess folded by the half rule. A change
     /// too small to be seen in the noise (twice the 8 sd) judges nothing until it grows. The
+    /// same is judged on averages of u and y (`MeanWatch`), which see a change of a sixth
+    /// of that size: y has moved when either has, and the bound is the larger of the two. The
     /// watch ends when y moves or the time since it began, less a tenth of the lags, passes
     /// `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
         let seen = self.seen();
+        let h = self.settings.sample_period;
+        let seen_mean = MeanWatch::seen(seen, h);
+        let k = self.published.k;
         let Some(a) = &mut self.awaited else {
             return;
         };
+        a.mean.sample(g, h, u, y, k, seen_mean);
         let so_far = a.expected;
         a.expected = a.expected.max((self.published.k * (u - a.u0)).abs());
         for (since, (multiple, _)) in a.visible_since.iter_mut().zip(Self::JUDGED) {
@@ -1092,7 +1185,7 @@ impl Estimator {
         if !self.gate.primed() {
             return;
         }
-        let moved = (y - a.y0).abs() > seen.max(0.01 * expected);
+        let moved = (y - a.y0).abs() > seen.max(0.01 * expected) || a.mean.moved(seen_mean, expected);
         let p = self.published;
         let (l0, small, large) = a.before.unwrap_or((p.l, p.tau1.min(p.tau2), p.tau1.max(p.tau2)));
         // The lags' start, of the lags before the watch changed them.
@@ -1119,6 +1212,7 @@ impl Estimator {
             .visible_since
             .iter()
             .zip(Self::JUDGED)
+            .chain(a.mean.visible_since.iter().zip(Self::JUDGED))
             .filter_map(|(since, (_, lags))| since.map(|v| g - v - lags * (small + large)))
             .reduce(f64::max)
         else {

@@ -731,20 +731,40 @@ fn a_change_too_small_to_judge_at_first_is_judged_when_it_has_grown() {
 /// passes to u: the step's kick (0.008) does not open the gate, which then opens and shuts
 /// with the noise (each opening after a rest would start a new watch), so the watch runs
 /// from the set-point change itself; and the integral's ramp passes twice what the noise lets
-/// be seen (0.155) about 30 s after the step, three times about 40 s after it. So 45 s after
-/// the step, y still waiting, the delay is raised, judged from when the change could be seen
-/// (14 s), not from the step (40 s, max_delay: in the scenario's seed 93 the schedule stayed
-/// there for 300 s). The watch armed only where the gate opens: 6.5 s; kept only while no
-/// rest restarts it: 0.5 s.
+/// be seen of a sample (0.155) about 30 s after the step, and its average over 1 s twice what
+/// can be seen of y's average (0.025, see `MeanWatch`) about 12 s after it. So 45 s after the
+/// step, y still waiting, the delay is raised, judged from when the change could be seen
+/// (a bound of 33 s; on samples alone, 14 s), not from the step (40 s, max_delay: in the
+/// scenario's seed 93 the schedule stayed there for 300 s). The watch armed only where the
+/// gate opens: 6.5 s; kept only while no rest restarts it: 0.5 s.
 #[test]
 fn a_small_change_under_noise_is_judged_from_when_it_could_be_seen() {
     // The step's kick, Kp times the step.
     let m = model_after_seed_93s_step(1.238 - SEED_93_KP * 0.012, 0.01, 45.0);
     let bound = m.l / Estimator::LATE_DELAY_FACTOR;
     assert!(
-        bound > 8.0 && bound < 25.0,
+        bound > 8.0 && bound < 36.0,
         "45 s after the step, no response yet, the published delay is {} (twice a bound \
-         judged from when the change could be seen: about 14 s)",
+         judged from when the change could be seen: about 33 s)",
+        m.l
+    );
+}
+
+/// The same step with the integral's ramp at 0.0025 per s: 45 s after the step the change
+/// of u is 0.12, below the 0.16 that a sample of y under noise of sd 0.01 needs to judge
+/// it (twice 8 sd), as in the identified continuous scenario's seed 34 (a step of -0.011
+/// into P1(24) under P2's model: 0.15 at most, and P2's gains swung the loop). Its average
+/// over 1 s passes twice what the noise lets be seen of y's average about 16 s after the
+/// step, and 45 s after it the delay is raised to 56 s (a bound of 28 s); judged on samples
+/// alone, the initial model's 0.5 s stayed.
+#[test]
+fn a_change_too_small_for_a_sample_under_noise_is_judged_on_averages() {
+    let m = model_after_a_small_step(1.238 - SEED_93_KP * 0.012, 0.0025, 0.01, 45.0);
+    let bound = m.l / Estimator::LATE_DELAY_FACTOR;
+    assert!(
+        bound > 20.0 && bound < 40.0,
+        "45 s after the step, no response yet, the published delay is {} (twice a bound \
+         judged from when the change could be seen on averages: about 30 s)",
         m.l
     );
 }
@@ -757,6 +777,14 @@ const SEED_93_KP: f64 = 0.655;
 /// y held at 1.238 (a process with a long delay); noise of sd `noise` on y, passed to u by
 /// the proportional gain. The published model `after` s after the step.
 fn model_after_seed_93s_step(u_after: f64, noise: f64, after: f64) -> SoptdModel {
+    model_after_a_small_step(u_after, SEED_93_RAMP, noise, after)
+}
+
+/// u's ramp after seed 93's step (the integral's), per s.
+const SEED_93_RAMP: f64 = 0.0057;
+
+/// Seed 93's step with u ramped by `ramp` per s after it.
+fn model_after_a_small_step(u_after: f64, ramp: f64, noise: f64, after: f64) -> SoptdModel {
     let fast = SoptdModel {
         k: 1.0,
         l: 0.1,
@@ -774,7 +802,7 @@ fn model_after_seed_93s_step(u_after: f64, noise: f64, after: f64) -> SoptdModel
         let n = noise * normal(&mut rng);
         let (u, r) = match t {
             t if t < step - 1e-9 => (1.238 - SEED_93_KP * n, 1.238),
-            t => (u_after - 0.0057 * (t - step) - SEED_93_KP * n, 1.226),
+            t => (u_after - ramp * (t - step) - SEED_93_KP * n, 1.226),
         };
         let y = if t < step - 1e-9 { sim.output() } else { 1.238 } + n;
         est.sample_with_setpoint(t, u, y, r).unwrap();
