@@ -723,17 +723,16 @@ impl MeanWatch {
         (a, ((1.0 + a) / (1.0 - a)).round().max(1.0) as u32)
     }
 
-    /// What can be seen of y's average, given `seen` of a sample (both against a
-    /// reference: a sample against a sample, the average against the reference mean).
-    fn seen(seen: f64, h: f64) -> f64 {
-        let (_, n) = Self::weights(h);
+    /// What can be seen of y's average, given `seen` of a sample, with a reference of `n`
+    /// samples (both against a reference: a sample against a sample, the average against
+    /// the reference mean).
+    fn seen(seen: f64, n: u32) -> f64 {
         seen / (n as f64).sqrt()
     }
 
-    /// The grid sample `u`, `y` at `g` (period `h`), the model's gain `k`, and what can be
-    /// seen of y's average `seen`.
-    fn sample(&mut self, g: f64, h: f64, u: f64, y: f64, k: f64, seen: f64) {
-        let (a, n) = Self::weights(h);
+    /// The grid sample `u`, `y` at `g`, with `weights` of its period; the model's gain `k`,
+    /// and what can be seen of y's average `seen`.
+    fn sample(&mut self, g: f64, (a, n): (f64, u32), u: f64, y: f64, k: f64, seen: f64) {
         let (au, ay) = self
             .average
             .map_or((u, y), |(au, ay)| (a * au + (1.0 - a) * u, a * ay + (1.0 - a) * y));
@@ -1154,15 +1153,15 @@ impl Estimator {
     /// `max_delay`.
     fn await_response(&mut self, g: f64, u: f64, y: f64) {
         let seen = self.seen();
-        let h = self.settings.sample_period;
-        let seen_mean = MeanWatch::seen(seen, h);
         let k = self.published.k;
         let Some(a) = &mut self.awaited else {
             return;
         };
-        a.mean.sample(g, h, u, y, k, seen_mean);
+        let weights = MeanWatch::weights(self.settings.sample_period);
+        let seen_mean = MeanWatch::seen(seen, weights.1);
+        a.mean.sample(g, weights, u, y, k, seen_mean);
         let so_far = a.expected;
-        a.expected = a.expected.max((self.published.k * (u - a.u0)).abs());
+        a.expected = a.expected.max((k * (u - a.u0)).abs());
         for (since, (multiple, _)) in a.visible_since.iter_mut().zip(Self::JUDGED) {
             if since.is_none() {
                 // A change this large before this sample (the kick the watch began with)
