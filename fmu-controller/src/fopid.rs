@@ -122,6 +122,11 @@ impl Fopid {
         p.kp * e + p.ki * self.integral.output(e) + p.kd * self.derivative.output(e)
     }
 
+    /// The integral's share of the output for the error `e` now, `Ki I^lambda e`.
+    pub fn integral_term(&self, e: f64) -> f64 {
+        self.params.ki * self.integral.output(e)
+    }
+
     /// The derivative's share of the output for the error `e` now, `Kd D^mu e`.
     pub fn derivative_term(&self, e: f64) -> f64 {
         self.params.kd * self.derivative.output(e)

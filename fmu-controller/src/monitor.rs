@@ -279,8 +279,8 @@ impl Monitor {
 
     /// In an episode, the loop is calm: |e| has set no new high for `CALM_HALF_WAVES` of the
     /// half-waves before the last alarm since that alarm or the last easing (`note_eased`).
-    /// The corrective action may then be eased: an alarm's hold puts u at a midline estimated
-    /// over a half-wave or two, and when that estimate is off, y settles on it under gains too
+    /// The corrective action may then be eased: an alarm's hold puts u at an estimate of the
+    /// oscillation's midline, and when that estimate is off, y settles on it under gains too
     /// small to correct it (the identified continuous scenario's seed 41: a third alarm, 1 s
     /// after the second, fired on y's response to the second's hold at u = 3.6 where the
     /// process needed 0.5, and put u at 2.3 under 1/64 of the gains: y sat at 2.9 for a

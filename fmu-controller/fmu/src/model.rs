@@ -305,9 +305,17 @@ struct Watch {
     backoff: f64,
     /// The SOPTD inputs the back-off was set under: new ones (a new model) end the episode.
     soptd: [f64; 4],
-    /// u's mean over the last two half-waves of e: the oscillation's midline, where u is put
-    /// at an alarm.
+    /// u's mean over e's half-waves (a runaway's hold: no oscillation to average over).
     half_waves: Midline,
+    /// The integral's share of u over e's half-waves: its mean over the last completed
+    /// period is the oscillation's midline, where u is put at a growth or sustained
+    /// oscillation's alarm (see `watch_loop`).
+    #[serde(default)]
+    integrals: Midline,
+    /// 1 at the samples where u was at a limit, over e's half-waves: the share of a period
+    /// in which the anti-windup held the integral.
+    #[serde(default)]
+    saturated: Midline,
     /// u's mean over the last two swings between the actuator's limits (one period of a
     /// limit cycle), where u is put at a limit-cycle alarm: e may never cross zero there.
     #[serde(default)]
@@ -334,6 +342,8 @@ impl Watch {
             backoff: 1.0,
             soptd,
             half_waves: Midline::default(),
+            integrals: Midline::default(),
+            saturated: Midline::default(),
             swings: Midline::default(),
             ceiling: first_alarm_backoff(),
             eased: false,
@@ -341,8 +351,8 @@ impl Watch {
     }
 }
 
-/// The mean of u over the intervals between boundaries the monitor counts (its zero
-/// crossings of e, or its swings between the limits).
+/// The mean of u (or of a share of it) over the intervals between boundaries the monitor
+/// counts (its zero crossings of e, or its swings between the limits).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 struct Midline {
     /// Sum and count of u over the current interval, the one before and the one before that.
@@ -793,8 +803,10 @@ impl FopidController {
     /// `BACKOFF_STEP` (at most down to `MIN_BACKOFF`), one warning per episode; a calm loop
     /// divides it out again, up to the episode's ceiling; new SOPTD inputs (a new model,
     /// scheduling on them) end the episode. Returns where a change of the back-off puts u:
-    /// at an alarm the oscillation's midline (over e's last two half-waves, or a limit
-    /// cycle's last period between u's limits) less the derivative's share, when the back-off
+    /// at an alarm the oscillation's midline (the integral's share over e's last period, u
+    /// over its last half-waves where that period was mostly at u's limits, a limit cycle's u
+    /// over its last period between the limits) less the derivative's share, a runaway's u
+    /// over its last half-waves, when the back-off
     /// eases or ends u as it is (the gains return bumplessly, or the integral, grown to hold u
     /// under the smaller gains, would kick u by their ratio).
     fn watch_loop(&mut self, e: f64, u: f64) -> Option<Hold> {
@@ -802,6 +814,7 @@ impl FopidController {
             return None;
         }
         let unlimited = self.controller.as_ref().map(|c| c.unlimited_output(e));
+        let integral = self.controller.as_ref().map(|c| c.integral_term(e));
         let soptd = self.soptd;
         let r = self.r;
         let new_model = self.settings.scheduling_source == 0;
@@ -833,6 +846,11 @@ impl FopidController {
         };
         let alarm = watch.monitor.observe_actuator(e, r, actuator);
         watch.half_waves.note(watch.monitor.crossings, u);
+        if let Some(integral) = integral {
+            watch.integrals.note(watch.monitor.crossings, integral);
+        }
+        let at_limit = if actuator == Actuator::Free { 0.0 } else { 1.0 };
+        watch.saturated.note(watch.monitor.crossings, at_limit);
         watch.swings.note(watch.monitor.swing_count, u);
         let Some(alarm) = alarm else {
             // A calm loop after more than one alarm: the gains return a step (bumplessly,
@@ -860,9 +878,33 @@ impl FopidController {
         // The gains fall, and u goes to the oscillation's midline (where the loop was
         // oscillating about), not kept where the swing had carried it: the integral holds
         // that u, and with gains a quarter as large it would hold it four times as long.
+        //
+        // An oscillation's midline is the integral's share of u averaged over the last
+        // completed period of e (two half-waves). Not u's mean over the current half-wave and
+        // the one before: a growth alarm comes part-way through the half-wave that grew, where
+        // u is at its swing's extreme; on P2(0.60) under a model of P3 (Kp 4.0, Kd 4.4, u
+        // swinging from -6 to 8 every 1.3 s under noise on y) that mean was 3.1 where the
+        // process needs 1.0, and y went to 2.05 (the identified grid scenario with noise,
+        // seed 65; the integral's share gives 0.89). Nor u's mean over the last period: the
+        // proportional and derivative shares of y's noise are in it (0.72 there). The
+        // integral's share has little of the noise, and its mean over a period removes its
+        // own swing, large in a slow oscillation (Ki A / omega).
+        //
+        // While u is at a limit the anti-windup holds the integral. For a period spent mostly
+        // at the limits (a cycle between them) its share says little of the midline, and nor
+        // does u's mean (an identified P3's gains on P4(0.73), u at a limit for 88 % of the
+        // period: -0.43 and -0.08 where the process needs 1.3; the identified continuous
+        // scenario's seed 19): there u's mean over the current half-wave and the one before
+        // is kept, as before. A period at a limit for a part of it (38 % in
+        // `a_growth_alarm_holds_u_at_the_integral_s_midline`) still gives the integral's.
+        // A limit cycle between u's limits is averaged over its last period of swings (e may
+        // never cross zero there); a runaway has no period, and u's mean over the current
+        // half-wave and the one before is kept.
+        let saturated = watch.saturated.last_period().is_some_and(|share| share > 0.5);
         let hold = match alarm {
             Alarm::LimitCycle => watch.swings.last_period(),
-            _ => watch.half_waves.mean(),
+            Alarm::Growth | Alarm::Sustained if !saturated => watch.integrals.last_period(),
+            Alarm::Growth | Alarm::Sustained | Alarm::Runaway => watch.half_waves.mean(),
         }
         .map(Hold::Midline);
         let first = watch.backoff == 1.0;
@@ -1688,10 +1730,12 @@ mod tests {
     #[test]
     fn a_calm_loop_eases_the_back_off_of_a_chain_of_alarms() {
         // Three alarms in 3 s take the gains to 1/64; the third fired on y's response to the
-        // second's hold (u put at 3.6 where the process needs 0.5), and held at 1/64 the loop
-        // sat at y = 3 with |e| above 2.0 to the end. Calm, the gains come back a step at a
-        // time to the first alarm's quarter, no further (the schedule's gains were found
-        // unstable), and the loop tracks.
+        // second's hold (u put at 3.6 where the process needs 0.5: u's mean over the last
+        // half-waves, u having been at a limit for 51 % of the last period, where the
+        // integral's share is held by the anti-windup; its mean there was -0.04), and held at
+        // 1/64 the loop sat at y = 3 with |e| above 2.0 to the end. Calm, the gains come back a
+        // step at a time to the first alarm's quarter, no further (the schedule's gains were
+        // found unstable), and the loop tracks.
         let (least, end, late, events) = backoff_lock_loop();
         let eased = events.iter().filter(|e| e.contains("the loop is calm")).count();
         assert!(least <= 1.0 / 64.0, "the gains went only to {least}: {events:?}");
@@ -1709,6 +1753,79 @@ mod tests {
                 "K x {k_factor}: |e| {late} in the last 100 s, back-off {backoff}, {warnings} warnings"
             );
         }
+    }
+
+    /// The identified grid scenario with noise, seed 65 (PID): the controller handed a model
+    /// of P3(2.0) fitted with too short a delay (K 1.318, L 0.252 s, lags 3.42 and 1.62 s; the
+    /// reduction's L is 0.66 s: the SIMC fallback's Kp 4.0, Ki 0.79 and Kd 4.4) runs P3(2.0)
+    /// at a set-point of 1.18 for 60 s, then the plant switches to P2(0.60) at rest there, and
+    /// the set-point to 0.998, for 30 s; white noise of sd 0.01 on the measured y (seeded), u
+    /// limited to +-10, the model never replaced. Returns the time of the first alarm, max |e|
+    /// from 2 s after it to the end, and the events logged.
+    fn noisy_growth_loop() -> (f64, f64, Vec<String>) {
+        use plant_science::{Family, Plant, ProcessSimulator};
+        let (mut c, switched_to) = limited_loop(0, true, [1.318, 0.252, 3.421, 1.616], 0.60);
+        let fitted_on = Plant::TestBench {
+            family: Family::P3,
+            parameter: 2.0,
+        }
+        .process();
+        let mut plant = ProcessSimulator::new(&fitted_on);
+        plant.set_rest(1.18);
+        let mut r = 1.18;
+        c.set_real(vr::R, r).unwrap();
+        // Gaussian noise from a fixed xorshift generator (Box-Muller): the same every run.
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (h, switch, n) = (0.05, 1_200, 1_800);
+        let (mut alarm, mut after) = (None, 0.0f64);
+        let mut events = Vec::new();
+        for k in 0..n {
+            let t = k as f64 * h;
+            if k == switch {
+                // At rest under u's mean (u swings within +-3 of it on y's noise).
+                plant = ProcessSimulator::new(&switched_to);
+                plant.set_rest(1.18);
+                r = 0.998;
+                c.set_real(vr::R, r).unwrap();
+            }
+            let noise = 0.01 * (-2.0 * (1.0 - uniform()).ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
+            let y = plant.output();
+            c.set_real(vr::Y, y + noise).unwrap();
+            let u = c.get_real(vr::U).unwrap();
+            if alarm.is_some_and(|a| t >= a + 2.0) {
+                after = after.max((r - y).abs());
+            }
+            c.do_step(t, h).unwrap();
+            let messages: Vec<String> = c.take_messages().into_iter().map(|m| m.text).collect();
+            if alarm.is_none() && messages.iter().any(|m| m.contains("monitor: ")) {
+                alarm = Some(t + h);
+            }
+            events.extend(messages);
+            plant.advance(t, u, h);
+        }
+        (alarm.unwrap_or(f64::NAN), after, events)
+    }
+
+    #[test]
+    fn a_growth_alarm_holds_u_at_the_integral_s_midline() {
+        // The P3 model's gains swing P2(0.60) (u from -10 to 10 every 1.3 s, at a limit for
+        // 38 % of the last period) and the monitor fires on growth 6 s after the switch. Held
+        // at u's mean over the half-wave that grew and the one before (3.0, where the process
+        // needs 1.0), y rose to 2.5 within 4 s under the backed-off gains (and a second
+        // alarm's 1/16); held at the integral's share over the last period (0.97), y stays
+        // within 0.18 of the set-point from 2 s after the alarm, the step being 0.18.
+        let (alarm, after, events) = noisy_growth_loop();
+        assert!(alarm > 60.0 && alarm < 80.0, "the first alarm at {alarm} s: {events:?}");
+        assert!(
+            after < 1.5 * 0.182,
+            "|e| {after} from 2 s after the alarm at {alarm} s: {events:?}"
+        );
     }
 
     #[test]
