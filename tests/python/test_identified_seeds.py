@@ -5,7 +5,7 @@ realization diverges: every run ends with exit status 0, the master's divergence
 non-finite or |e| > 1e3 error, a growing error envelope, or an error swung 3 times the loop's
 scale away and not decaying) flagging no segment. The ITAE ratios against the oracle are
 reported in the README ("Identified scheduling, measured"), not asserted here: they need the
-oracle's 400 runs too. About 33 minutes on 2 cores (IDENTIFIED_SEEDS=N runs N seeds a row)."""
+oracle's 400 runs too. About 27 minutes on 2 cores (IDENTIFIED_SEEDS=N runs N seeds a row)."""
 
 import os
 import subprocess
