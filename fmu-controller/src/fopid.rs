@@ -75,6 +75,22 @@ pub struct Fopid {
     limits: Option<Limits>,
 }
 
+/// The unlimited output's shares: `Kp e`, `Ki I^lambda e` and `Kd D^mu e`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shares {
+    pub proportional: f64,
+    pub integral: f64,
+    pub derivative: f64,
+}
+
+impl Shares {
+    /// The unlimited output (summed in the order the controller always summed it).
+    #[inline]
+    pub fn total(&self) -> f64 {
+        self.proportional + self.integral + self.derivative
+    }
+}
+
 impl Fopid {
     pub fn new(params: FopidParams, approximation: Approximation, h: f64) -> Result<Self, FoError> {
         check_params(&params)?;
@@ -118,13 +134,19 @@ impl Fopid {
     /// The control signal for the error `e` at the current sample, before limits.
     #[inline]
     pub fn unlimited_output(&self, e: f64) -> f64 {
-        let p = &self.params;
-        p.kp * e + p.ki * self.integral.output(e) + p.kd * self.derivative.output(e)
+        self.shares(e).total()
     }
 
-    /// The integral's share of the output for the error `e` now, `Ki I^lambda e`.
-    pub fn integral_term(&self, e: f64) -> f64 {
-        self.params.ki * self.integral.output(e)
+    /// The three shares of the unlimited output for the error `e` now (each operator
+    /// evaluated once, for a caller that needs a share and the whole).
+    #[inline]
+    pub fn shares(&self, e: f64) -> Shares {
+        let p = &self.params;
+        Shares {
+            proportional: p.kp * e,
+            integral: p.ki * self.integral.output(e),
+            derivative: p.kd * self.derivative.output(e),
+        }
     }
 
     /// The derivative's share of the output for the error `e` now, `Kd D^mu e`.

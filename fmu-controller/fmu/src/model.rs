@@ -813,8 +813,9 @@ impl FopidController {
         if !self.settings.monitor {
             return None;
         }
-        let unlimited = self.controller.as_ref().map(|c| c.unlimited_output(e));
-        let integral = self.controller.as_ref().map(|c| c.integral_term(e));
+        // Each operator evaluated once: the whole u for a hold, its integral's share noted.
+        let shares = self.controller.as_ref().map(|c| c.shares(e));
+        let unlimited = shares.map(|s| s.total());
         let soptd = self.soptd;
         let r = self.r;
         let new_model = self.settings.scheduling_source == 0;
@@ -846,8 +847,8 @@ impl FopidController {
         };
         let alarm = watch.monitor.observe_actuator(e, r, actuator);
         watch.half_waves.note(watch.monitor.crossings, u);
-        if let Some(integral) = integral {
-            watch.integrals.note(watch.monitor.crossings, integral);
+        if let Some(s) = shares {
+            watch.integrals.note(watch.monitor.crossings, s.integral);
         }
         let at_limit = if actuator == Actuator::Free { 0.0 } else { 1.0 };
         watch.saturated.note(watch.monitor.crossings, at_limit);
